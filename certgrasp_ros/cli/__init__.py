@@ -1,0 +1,1 @@
+"""The `certgrasp` command line: one module per verb, discovered at start-up."""

@@ -1,0 +1,35 @@
+"""ament_python package: `colcon build` with a full ROS, or `pip install .` into a venv."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "certgrasp_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["data/*", "data/**/*"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*")),
+        (f"share/{PACKAGE}/urdf", glob("urdf/*")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="certgrasp_ros maintainers",
+    maintainer_email="maintainers@certgrasp.invalid",
+    description="Certified grasp planning and open-loop execution for a dual-arm ABB YuMi.",
+    license="BSD-3-Clause",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "certgrasp = certgrasp_ros.cli.main:main",
+            "planner = certgrasp_ros.nodes.planner_node:main",
+            "executor = certgrasp_ros.nodes.executor_node:main",
+            "mock_hardware = certgrasp_ros.nodes.mock_hardware_node:main",
+            "apriltag_pose = certgrasp_ros.nodes.apriltag_pose_node:main",
+        ],
+    },
+)
