@@ -12,9 +12,8 @@ import importlib
 import pkgutil
 import sys
 
-from certgrasp_ros.errors import InputError, NotCertifiedError
-
 import certgrasp_ros.cli as _cli_pkg
+from certgrasp_ros.errors import InputError, NotCertifiedError
 
 
 class _Parser(argparse.ArgumentParser):
