@@ -1,0 +1,90 @@
+"""The naive force-closure baseline and the Monte-Carlo comparison around it."""
+
+import numpy as np
+import pytest
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.simulation import (
+    compare_strategies,
+    force_closure_baseline,
+    plan_from_dict,
+    pose_errors,
+    sample_initial_poses,
+)
+
+A, R = 0.02, 0.004
+SQUARE = [[[-A, -A], [A, -A], [A, A], [-A, A]]]
+GRASP = np.array([[A + R, 0.01], [0.01, A + R], [-(A + R), -0.01], [-0.01, -(A + R)]])
+NORMALS = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+
+
+def _plan(waypoints, box=None):
+    box = box or {"x": [-0.002, 0.002], "y": [-0.001, 0.003], "theta_deg": [-10, 10]}
+    return {"object": {"name": "square", "pieces": SQUARE}, "finger_radius": R,
+            "waypoints": np.asarray(waypoints).tolist(),
+            "certificate": {"certified": True, "q0": {"inner_box": box}}}
+
+
+def test_baseline_approaches_each_contact_along_its_facet_normal():
+    # certified-style plan: fingers start displaced sideways, not along the normals
+    start = GRASP + 0.03 * NORMALS + np.array([0.005, -0.004])
+    wp = np.array([start, 0.5 * (start + GRASP), GRASP])
+    naive = force_closure_baseline(SQUARE, R, wp)
+    assert naive.shape == wp.shape
+    assert np.allclose(naive[-1], GRASP)
+    sep = np.mean(np.linalg.norm(start - GRASP, axis=1))
+    assert np.allclose(naive[0], GRASP + sep * NORMALS)
+    assert np.allclose(naive[1], GRASP + 0.5 * sep * NORMALS)
+
+
+def test_baseline_refuses_a_plan_that_does_not_end_in_contact():
+    wp = np.array([GRASP + 0.03 * NORMALS, GRASP + 0.01 * NORMALS])
+    with pytest.raises(InputError, match="from contact"):
+        force_closure_baseline(SQUARE, R, wp)
+
+
+def test_initial_poses_stay_in_the_q0_box():
+    plan = plan_from_dict(_plan([GRASP + 0.02 * NORMALS, GRASP]))
+    poses = sample_initial_poses(plan.certificate, 500, np.random.default_rng(1))
+    assert poses.shape == (500, 3)
+    assert poses[:, 0].min() >= -0.002 and poses[:, 0].max() <= 0.002
+    assert poses[:, 1].min() >= -0.001 and poses[:, 1].max() <= 0.003
+    assert np.abs(poses[:, 2]).max() <= np.deg2rad(10) + 1e-12
+    assert poses[:, 1].mean() > 0.0005  # not centred on zero: the box is used, not a default
+
+
+def test_pose_errors_wrap_angles_and_weigh_rotation_by_length():
+    e = pose_errors(np.array([[0.001, -0.002, 2 * np.pi - 0.01]]), np.zeros(3), 0.05)
+    assert e["dtheta"][0] == pytest.approx(0.01)
+    assert e["l1"][0] == pytest.approx(0.001 + 0.002 + 0.05 * 0.01)
+
+
+def test_comparison_on_a_form_closure_squeeze_succeeds_for_both():
+    plan = plan_from_dict(_plan([GRASP + 0.02 * NORMALS, GRASP + 0.01 * NORMALS, GRASP]))
+    poses, outcomes = compare_strategies(plan, 3, seed=2, max_step=0.002)
+    assert poses.shape == (3, 3) and [o.name for o in outcomes][0] == "certified"
+    for outcome in outcomes:
+        summary = outcome.summary()
+        assert summary["success_rate"] == 1.0 and summary["jammed_runs"] == 0
+        assert summary["max_penetration_m"] <= 1e-5
+
+
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda p: p.pop("object"), "object.pieces"),
+        (lambda p: p.update(finger_radius="big"), "finger_radius"),
+        (lambda p: p.update(waypoints=[[[0, 0]]]), "waypoints"),
+    ],
+)
+def test_bad_plans_are_input_errors(mutate, message):
+    data = _plan([GRASP + 0.02 * NORMALS, GRASP])
+    mutate(data)
+    with pytest.raises(InputError, match=message):
+        plan_from_dict(data)
+
+
+def test_missing_q0_box_is_an_input_error():
+    plan = plan_from_dict({**_plan([GRASP, GRASP]), "certificate": {"certified": False}})
+    with pytest.raises(InputError, match="inner_box"):
+        sample_initial_poses(plan.certificate, 3, np.random.default_rng(0))
