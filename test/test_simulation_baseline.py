@@ -88,3 +88,27 @@ def test_missing_q0_box_is_an_input_error():
     plan = plan_from_dict({**_plan([GRASP, GRASP]), "certificate": {"certified": False}})
     with pytest.raises(InputError, match="inner_box"):
         sample_initial_poses(plan.certificate, 3, np.random.default_rng(0))
+
+
+def test_form_closure_quality_separates_closure_from_same_sense_torques():
+    from certgrasp_ros.simulation.force_closure_baseline import form_closure_quality
+
+    points = GRASP - R * NORMALS
+    assert form_closure_quality(points, NORMALS, np.zeros(2), 0.016) > 0.05
+    same = np.array([[A, 0.01], [-0.01, A], [-A, -0.01], [0.01, -A]])
+    assert form_closure_quality(same, NORMALS, np.zeros(2), 0.016) < 0.0
+    assert form_closure_quality(points[:3], NORMALS[:3], np.zeros(2), 0.016) < 0.0
+
+
+def test_searched_grasp_is_form_closure_in_contact_and_deterministic():
+    from certgrasp_ros.simulation.force_closure_baseline import search_form_closure_grasp
+
+    rng = np.random.default_rng(5)
+    centres, normals, quality = search_form_closure_grasp(SQUARE, R, 4, rng, samples=300)
+    assert quality > 0.0
+    d = np.max(np.abs(centres), axis=1)  # square: distance to the nearest face plane
+    assert np.allclose(d, A + R)
+    again = search_form_closure_grasp(SQUARE, R, 4, np.random.default_rng(5), samples=300)
+    assert np.array_equal(centres, again[0])
+    with pytest.raises(InputError, match="4 fingers"):
+        search_form_closure_grasp(SQUARE, R, 3, rng)

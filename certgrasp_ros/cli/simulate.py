@@ -20,6 +20,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--baseline", action="store_true",
                         help="also run the naive force-closure baseline from the same poses")
+    parser.add_argument("--baseline-grasp", choices=["plan", "search"], default="plan",
+                        help="baseline ends at the plan's final contacts (default) or at an "
+                             "independently searched best form-closure grasp")
     parser.add_argument("--step-mm", type=float, default=None,
                         help="longest finger move per simulation sub-step [mm] "
                              "(default finger radius / 4)")
@@ -53,7 +56,8 @@ def main(args: argparse.Namespace) -> int:
     plan = load_plan(args.plan)
     options = {"max_step": args.step_mm * 1e-3} if args.step_mm else {}
     poses, outcomes = compare_strategies(plan, args.samples, args.seed,
-                                         baseline=args.baseline, **options)
+                                         baseline=args.baseline,
+                                         baseline_grasp=args.baseline_grasp, **options)
     summaries = [o.summary() for o in outcomes]
     if args.output:
         from certgrasp_ros.simulation.figure import write_comparison_figure

@@ -58,7 +58,13 @@ def plan_from_dict(data: object, source: str = "plan") -> PlanForSimulation:
 
 
 def load_plan(path: str | Path) -> PlanForSimulation:
-    """Read a plan JSON file for simulation."""
+    """Read a plan JSON file for simulation (through certgrasp_ros.plan_file when present)."""
+    try:
+        from certgrasp_ros.plan_file import load_plan as load_plan_file
+    except ImportError:  # the shared reader is optional here; plain JSON carries the fields
+        load_plan_file = None
+    if load_plan_file is not None:
+        return plan_from_dict(load_plan_file(path), str(path))
     path = Path(path)
     try:
         data = json.loads(path.read_text())
@@ -158,14 +164,21 @@ def run_strategy(name: str, plan: PlanForSimulation, waypoints: np.ndarray,
 
 
 def compare_strategies(plan: PlanForSimulation, n_samples: int, seed: int, *,
-                       baseline: bool = True, **sim_options) -> tuple[np.ndarray, list]:
-    """Sample Q0 once, run the certified plan (and the baseline) from the same poses."""
+                       baseline: bool = True, baseline_grasp: str = "plan",
+                       **sim_options) -> tuple[np.ndarray, list]:
+    """Sample Q0 once, run the certified plan (and the baseline) from the same poses.
+
+    baseline_grasp: "plan" (baseline ends at the plan's final contacts) or "search"
+    (baseline ends at an independently searched best form-closure grasp).
+    """
     rng = np.random.default_rng(seed)
     poses = sample_initial_poses(plan.certificate, n_samples, rng)
     label = "certified" if plan.certificate.get("certified") else "plan (not certified)"
     outcomes = [run_strategy(label, plan, plan.waypoints, poses, **sim_options)]
     if baseline:
-        naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints)
-        outcomes.append(run_strategy("force-closure baseline", plan, naive, poses,
-                                     **sim_options))
+        naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
+                                       grasp=baseline_grasp, seed=seed)
+        name = "force-closure baseline" + (" (searched grasp)" if baseline_grasp == "search"
+                                           else "")
+        outcomes.append(run_strategy(name, plan, naive, poses, **sim_options))
     return poses, outcomes

@@ -2,10 +2,12 @@
 
 "We design this naive motion by searching for a force closure grasp and approaching each
 contact with a trajectory perpendicularly to the goal facet, starting all fingers with the
-same separation" (certified-grasping §7). The grasp used here is the certified plan's own
-final contact set (so both strategies end at identical finger positions and the comparison
-isolates the reaching motion), and each finger starts at the same distance along its contact
-normal, moving in with as many waypoints as the certified plan.
+same separation" (certified-grasping §7). Two grasps are offered: the certified plan's own
+final contacts (``grasp="plan"``: both strategies end at identical finger positions, so the
+comparison isolates the reaching motion), or an independent search for the frictionless
+form-closure grasp of best quality (``grasp="search"``: the paper's grasp-planning view).
+Each finger starts at the same distance along its contact normal and moves in with as many
+waypoints as the certified plan.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.simulation.contact_geometry import object_distance, pack_pieces
+from certgrasp_ros.simulation.quasistatic import mass_properties
 
 
 def contact_normals(pieces: list, finger_radius: float, fingers: np.ndarray) -> np.ndarray:
@@ -36,20 +39,116 @@ def force_closure_baseline(
     waypoints: object,
     *,
     separation: float | None = None,
+    grasp: str = "plan",
+    seed: int = 0,
 ) -> np.ndarray:
     """Naive waypoints (N_T, N, 2): each finger moves straight along its contact normal.
 
     separation: start distance of every finger from its final contact (metres); default is
     the certified plan's mean finger travel, so both strategies sweep comparable distances.
+    grasp: "plan" (the plan's final contacts) or "search" (best form-closure quality).
     """
     wp = np.asarray(waypoints, dtype=float)
     if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 2:
         raise InputError("baseline needs waypoints of shape (time steps >= 2, fingers, 2)")
-    final = wp[-1]
-    normals = contact_normals(pieces, finger_radius, final)
+    if grasp == "plan":
+        final = wp[-1]
+        normals = contact_normals(pieces, finger_radius, final)
+    elif grasp == "search":
+        final, normals, _ = search_form_closure_grasp(
+            pieces, finger_radius, wp.shape[1], np.random.default_rng(seed))
+    else:
+        raise InputError(f"unknown baseline grasp {grasp!r} (use 'plan' or 'search')")
     if separation is None:
         separation = float(np.mean(np.linalg.norm(wp[0] - wp[-1], axis=1)))
     if not separation > 0:
         raise InputError("baseline start separation must be positive")
     fractions = np.linspace(1.0, 0.0, wp.shape[0])
     return final[None] + fractions[:, None, None] * separation * normals[None]
+
+
+def boundary_samples(pieces: list, finger_radius: float, per_facet: int = 9):
+    """Candidate contacts on the union's boundary: points, outward normals, finger centres.
+
+    Points sit at interior fractions of each facet; a candidate is kept only if the disc
+    touching there is clear of every other part of the object (concave corners).
+    """
+    from shapely.geometry import Polygon
+    from shapely.geometry.polygon import orient
+    from shapely.ops import unary_union
+
+    union = unary_union([Polygon(p) for p in pieces]).buffer(0)
+    polys = list(union.geoms) if hasattr(union, "geoms") else [union]
+    points, normals = [], []
+    fractions = (np.arange(per_facet) + 0.5) / per_facet
+    for poly in polys:
+        poly = orient(poly, 1.0)  # exterior CCW, holes CW: (dy, -dx) points out of material
+        for ring in [poly.exterior, *poly.interiors]:
+            v = np.asarray(ring.coords)[:-1]
+            for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+                e = b - a
+                length = float(np.hypot(*e))
+                if length < 1e-9:
+                    continue
+                n = np.array([e[1], -e[0]]) / length
+                for f in fractions:
+                    points.append(a + f * e)
+                    normals.append(n)
+    points, normals = np.array(points), np.array(normals)
+    centres = points + finger_radius * normals
+    d, _ = object_distance(pack_pieces(pieces), centres)
+    keep = d >= finger_radius * (1 - 1e-6) - 1e-9
+    return points[keep], normals[keep], centres[keep]
+
+
+def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.ndarray,
+                         char_length: float) -> float:
+    """Frictionless grasp quality: distance from the origin to the boundary of the convex
+    hull of the unit contact wrenches (f = -n, torque / l), negative if not form closure.
+
+    This is the Ferrari-Canny measure for frictionless point contacts; for exactly four
+    contacts in the plane the hull is a tetrahedron and the test is closed-form.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    f = -normals
+    arm = points - centroid
+    torque = (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0]) / char_length
+    w = np.column_stack([f, torque])
+    if np.linalg.matrix_rank(w, tol=1e-9) < 3:
+        return -1.0
+    try:
+        hull = ConvexHull(w)
+    except QhullError:
+        return -1.0
+    # hull.equations: a . x + b <= 0 inside, with unit a; origin distance is -b
+    return float(np.min(-hull.equations[:, 3]))
+
+
+def search_form_closure_grasp(pieces: list, finger_radius: float, n_fingers: int,
+                              rng: np.random.Generator, samples: int = 3000):
+    """Best-quality frictionless form-closure grasp among random contact sets on the boundary.
+
+    Returns finger centres (N,2), outward normals (N,2) and the quality. Fingers are kept at
+    least one finger diameter apart so they can coexist.
+    """
+    if n_fingers < 4:
+        raise InputError("a frictionless planar form-closure grasp needs at least 4 fingers")
+    points, normals, centres = boundary_samples(pieces, finger_radius)
+    if len(points) < n_fingers:
+        raise InputError("object boundary too small for a baseline grasp")
+    props = mass_properties(pieces)
+    best, best_q = None, 0.0
+    for _ in range(samples):
+        idx = rng.choice(len(points), size=n_fingers, replace=False)
+        c = centres[idx]
+        gaps = np.linalg.norm(c[:, None] - c[None], axis=2) + np.eye(n_fingers)
+        if gaps.min() < 2.0 * finger_radius + 1e-4:
+            continue
+        q = form_closure_quality(points[idx], normals[idx], props.centroid,
+                                 props.radius_of_gyration)
+        if q > best_q:
+            best, best_q = idx, q
+    if best is None:
+        raise InputError("no form-closure grasp found for the baseline")
+    return centres[best], normals[best], best_q
