@@ -1,0 +1,114 @@
+"""Record topics of a live graph into an MCAP rosbag2 (`certgrasp bag record`, the demo).
+
+Subscriptions are raw (the CDR bytes go to the bag untouched, no deserialize/serialize
+round trip at 250 Hz). A topic is subscribed once a publisher for it is discovered, with a
+QoS compatible with every publisher: transient local if one is latched (so the latched plan
+is in the bag even if it was published before recording began), best effort only if all
+publishers are. The offered QoS is stored so that playback re-latches latched topics.
+"""
+
+from __future__ import annotations
+
+import importlib
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from certgrasp_ros.bags.qos import bag_qos
+from certgrasp_ros.bags.reading import TYPESTORE, BagError
+
+
+def message_class(msgtype: str) -> type:
+    """'sensor_msgs/msg/JointState' -> the rclpy message class."""
+    package, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+class BagRecorder:
+    """Writes every message of `topics` seen by `node` to `path` until `close()`."""
+
+    def __init__(self, node: Node, path: str | Path, topics: Sequence[str]) -> None:
+        self.node = node
+        self.path = Path(path)
+        if self.path.exists():
+            raise BagError(f"bag output {self.path} already exists (rosbag2 refuses to overwrite)")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.topics = [t if t.startswith("/") else "/" + t for t in topics]
+        self.counts = dict.fromkeys(self.topics, 0)
+        self._lock = threading.Lock()
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer.open()
+        self._connections: dict[str, object] = {}
+        self._subscriptions = []
+        self._closed = False
+        self._timer = node.create_timer(0.05, self._discover)
+        self._discover()
+
+    def _discover(self) -> None:
+        types = dict(self.node.get_topic_names_and_types())
+        for topic in self.topics:
+            if topic in self._connections or topic not in types:
+                continue
+            publishers = self.node.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            msgtype = types[topic][0]
+            latched = any(
+                p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers
+            )
+            reliable = all(
+                p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers
+            )
+            with self._lock:
+                if self._closed:
+                    return
+                self._connections[topic] = self._writer.add_connection(
+                    topic,
+                    msgtype,
+                    typestore=TYPESTORE,
+                    serialization_format="cdr",
+                    offered_qos_profiles=[bag_qos(latched, reliable, 1 if latched else 10)],
+                )
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=1 if latched else 200,
+                reliability=ReliabilityPolicy.RELIABLE
+                if reliable
+                else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL
+                if latched
+                else DurabilityPolicy.VOLATILE,
+            )
+            self._subscriptions.append(
+                self.node.create_subscription(
+                    message_class(msgtype),
+                    topic,
+                    lambda raw, t=topic: self._write(t, raw),
+                    qos,
+                    raw=True,
+                )
+            )
+
+    def _write(self, topic: str, raw: bytes) -> None:
+        t_ns = self.node.get_clock().now().nanoseconds
+        with self._lock:
+            if self._closed:
+                return
+            self._writer.write(self._connections[topic], t_ns, raw)
+            self.counts[topic] += 1
+
+    def close(self) -> dict[str, int]:
+        """Finish the bag (writes metadata.yaml); returns messages written per topic."""
+        with self._lock:
+            if self._closed:
+                return dict(self.counts)
+            self._closed = True
+            self._writer.close()
+        self.node.destroy_timer(self._timer)
+        for sub in self._subscriptions:
+            self.node.destroy_subscription(sub)
+        return dict(self.counts)

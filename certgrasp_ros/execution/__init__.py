@@ -1,0 +1,36 @@
+"""Open-loop execution core (no ROS): trajectory validation, limits, start check, streaming."""
+
+from certgrasp_ros.execution.joint_state_monitor import JointStateMonitor, start_state_problem
+from certgrasp_ros.execution.limits import JointLimit, JointLimits, limits_from_urdf
+from certgrasp_ros.execution.streamer import (
+    Reference,
+    StreamSettings,
+    StreamState,
+    TrajectoryStreamer,
+)
+from certgrasp_ros.execution.ticker import DeadlineTicker
+from certgrasp_ros.execution.trajectory import (
+    JointTrajectory,
+    TrajectoryError,
+    points_at_rate,
+    trajectory_from_plan,
+    validate_trajectory,
+)
+
+__all__ = [
+    "DeadlineTicker",
+    "JointLimit",
+    "JointLimits",
+    "JointStateMonitor",
+    "JointTrajectory",
+    "Reference",
+    "StreamSettings",
+    "StreamState",
+    "TrajectoryError",
+    "TrajectoryStreamer",
+    "limits_from_urdf",
+    "points_at_rate",
+    "start_state_problem",
+    "trajectory_from_plan",
+    "validate_trajectory",
+]

@@ -1,0 +1,224 @@
+"""Mock hardware node `certgrasp_mock_hardware`: `/yumi/joint_command` in, `/joint_states` out.
+
+Mode `mirror`: the state follows the command (ros2_control mock components: NaN ignored,
+`position_state_following_offset`, `disable_commands`, initial values per joint from
+`initial_positions` or, if `initial_from_trajectory`, from the start of the latched
+certified trajectory). Mode `playback`: recorded fake joint states from an MCAP rosbag2
+(`bag`) replayed from the first command on; `/mock_hardware/divergence`
+(diagnostic_msgs/DiagnosticArray) says how far the live commands are from the recording.
+States are published at `publish_rate_hz` from a thread on absolute deadlines.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.execution import DeadlineTicker
+from certgrasp_ros.mock_hardware import MirrorHardware, PlaybackHardware, Recording
+from certgrasp_ros.nodes.node_support import LATCHED_QOS, STREAM_QOS, declare, run_node
+from certgrasp_ros.ros_messages import status_msg
+
+DIVERGENCE_NAME = "certgrasp/mock_hardware/divergence"
+
+
+class MockHardwareNode(Node):
+    def __init__(self) -> None:
+        super().__init__("certgrasp_mock_hardware")
+        self.mode = declare(
+            self,
+            "mode",
+            "mirror",
+            "mirror (state = command) or playback (bag)",
+            read_only=True,
+            constraints="one of: mirror, playback",
+        )
+        rate = declare(
+            self,
+            "publish_rate_hz",
+            250.0,
+            "Joint state publish rate (Hz)",
+            low=1.0,
+            high=1000.0,
+            read_only=True,
+        )
+        names = (
+            declare(
+                self,
+                "joint_names",
+                Parameter.Type.STRING_ARRAY,
+                "Joints of the mirrored robot (unset: adopt the names of the trajectory "
+                "or of the first command)",
+                read_only=True,
+            )
+            or []
+        )
+        initial = (
+            declare(
+                self,
+                "initial_positions",
+                Parameter.Type.DOUBLE_ARRAY,
+                "Initial position per joint_names entry (rad)",
+                read_only=True,
+            )
+            or []
+        )
+        self.from_trajectory = declare(
+            self,
+            "initial_from_trajectory",
+            True,
+            "Seed unknown joints from the latched trajectory's first point",
+        )
+        offset = declare(
+            self,
+            "position_state_following_offset",
+            0.0,
+            "Added to each mirrored command (rad)",
+            low=-1.0,
+            high=1.0,
+        )
+        self.disable_commands = declare(
+            self, "disable_commands", False, "Stop following commands (emulates a lost connection)"
+        )
+        bag = declare(
+            self,
+            "bag",
+            "",
+            "Playback: rosbag2 (MCAP) directory with recorded joint states",
+            read_only=True,
+        )
+        state_topic = declare(
+            self,
+            "bag_state_topic",
+            "/joint_states",
+            "Playback: topic of the recorded joint states",
+            read_only=True,
+        )
+        command_topic = declare(
+            self,
+            "bag_command_topic",
+            "/yumi/joint_command",
+            "Playback: recorded command topic used for alignment",
+            read_only=True,
+        )
+        div_rate = declare(
+            self,
+            "divergence_rate_hz",
+            2.0,
+            "Divergence report rate (Hz)",
+            low=0.1,
+            high=50.0,
+            read_only=True,
+        )
+
+        self.mirror: MirrorHardware | None = None
+        self.playback: PlaybackHardware | None = None
+        if self.mode == "mirror":
+            if initial and len(initial) != len(names):
+                raise InputError(
+                    f"initial_positions has {len(initial)} values for {len(names)} joint_names"
+                )
+            seed = dict(zip(names, initial, strict=True)) if initial else {}
+            self.mirror = MirrorHardware(names, seed, offset, self.disable_commands)
+        elif self.mode == "playback":
+            if not bag:
+                raise InputError("mode playback needs the parameter bag (a rosbag2 directory)")
+            self.playback = PlaybackHardware(Recording.from_bag(bag, state_topic, command_topic))
+            rec = self.playback.recording
+            self.get_logger().info(
+                f"playback of {bag}: {len(rec.times)} states, "
+                f"{rec.duration:.2f} s after the {rec.aligned_to}"
+            )
+        else:
+            raise InputError(f"mode must be mirror or playback, got '{self.mode}'")
+        self.add_on_set_parameters_callback(self._on_parameters)
+
+        self.state_pub = self.create_publisher(JointState, "/joint_states", STREAM_QOS)
+        self.create_subscription(JointState, "/yumi/joint_command", self._on_command, STREAM_QOS)
+        if self.mirror is not None:
+            self.create_subscription(
+                JointTrajectoryMsg,
+                "/certified_grasp/joint_trajectory",
+                self._on_trajectory,
+                LATCHED_QOS,
+            )
+        else:
+            self.divergence_pub = self.create_publisher(
+                DiagnosticArray, "/mock_hardware/divergence", 10
+            )
+            self.create_timer(1.0 / div_rate, self.publish_divergence)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(
+            target=self._publish_loop, args=(1.0 / rate,), daemon=True, name="joint_state_stream"
+        )
+        self._thread.start()
+        self.get_logger().info(f"mock hardware in {self.mode} mode at {rate:g} Hz")
+
+    def _on_parameters(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name == "disable_commands" and self.mirror is not None:
+                self.mirror.disable_commands = bool(p.value)
+            elif p.name == "position_state_following_offset" and self.mirror is not None:
+                self.mirror.offset = float(p.value)
+            elif p.name == "initial_from_trajectory":
+                self.from_trajectory = bool(p.value)
+        return SetParametersResult(successful=True)
+
+    def _on_command(self, msg: JointState) -> None:
+        hardware = self.mirror or self.playback
+        hardware.command(msg.name, msg.position, time.monotonic())
+
+    def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
+        if self.from_trajectory and msg.points:
+            self.mirror.seed(msg.joint_names, msg.points[0].positions)
+
+    def _publish_loop(self, period: float) -> None:
+        ticker = DeadlineTicker(period)
+        clock = self.get_clock()
+        while not self._stop.is_set():
+            ticker.wait()
+            if self.mirror is not None:
+                names, pos, vel = self.mirror.state()
+            else:
+                names, pos, vel = self.playback.state(time.monotonic())
+            if not names:
+                continue
+            msg = JointState(name=names, position=pos, velocity=vel)
+            msg.header.stamp = clock.now().to_msg()
+            try:
+                self.state_pub.publish(msg)
+            except Exception:  # the context was shut down while closing
+                return
+
+    def publish_divergence(self) -> None:
+        summary = self.playback.divergence()
+        level = DiagnosticStatus.OK if summary["started"] else DiagnosticStatus.WARN
+        message = (
+            f"max divergence {summary['max_divergence_rad']:.4f} rad over "
+            f"{summary['commands']} commands"
+            if summary["started"]
+            else "waiting for the first command"
+        )
+        self.divergence_pub.publish(
+            status_msg(DIVERGENCE_NAME, level, message, summary, self.get_clock().now().to_msg())
+        )
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(MockHardwareNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

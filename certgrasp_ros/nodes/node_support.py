@@ -1,0 +1,91 @@
+"""What every certgrasp node shares: parameter declaration, QoS profiles and `main()`.
+
+`run_node` follows the Jazzy rclpy idiom (init + try/except/finally; the `with rclpy.init()`
+form is reported to fail on Jazzy) and turns a user mistake at start-up (bad parameter,
+missing file) into one line and exit code 2 instead of a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from certgrasp_ros.errors import InputError
+
+#: Latched outputs (the plan): late subscribers still get the last message.
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+#: Joint states and joint commands: reliable, a few messages of buffer (as ros2_control).
+STREAM_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+
+def declare(
+    node: Node,
+    name: str,
+    default: object,
+    description: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    read_only: bool = False,
+    constraints: str = "",
+):
+    """Declare a parameter with a descriptor (rclpy enforces the range on every set)."""
+    desc = ParameterDescriptor(
+        description=description, read_only=read_only, additional_constraints=constraints
+    )
+    if low is not None and high is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            desc.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+        elif isinstance(default, float):
+            desc.floating_point_range = [
+                FloatingPointRange(from_value=float(low), to_value=float(high))
+            ]
+    return node.declare_parameter(name, default, desc).value
+
+
+def run_node(
+    factory: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1
+) -> int:
+    """Create the node, spin until Ctrl-C / SIGTERM / shutdown, clean up; exit code."""
+    rclpy.init(args=list(args) if args is not None else sys.argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        if threads > 1:
+            executor = MultiThreadedExecutor(num_threads=threads)
+            executor.add_node(node)
+            executor.spin()
+        else:
+            rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except InputError as exc:
+        print(f"{getattr(factory, '__name__', 'node')}: error: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,262 @@
+"""Session set-up shared by the test suite, and helpers for tests on a real ROS graph.
+
+The ROS environment is fixed here, before anything imports rclpy: a private
+ROS_DOMAIN_ID per test run (derived from the pid, in the ranges Fast DDS can use on Linux:
+1-101 and 215-232) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, so parallel runs on one
+machine do not see each other's nodes and no traffic leaves the host. Node processes started
+by tests inherit this environment (and the ROS wheels' LD_LIBRARY_PATH bootstrap, which
+re-execs Python once per interpreter and is a no-op for children that inherit it).
+"""
+
+from __future__ import annotations
+
+import os
+
+_DOMAINS = list(range(1, 102)) + list(range(215, 233))
+os.environ["ROS_DOMAIN_ID"] = str(_DOMAINS[os.getpid() % len(_DOMAINS)])
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+
+import math  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+REPO = Path(__file__).resolve().parent.parent
+
+# The 16 actuated YuMi joints a plan streams (arm joints in kinematic order 1,2,7,3,4,5,6),
+# with their limits (rad, rad/s; gripper: m, m/s) from the published description.
+YUMI_ARM = [
+    ("1", -2.94087978961, 2.94087978961, 3.14159265359),
+    ("2", -2.50454747661, 0.759218224618, 3.14159265359),
+    ("7", -2.94087978961, 2.94087978961, 3.14159265359),
+    ("3", -2.15548162621, 1.3962634016, 3.14159265359),
+    ("4", -5.06145483078, 5.06145483078, 6.98131700798),
+    ("5", -1.53588974176, 2.40855436775, 6.98131700798),
+    ("6", -3.99680398707, 3.99680398707, 6.98131700798),
+]
+YUMI_LIMITS = {
+    **{f"yumi_joint_{j}_{s}": (lo, hi, v) for s in "rl" for j, lo, hi, v in YUMI_ARM},
+    "gripper_r_joint": (0.0, 0.025, 2.0),
+    "gripper_l_joint": (0.0, 0.025, 2.0),
+}
+YUMI_JOINTS = list(YUMI_LIMITS)
+START = [0.3, -1.2, -0.5, 0.4, 0.2, 0.6, 0.1, -0.3, -1.2, 0.5, 0.4, -0.2, 0.6, -0.1, 0.02, 0.02]
+
+
+def fixture_urdf_text() -> str:
+    """A minimal URDF with the YuMi joint names and limits (no geometry)."""
+    links = ['<link name="base"/>'] + [f'<link name="l_{n}"/>' for n in YUMI_JOINTS]
+    joints = []
+    for n, (lo, hi, v) in YUMI_LIMITS.items():
+        kind = "prismatic" if n.startswith("gripper") else "revolute"
+        joints.append(
+            f'<joint name="{n}" type="{kind}"><parent link="base"/><child link="l_{n}"/>'
+            f'<axis xyz="0 0 1"/><limit lower="{lo}" upper="{hi}" velocity="{v}" effort="300"/>'
+            "</joint>"
+        )
+    return '<robot name="yumi_fixture">' + "".join(links + joints) + "</robot>"
+
+
+def fixture_trajectory(duration: float = 2.0, step: float = 0.1, amplitude: float = 0.15) -> dict:
+    """Plan-file `joint_trajectory`: a smooth 16-joint motion away from START and back half-way.
+
+    Velocities stay far below the limits (peak about amplitude * pi / duration rad/s).
+    """
+    n_points = int(round(duration / step)) + 1
+    points = []
+    for k in range(n_points):
+        t = k * step
+        s = 0.5 - 0.5 * math.cos(math.pi * t / duration)  # 0 -> 1, zero speed at both ends
+        q = [q0 + amplitude * s * (1 if i % 2 else -1) for i, q0 in enumerate(START[:14])]
+        q += [0.02 - 0.01 * s, 0.02 - 0.01 * s]
+        points.append({"positions": q, "time_from_start": t})
+    return {"joint_names": list(YUMI_JOINTS), "points": points}
+
+
+@pytest.fixture(scope="session")
+def fixture_urdf(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("robot") / "yumi_fixture.urdf"
+    path.write_text(fixture_urdf_text())
+    return path
+
+
+@pytest.fixture(scope="session")
+def ros_context():
+    """rclpy initialised once for the session (in-process probe nodes share it)."""
+    import rclpy
+
+    rclpy.init(args=[])
+    yield
+    rclpy.try_shutdown()
+
+
+class GraphProbe:
+    """An in-process test node spinning in a background thread, with waiting helpers."""
+
+    def __init__(self, name: str = "test_probe") -> None:
+        from rclpy.executors import MultiThreadedExecutor
+        from rclpy.node import Node
+
+        self.node = Node(name)
+        self.executor = MultiThreadedExecutor(num_threads=2)
+        self.executor.add_node(self.node)
+        self.messages: dict[str, list] = {}
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+
+    def subscribe(self, msg_type, topic: str, qos=10) -> None:
+        self.messages.setdefault(topic, [])
+
+        def store(msg, topic=topic):
+            with self._lock:
+                self.messages[topic].append((time.monotonic(), msg))
+
+        self.node.create_subscription(msg_type, topic, store, qos)
+
+    def received(self, topic: str) -> list:
+        with self._lock:
+            return [m for _, m in self.messages.get(topic, [])]
+
+    def latest(self, topic: str):
+        got = self.received(topic)
+        return got[-1] if got else None
+
+    def call(self, srv_type, name: str, request=None, timeout: float = 30.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            assert client.wait_for_service(timeout_sec=timeout), f"service {name} not available"
+            future = client.call_async(request or srv_type.Request())
+            deadline = time.monotonic() + timeout
+            while not future.done() and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert future.done(), f"service {name} did not answer within {timeout} s"
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+
+
+def wait_for(predicate: Callable[[], object], timeout: float = 30.0, what: str = "condition"):
+    """Poll until `predicate()` is truthy (generous timeouts: the CI machine is loaded)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+class NodeProcess:
+    """A node started as `ros2 run` would: its own process, parameters on --ros-args."""
+
+    def __init__(
+        self,
+        module: str,
+        params: dict | None = None,
+        log_dir: Path | None = None,
+        extra_args: list[str] | None = None,
+    ) -> None:
+        args = [sys.executable, "-m", f"certgrasp_ros.nodes.{module}", "--ros-args"]
+        for key, value in (params or {}).items():
+            args += ["-p", f"{key}:={_param_text(value)}"]
+        args += extra_args or []
+        self.module = module
+        self.log_path = (
+            log_dir or Path("/tmp")
+        ) / f"{module}_{os.getpid()}_{time.monotonic_ns()}.log"
+        self._log = open(self.log_path, "w")  # noqa: SIM115 (closed in stop)
+        self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO)
+
+    def output(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text()
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def kill(self) -> None:
+        if self.alive():
+            self.proc.kill()
+            self.proc.wait(timeout=10)
+
+    def stop(self) -> int | None:
+        if self.alive():
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=10)
+        self._log.close()
+        return self.proc.returncode
+
+
+def _param_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(_param_text(v) for v in value) + "]"
+    if isinstance(value, str):
+        return f"'{value}'" if value else "''"
+    return repr(value)
+
+
+@pytest.fixture
+def probe(ros_context):
+    p = GraphProbe()
+    yield p
+    p.close()
+
+
+@pytest.fixture
+def node_procs(tmp_path):
+    """Start node processes; all are stopped (SIGINT, then kill) at teardown."""
+    started: list[NodeProcess] = []
+
+    def start(module: str, params: dict | None = None, **kw) -> NodeProcess:
+        proc = NodeProcess(module, params, log_dir=tmp_path, **kw)
+        started.append(proc)
+        return proc
+
+    yield start
+    for proc in reversed(started):
+        proc.stop()
+
+
+def publish_plan(probe: GraphProbe, joint_trajectory: dict, certified: bool = True):
+    """Publish a plan on the planner's latched topics (trajectory + certificate, same stamp).
+
+    Returns the publishers (keep them alive: latched messages live in the publisher).
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
+
+    from certgrasp_ros.execution import trajectory_from_plan
+    from certgrasp_ros.nodes.node_support import LATCHED_QOS
+    from certgrasp_ros.ros_messages import certificate_msg, joint_trajectory_msg
+
+    stamp = probe.node.get_clock().now().to_msg()
+    traj = trajectory_from_plan({"joint_trajectory": joint_trajectory})
+    pubs = (
+        probe.node.create_publisher(
+            JointTrajectoryMsg, "/certified_grasp/joint_trajectory", LATCHED_QOS
+        ),
+        probe.node.create_publisher(DiagnosticArray, "/certified_grasp/certificate", LATCHED_QOS),
+    )
+    pubs[1].publish(
+        certificate_msg({"certificate": {"certified": certified, "reasons": []}}, stamp)
+    )
+    pubs[0].publish(joint_trajectory_msg(traj, stamp))
+    return pubs
