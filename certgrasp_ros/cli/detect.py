@@ -1,0 +1,108 @@
+"""Detect AprilTags in an image and print the object's planar pose (and Q0 advice with --plan).
+
+Exit codes: 0 the object was found, 1 it was not (no tag, wrong tag, several candidates),
+2 bad input (image, camera file, config, plan).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import cv2
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.paths import config_path
+from certgrasp_ros.perception.camera_info import load_camera_info
+from certgrasp_ros.perception.pipeline import ObjectPerception
+from certgrasp_ros.perception.pose import load_perception_config
+from certgrasp_ros.perception.q0_guidance import Q0Box
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("image", help="image file (PNG, JPEG, ...)")
+    parser.add_argument("--camera", metavar="CAMERA.yaml",
+                        help="camera-info YAML (default: the one named in the AprilTag config)")
+    parser.add_argument("--tag-size", type=float, metavar="M",
+                        help="tag edge in metres (outer black square), overrides the config")
+    parser.add_argument("--object", metavar="NAME", help="object whose tag to look for")
+    parser.add_argument("--config", metavar="APRILTAG.yaml",
+                        help="perception config (default: config/apriltag.yaml)")
+    parser.add_argument("--plan", metavar="PLAN.json",
+                        help="certified plan: also say whether the object lies in its Q0")
+    parser.add_argument("--rectified", action="store_true",
+                        help="the image is rectified: use the projection matrix P")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _read_plan(path: str) -> tuple[Q0Box, tuple[float, float, float]]:
+    try:
+        plan = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise InputError(f"plan file not found: {path}") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"cannot read plan file {path}: {exc}") from None
+    if not isinstance(plan, dict):
+        raise InputError(f"plan file {path} must hold a JSON object")
+    goal = plan.get("goal", [0.0, 0.0, 0.0])
+    try:
+        gx, gy, gth = (float(v) for v in goal)
+    except (TypeError, ValueError):
+        raise InputError(f"plan file {path}: goal must be [x, y, theta]") from None
+    return Q0Box.from_certificate(plan.get("certificate") or {}), (gx, gy, gth)
+
+
+def main(args: argparse.Namespace) -> int:
+    config = load_perception_config(args.config)
+    if args.tag_size is not None:
+        if not args.tag_size > 0:
+            raise InputError(f"--tag-size must be positive (metres), got {args.tag_size}")
+        config.tags = dataclasses.replace(
+            config.tags, default_size=args.tag_size,
+            sizes={i: args.tag_size for i in config.tags.sizes},
+        )
+    camera_file = args.camera or config_path(config.camera_info_file or "camera_d415.yaml")
+    camera = load_camera_info(camera_file)
+    q0, goal = _read_plan(args.plan) if args.plan else (None, (0.0, 0.0, 0.0))
+    if not Path(args.image).is_file():
+        raise InputError(f"image not found: {args.image}")
+    image = cv2.imread(str(args.image), cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise InputError(f"cannot read image {args.image} (not an image file?)")
+    perception = ObjectPerception(
+        config, camera, object_name=args.object, rectified=args.rectified or None
+    )
+    result = perception.process(image, q0=q0, goal=goal)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        _print_text(result)
+    return 0 if result.location.found else 1
+
+
+def _print_text(result) -> None:
+    if not result.tags:
+        print("no tags detected")
+    for tag in result.tags:
+        x, y, z = tag.translation
+        note = "" if tag.configured else ", not configured"
+        print(
+            f"tag {tag.id} ({tag.frame}{note}): position [{x:+.4f}, {y:+.4f}, {z:+.4f}] m "
+            f"in the camera frame, {tag.size_px:.0f} px, reprojection "
+            f"{tag.reprojection_error_px:.2f} px"
+        )
+    loc = result.location
+    if loc.found:
+        x, y, th = loc.planar
+        print(
+            f"object {loc.object_name}: x {x * 1e3:+.1f} mm, y {y * 1e3:+.1f} mm, "
+            f"θ {math.degrees(th):+.1f}° in the grasp frame "
+            f"(height {loc.height_m * 1e3:+.1f} mm, tilt {math.degrees(loc.tilt_rad):.1f}°)"
+        )
+    else:
+        print(f"object {loc.object_name}: not found: {loc.message}")
+    if result.advice is not None:
+        print(result.advice.sentence)
