@@ -1,0 +1,191 @@
+"""Read and write plan files (JSON, DESIGN §6), rejecting bad ones with one-line messages.
+
+A plan file is the hand-off between the planner, the verifier, the robot layer and the
+pictures, so the loader checks everything the verifier relies on (object pieces, finger
+radius, waypoints) and leaves the other keys as they are. Units are SI (metres, radians).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from certgrasp_ros.errors import InputError
+
+PLAN_FORMAT = "certgrasp-plan/1"
+MAX_COORD = 10.0  # m: anything farther from the goal frame is not a table-top grasp
+MIN_PIECE_AREA = 1e-10  # m^2 (0.01 mm x 0.01 mm): smaller is degenerate
+MAX_FINGER_RADIUS = 0.5  # m
+
+
+def load_plan(path: str | os.PathLike) -> dict:
+    """Load and validate a plan file; raise InputError naming the first problem found."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"plan file not found: {path}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read plan file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"plan file {path} is not UTF-8 text") from None
+    try:
+        plan = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(
+            f"plan file {path} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+        ) from None
+    return validate_plan(plan, source=str(path))
+
+
+def save_plan(plan: dict, path: str | os.PathLike) -> None:
+    """Validate `plan` and write it atomically (temp file + rename), indented by 2.
+
+    NumPy arrays and scalars are converted to lists and floats; NaN/inf are refused,
+    because they would make the file unreadable by strict JSON parsers.
+    """
+    validate_plan(plan, source="plan to save")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(plan, indent=2, default=_to_json, allow_nan=False)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def validate_plan(plan: Any, source: str = "plan") -> dict:
+    """Check the keys the verifier needs; return the plan unchanged when it is valid."""
+    if not isinstance(plan, dict):
+        raise InputError(f"{source}: top level must be a JSON object")
+    obj = plan.get("object")
+    if not isinstance(obj, dict):
+        raise InputError(f"{source}: missing key 'object' (an object with 'pieces')")
+    if "pieces" not in obj:
+        raise InputError(f"{source}: missing key 'object.pieces'")
+    plan_pieces(plan, source)
+    plan_finger_radius(plan, source)
+    plan_waypoints(plan, source)
+    return plan
+
+
+def plan_pieces(plan: dict, source: str = "plan") -> list[np.ndarray]:
+    """The object's convex pieces as CCW (k,2) float arrays, validated."""
+    raw = plan["object"]["pieces"]
+    if not isinstance(raw, list) or not raw:
+        raise InputError(f"{source}: 'object.pieces' must be a non-empty list of polygons")
+    pieces = [_convex_piece(p, f"{source}: object.pieces[{i}]") for i, p in enumerate(raw)]
+    lo = np.min([p.min(axis=0) for p in pieces], axis=0)
+    hi = np.max([p.max(axis=0) for p in pieces], axis=0)
+    extent = float(np.max(hi - lo))
+    if extent > 2.0:
+        raise InputError(f"{source}: object is {extent:.3g} m across; expected a table-top object")
+    if extent < 1e-3:
+        raise InputError(f"{source}: object is {extent * 1e3:.3g} mm across; too small")
+    return pieces
+
+
+def plan_finger_radius(plan: dict, source: str = "plan") -> float:
+    """The finger radius in metres (>= 0), validated."""
+    if "finger_radius" not in plan:
+        raise InputError(f"{source}: missing key 'finger_radius' (metres, 0 for point fingers)")
+    r = plan["finger_radius"]
+    if isinstance(r, bool) or not isinstance(r, int | float) or not math.isfinite(r):
+        raise InputError(f"{source}: 'finger_radius' must be a finite number, got {r!r}")
+    if r < 0:
+        raise InputError(f"{source}: 'finger_radius' is negative ({r})")
+    if r > MAX_FINGER_RADIUS:
+        raise InputError(f"{source}: 'finger_radius' {r} m is absurdly large")
+    return float(r)
+
+
+def plan_waypoints(plan: dict, source: str = "plan") -> np.ndarray:
+    """Waypoints as an (N_T, N, 2) float array, validated (same finger count every step)."""
+    if "waypoints" not in plan:
+        raise InputError(f"{source}: missing key 'waypoints'")
+    raw = plan["waypoints"]
+    if not isinstance(raw, list) or not raw:
+        raise InputError(f"{source}: 'waypoints' must be a non-empty list of time steps")
+    n_fingers = None
+    for t, step in enumerate(raw):
+        if not isinstance(step, list) or not step:
+            raise InputError(f"{source}: waypoints[{t}] must be a non-empty list of [x, y]")
+        if n_fingers is None:
+            n_fingers = len(step)
+        elif len(step) != n_fingers:
+            raise InputError(
+                f"{source}: waypoints[{t}] has {len(step)} fingers, waypoints[0] has {n_fingers}"
+            )
+        for i, p in enumerate(step):
+            if not _is_point(p):
+                raise InputError(f"{source}: waypoints[{t}][{i}] must be [x, y] finite numbers")
+    arr = np.asarray(raw, dtype=float)
+    if np.max(np.abs(arr)) > MAX_COORD:
+        raise InputError(f"{source}: a waypoint is more than {MAX_COORD} m from the goal frame")
+    return arr
+
+
+def _convex_piece(raw: Any, where: str) -> np.ndarray:
+    if not isinstance(raw, list) or len(raw) < 3:
+        raise InputError(f"{where} must be a list of at least 3 [x, y] vertices")
+    for j, p in enumerate(raw):
+        if not _is_point(p):
+            raise InputError(f"{where}[{j}] must be [x, y] finite numbers")
+    v = np.asarray(raw, dtype=float)
+    if np.max(np.abs(v)) > MAX_COORD:
+        raise InputError(f"{where} has a vertex more than {MAX_COORD} m from the origin")
+    if np.allclose(v[0], v[-1]) and len(v) > 3:
+        v = v[:-1]  # a closed ring repeats its first vertex
+    # Drop repeated consecutive vertices; they carry no edge.
+    keep = np.linalg.norm(v - np.roll(v, 1, axis=0), axis=1) > 1e-12
+    v = v[keep]
+    if len(v) < 3:
+        raise InputError(f"{where} is degenerate (fewer than 3 distinct vertices)")
+    x, y = v[:, 0], v[:, 1]
+    area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    if abs(area) < MIN_PIECE_AREA:
+        raise InputError(f"{where} is degenerate (area {abs(area):.3g} m^2)")
+    if area < 0:
+        v = v[::-1].copy()
+    e = np.roll(v, -1, axis=0) - v
+    cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
+    scale = float(np.max(np.linalg.norm(e, axis=1))) ** 2
+    if np.any(cross < -1e-9 * scale):
+        raise InputError(f"{where} is not convex")
+    # A convex ring whose turning sums to more than one revolution self-intersects.
+    turn = np.arctan2(cross, np.sum(e * np.roll(e, -1, axis=0), axis=1))
+    if abs(float(np.sum(turn)) - 2 * math.pi) > 1e-6:
+        raise InputError(f"{where} is not convex (self-intersecting)")
+    # Collinear vertices are harmless but add edges; keep only true corners.
+    # cross[k] is the turn at vertex k+1 (between edges k and k+1).
+    v = v[np.roll(cross > 1e-12 * scale, 1)]
+    return np.ascontiguousarray(v)
+
+
+def _is_point(p: Any) -> bool:
+    return (
+        isinstance(p, list | tuple)
+        and len(p) == 2
+        and all(
+            isinstance(c, int | float) and not isinstance(c, bool) and math.isfinite(c) for c in p
+        )
+    )
+
+
+def _to_json(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot write {type(value).__name__} to a plan file")

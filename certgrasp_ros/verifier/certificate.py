@@ -1,0 +1,264 @@
+"""verify_plan: decide a plan's certificate from pieces, finger radius and waypoints only.
+
+The verdict is the conjunction of:
+  goal_free            no finger penetrates the object at the goal pose, at any time
+                       (exact: segment-to-polygon distances); a witness that the goal's
+                       component exists all along;
+  caged_at_start       the goal's component at t = 1 is bounded in x, y and θ;
+  compact_throughout   no reachable pose escapes or turns to ±θ_max at any sub-step;
+  unique_throughout    the reachable poses form one linked group in every time interval;
+  monotone_shrinking   the width of the limit orientations does not grow (± one Δθ);
+  converges_to_goal    at the end every reachable pose is within eps of q*;
+  form_closure         the final contacts are in first-order form closure (LP).
+Time t in messages counts waypoints from 1, as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point, Polygon
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.verifier.cspace_cells import prepare_pieces
+from certgrasp_ros.verifier.form_closure import FormClosure, form_closure
+from certgrasp_ros.verifier.initial_set import InitialSet, certified_initial_set
+from certgrasp_ros.verifier.reach import Reach, ReachResult
+
+DEFAULTS = {
+    "dtheta_deg": 0.5,
+    "max_finger_step": 0.002,  # m
+    "theta_max_deg": 90.0,
+    "eps_xy": 1.5e-3,  # m
+    "eps_theta_deg": 1.5,
+    "contact_tol": 5e-4,  # m
+    "penetration_tol": 1e-6,  # m
+    "disc_step_deg": 15.0,
+}
+
+
+@dataclass
+class Certificate:
+    certified: bool
+    checks: dict[str, bool]
+    form_closure_margin: float
+    q0: dict
+    limit_orientations: list[tuple[float, float] | None]  # radians, per waypoint
+    final_extent_mm: float | None
+    final_extent_deg: float | None
+    reasons: list[str]
+    verify_time_s: float
+    resolution: dict
+    stats: dict = field(default_factory=dict)
+    # Kept for pictures and simulations (not serialised).
+    initial_set: InitialSet | None = None
+    reach: ReachResult | None = None
+    closure: FormClosure | None = None
+
+    def sample_q0(self, n: int, rng: np.random.Generator | None = None) -> np.ndarray:
+        """n certified initial poses (x, y, θ) drawn from Q0 (empty if Q0 is empty)."""
+        if self.initial_set is None:
+            return np.zeros((0, 3))
+        return self.initial_set.sample(n, rng if rng is not None else np.random.default_rng(0))
+
+    def to_dict(self) -> dict:
+        lim = [None if x is None else [math.degrees(x[0]), math.degrees(x[1])]
+               for x in self.limit_orientations]
+        return {
+            "certified": self.certified,
+            **self.checks,
+            "form_closure_margin": self.form_closure_margin,
+            "q0": self.q0,
+            "limit_orientations_deg": lim,
+            "final_extent_mm": self.final_extent_mm,
+            "final_extent_deg": self.final_extent_deg,
+            "reasons": list(self.reasons),
+            "verify_time_s": self.verify_time_s,
+            "resolution": self.resolution,
+            "stats": self.stats,
+            "verifier": "certgrasp_ros.verifier (independent polygon C-space reachability)",
+        }
+
+
+def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | None = None,
+                max_finger_step: float | None = None, theta_max_deg: float | None = None,
+                eps_xy: float | None = None, eps_theta_deg: float | None = None,
+                contact_tol: float | None = None, penetration_tol: float | None = None,
+                disc_step_deg: float | None = None) -> Certificate:
+    """Certify (or refuse) a plan. pieces: convex CCW (k,2) arrays in metres (object frame =
+    goal frame); waypoints: (N_T, N, 2) finger centres. Options default to DEFAULTS."""
+    t_start = time.perf_counter()
+    opt = _options(locals())
+    pieces = [np.asarray(p, dtype=float) for p in pieces]
+    wp = np.asarray(waypoints, dtype=float)
+    if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 1 or wp.shape[1] < 1:
+        raise InputError("waypoints must have shape (time steps, fingers, 2)")
+    radius = float(finger_radius)
+    dtheta = math.radians(opt["dtheta_deg"])
+    checks = dict.fromkeys(
+        ("goal_free", "caged_at_start", "compact_throughout", "unique_throughout",
+         "monotone_shrinking", "converges_to_goal", "form_closure"), False)
+    reasons: list[str] = []
+
+    obj = shapely.union_all([Polygon(p) for p in pieces])
+    goal_reasons = _goal_free(obj, radius, wp, opt["penetration_tol"])
+    checks["goal_free"] = not goal_reasons
+    reasons += goal_reasons
+
+    ps = prepare_pieces(pieces, radius, dtheta, math.radians(opt["disc_step_deg"]))
+    reach = Reach(ps, wp, dtheta, math.radians(opt["theta_max_deg"]), opt["max_finger_step"])
+    res = reach.run()
+    fail = res.failure
+    n_t = len(wp)
+
+    checks["caged_at_start"] = res.start is not None
+    if fail is not None:
+        reasons.append(fail.text)
+    checks["compact_throughout"] = fail is None
+    split = [lr for lr in res.layers if lr.groups > 1]
+    checks["unique_throughout"] = fail is None and not split
+    if split:
+        reasons.append(f"the caging component splits at t = {split[0].layer.ta + 1:.2f}")
+
+    # Limit orientations per waypoint (instants), and the final set.
+    snaps = ([res.start] if res.start is not None else []) + res.instants
+    limits: list[tuple[float, float] | None] = [None] * n_t
+    for w, snap in enumerate(snaps[:n_t]):
+        limits[w] = reach.theta_range(snap)
+    final_mm = final_deg = None
+    if fail is None and len(snaps) == n_t:
+        last = snaps[-1]
+        lo, hi = reach.theta_range(last)
+        final_deg = math.degrees(max(abs(lo), abs(hi)))
+        final_mm = 1e3 * max(_max_norm(r) for r in reach.regions(last))
+        checks["converges_to_goal"] = (final_mm <= opt["eps_xy"] * 1e3
+                                       and final_deg <= opt["eps_theta_deg"] + 1e-9)
+        if not checks["converges_to_goal"]:
+            reasons.append(
+                f"the reachable set at the end does not shrink to the goal: it spans "
+                f"{final_mm:.2f} mm and ±{final_deg:.2f}° (allowed {opt['eps_xy'] * 1e3:.2f} mm"
+                f" and ±{opt['eps_theta_deg']:.2f}°)")
+        widths = [hi - lo for lo, hi in (x for x in limits if x is not None)]
+        grow = [w for w in range(1, len(widths)) if widths[w] > widths[w - 1] + dtheta + 1e-12]
+        checks["monotone_shrinking"] = not grow
+        if grow:
+            w = grow[0]
+            reasons.append(
+                f"the limit orientations widen from t = {w} to t = {w + 1} "
+                f"({math.degrees(widths[w - 1]):.1f}° to {math.degrees(widths[w]):.1f}°)")
+
+    closure = form_closure(pieces, radius, wp[-1], opt["contact_tol"])
+    checks["form_closure"] = closure.closed
+    if not closure.closed:
+        reasons.append(closure.reason)
+
+    q0 = InitialSet(dtheta=dtheta)
+    if res.start is not None:
+        q0 = certified_initial_set(ps, wp[0], dtheta, res.start.k_range)
+    q0_dict = _q0_dict(q0)
+
+    certified = all(checks.values())
+    if certified and reasons:  # defensive: a reason always means not certified
+        certified = False
+    return Certificate(
+        certified=certified,
+        checks=checks,
+        form_closure_margin=float(closure.margin),
+        q0=q0_dict,
+        limit_orientations=limits,
+        final_extent_mm=final_mm,
+        final_extent_deg=final_deg,
+        reasons=reasons,
+        verify_time_s=round(time.perf_counter() - t_start, 3),
+        resolution={
+            "dtheta_deg": opt["dtheta_deg"],
+            "max_finger_step_m": opt["max_finger_step"],
+            "theta_max_deg": opt["theta_max_deg"],
+            "eps_xy_m": opt["eps_xy"],
+            "eps_theta_deg": opt["eps_theta_deg"],
+            "contact_tol_m": opt["contact_tol"],
+            "penetration_tol_m": opt["penetration_tol"],
+            "disc_chord_deg": opt["disc_step_deg"],
+        },
+        stats={"cells": res.cells_evaluated, "time_intervals": len(reach.layers),
+               "contacts": len(closure.contacts)},
+        initial_set=q0,
+        reach=res,
+        closure=closure,
+    )
+
+
+def verify_plan_file(path, **options) -> Certificate:
+    """Load a plan file (InputError on bad input) and verify it."""
+    from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
+
+    plan = load_plan(path)
+    return verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
+                       **options)
+
+
+def _options(given: dict) -> dict:
+    opt = {}
+    for key, default in DEFAULTS.items():
+        value = given.get(key)
+        value = default if value is None else value
+        if isinstance(value, bool) or not isinstance(value, int | float) \
+                or not math.isfinite(value) or value <= 0:
+            raise InputError(f"verifier option {key} must be a positive number, got {value!r}")
+        opt[key] = float(value)
+    if opt["dtheta_deg"] > 10:
+        raise InputError(f"dtheta {opt['dtheta_deg']}° is too coarse (at most 10°)")
+    if opt["eps_theta_deg"] < opt["dtheta_deg"]:
+        raise InputError(f"eps_theta ({opt['eps_theta_deg']}°) must be at least dtheta "
+                         f"({opt['dtheta_deg']}°): the final set is at least one Δθ wide")
+    if opt["theta_max_deg"] < 2 * opt["dtheta_deg"] or opt["theta_max_deg"] > 180:
+        raise InputError("theta_max must be between 2·dtheta and 180°")
+    if opt["max_finger_step"] > 0.1:
+        raise InputError(f"max finger step {opt['max_finger_step']} m is too coarse")
+    return opt
+
+
+def _goal_free(obj, radius: float, wp: np.ndarray, tol: float) -> list[str]:
+    """Exact: every finger keeps distance >= r - tol from the object at q*, always."""
+    reasons = []
+    n_t, n_f = wp.shape[:2]
+    for i in range(n_f):
+        for w in range(n_t):
+            d = obj.distance(Point(wp[w, i]))
+            if d < radius - tol:
+                where = "at the goal" if w == n_t - 1 else f"at t = {w + 1}"
+                reasons.append(f"finger {i + 1} penetrates the object {where} "
+                               f"(depth {1e3 * (radius - d):.3f} mm)")
+                break
+        else:
+            for w in range(n_t - 1):
+                seg = LineString([wp[w, i], wp[w + 1, i]])
+                if seg.length > 0 and obj.distance(seg) < radius - tol:
+                    reasons.append(f"finger {i + 1} passes through the object at the goal pose "
+                                   f"between t = {w + 1} and t = {w + 2}")
+                    break
+    return reasons
+
+
+def _max_norm(region) -> float:
+    b = region.bounds
+    corners = np.array([[b[0], b[1]], [b[0], b[3]], [b[2], b[1]], [b[2], b[3]]])
+    return float(np.max(np.linalg.norm(corners, axis=1)))
+
+
+def _q0_dict(q0: InitialSet) -> dict:
+    lo, hi = q0.theta_range()
+    box = None
+    if q0.inner_box is not None:
+        (x1, x2), (y1, y2), (t1, t2) = q0.inner_box
+        box = {"x": [float(x1), float(x2)], "y": [float(y1), float(y2)],
+               "theta_deg": [math.degrees(t1), math.degrees(t2)]}
+    return {
+        "theta_range_deg": [math.degrees(lo), math.degrees(hi)],
+        "area_at_theta0_m2": float(q0.area_at_theta0),
+        "inner_box": box,
+    }
