@@ -18,100 +18,100 @@ objects:
     description: 'paper''s T: 10.3 x 3.55 cm bar on a 3.3 x 8.25 cm stem'
   rpg01:
     polygon:
-    - [-0.0163406, 0.0472221]
-    - [-0.0406532, -0.013603]
-    - [0.0187671, -0.0484529]
-    - [0.0383932, 0.0170707]
-    generator: {seed: 2020, n_vertices: 4, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [-0.0126518, 0.0487501]
+    - [-0.0386821, -0.0105757]
+    - [0.0189031, -0.0491478]
+    - [0.034461, 0.0141731]
+    generator: {seed: 2020, n_vertices: 4, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg02:
     polygon:
-    - [0.0413595, 0.0191506]
-    - [-0.0072081, 0.0319558]
-    - [-0.048755, 0.0099154]
-    - [-0.0206493, -0.0236026]
-    - [0.0217762, -0.0381505]
-    generator: {seed: 2021, n_vertices: 5, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [0.0365684, 0.0224178]
+    - [-0.0119389, 0.0221544]
+    - [-0.0492515, 0.0100723]
+    - [-0.0204979, -0.0138697]
+    - [0.0185725, -0.0366462]
+    generator: {seed: 2021, n_vertices: 5, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg03:
     polygon:
-    - [0.0278208, 0.0324351]
-    - [-0.0094067, 0.0586068]
-    - [-0.0224776, 0.0172016]
-    - [-0.0396316, -0.013053]
-    - [-0.0264097, -0.0445129]
-    - [0.0361279, -0.0318997]
-    generator: {seed: 2022, n_vertices: 6, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [0.0239974, 0.0338218]
+    - [-0.0095895, 0.064156]
+    - [-0.0139082, 0.0099751]
+    - [-0.036361, -0.0056003]
+    - [-0.0359568, -0.0389146]
+    - [0.0326406, -0.0350537]
+    generator: {seed: 2022, n_vertices: 6, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg04:
     polygon:
-    - [-0.0192608, -0.0473176]
-    - [0.0408144, -0.0170348]
-    - [0.0169747, 0.0370982]
-    - [-0.0338253, 0.0357638]
-    generator: {seed: 2023, n_vertices: 4, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [-0.0201424, -0.0469952]
+    - [0.038534, -0.0152456]
+    - [0.0149608, 0.0334493]
+    - [-0.0273762, 0.0416514]
+    generator: {seed: 2023, n_vertices: 4, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg05:
     polygon:
-    - [0.0436116, 0.0453362]
-    - [-0.0265024, 0.0434751]
-    - [-0.0612004, 0.0011099]
-    - [-0.0258331, -0.0476387]
-    - [0.0488138, -0.0380661]
-    generator: {seed: 2024, n_vertices: 5, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [0.0487145, 0.0480755]
+    - [-0.0263829, 0.0443079]
+    - [-0.0675737, 0.0057103]
+    - [-0.0316458, -0.04654]
+    - [0.0500918, -0.0444033]
+    generator: {seed: 2024, n_vertices: 5, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg06:
     polygon:
-    - [-0.0204352, 0.0462676]
-    - [-0.055322, -0.009046]
-    - [-0.0292945, -0.0449755]
-    - [0.0258477, -0.0429682]
-    - [0.0573504, 0.005485]
-    - [0.0111606, 0.0525564]
-    generator: {seed: 2025, n_vertices: 6, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [-0.0205223, 0.0468366]
+    - [-0.0578961, -0.0130298]
+    - [-0.0295936, -0.0468739]
+    - [0.0267725, -0.0421699]
+    - [0.0606421, 0.0081088]
+    - [0.0067342, 0.0551889]
+    generator: {seed: 2025, n_vertices: 6, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg07:
     polygon:
-    - [-0.0289179, 0.0360781]
-    - [-0.0442499, -0.016852]
-    - [0.0318662, -0.0434737]
-    - [0.0355549, 0.0300003]
-    generator: {seed: 2026, n_vertices: 4, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [-0.0286245, 0.0349796]
+    - [-0.0445377, -0.0125148]
+    - [0.032028, -0.044745]
+    - [0.0334542, 0.0297293]
+    generator: {seed: 2026, n_vertices: 4, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg08:
     polygon:
-    - [-0.0120624, -0.0439868]
-    - [0.0258278, -0.0308151]
-    - [0.0410001, 0.0213835]
-    - [0.0055667, 0.0414987]
-    - [-0.0473691, 0.0102968]
-    generator: {seed: 2027, n_vertices: 5, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [-0.0105283, -0.0422736]
+    - [0.0211801, -0.0286776]
+    - [0.040768, 0.0183333]
+    - [0.0111813, 0.0361677]
+    - [-0.0451313, 0.0140581]
+    generator: {seed: 2027, n_vertices: 5, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg09:
     polygon:
-    - [0.0274066, -0.0522874]
-    - [0.0475569, -0.0083712]
-    - [0.0375252, 0.0425372]
-    - [-0.0184377, 0.0523136]
-    - [-0.0569051, 0.0016881]
-    - [-0.0215532, -0.0469975]
-    generator: {seed: 2028, n_vertices: 6, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [0.0296, -0.0567958]
+    - [0.0468504, -0.009478]
+    - [0.0409927, 0.0436799]
+    - [-0.0175757, 0.0549335]
+    - [-0.0599081, 0.0022687]
+    - [-0.0209837, -0.0481576]
+    generator: {seed: 2028, n_vertices: 6, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg10:
     polygon:
-    - [-0.0564862, -0.0017552]
-    - [0.0155838, -0.0477607]
-    - [0.05037, -0.0024142]
-    - [-0.0021996, 0.0497817]
-    generator: {seed: 2029, n_vertices: 4, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [-0.0583462, -0.0001352]
+    - [0.0181795, -0.0469201]
+    - [0.0517911, -0.0050978]
+    - [-0.0032023, 0.0490095]
+    generator: {seed: 2029, n_vertices: 4, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   rpg11:
     polygon:
-    - [-0.0081398, 0.0463367]
-    - [-0.0442896, 0.0129966]
-    - [-0.0377349, -0.0433996]
-    - [0.0268888, -0.0381012]
-    - [0.051567, 0.0285332]
-    generator: {seed: 2030, n_vertices: 5, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 1}
+    - [-0.0076835, 0.0441364]
+    - [-0.0407529, 0.0180233]
+    - [-0.0442286, -0.0436779]
+    - [0.0248384, -0.0380731]
+    - [0.0544378, 0.0328419]
+    generator: {seed: 2030, n_vertices: 5, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 1}
   rpg12:
     polygon:
-    - [0.0382166, -0.042844]
-    - [0.0599027, 0.0002788]
-    - [0.0210986, 0.0304967]
-    - [-0.0391709, 0.0452681]
-    - [-0.0563917, -0.0129214]
-    - [-0.0130743, -0.0321397]
-    generator: {seed: 2031, n_vertices: 6, avg_radius: 0.05, irregularity: 0.4, spikiness: 0.2, rejected: 0}
+    - [0.0411613, -0.0458285]
+    - [0.0655082, -0.0029909]
+    - [0.020304, 0.0235717]
+    - [-0.0415674, 0.0490833]
+    - [-0.0594949, -0.0143464]
+    - [-0.0093356, -0.0252208]
+    generator: {seed: 2031, n_vertices: 6, avg_radius: 0.05, irregularity: 0.5, spikiness: 0.3, rejected: 0}
   triangle:
     polygon:
     - [-0.05, -0.0288675]

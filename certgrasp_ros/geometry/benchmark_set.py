@@ -6,7 +6,7 @@ file is reproducible. Every shape is translated so its area centroid is the orig
 object frame origin is the goal-pose reference point.
 
 Random polygons: 4, 5, 6, 4, ... vertices, average radius 5 cm (about 10 cm across),
-irregularity 0.4, spikiness 0.2; a draw is rejected (and the same generator drawn again)
+irregularity 0.5, spikiness 0.3; a draw is rejected (and the same generator drawn again)
 unless every interior angle is >= 40°, every edge >= 2.5 cm and the diameter is 8-13 cm,
 so no slivers and four fingers have room. The seed and the number of rejected draws are
 stored with each object.
@@ -26,8 +26,8 @@ from certgrasp_ros.geometry.random_polygons import area_centroid, interior_angle
 
 RPG_PARAMS = {
     "avg_radius": 0.05,
-    "irregularity": 0.4,
-    "spikiness": 0.2,
+    "irregularity": 0.5,
+    "spikiness": 0.3,
 }
 RPG_BASE_SEED = 2019
 RPG_COUNT = 12

@@ -107,22 +107,22 @@ def cover_free_space(obstacles: list[np.ndarray], box) -> list[ConvexRegion]:
     box_poly = np.array([[box[0], box[1]], [box[2], box[1]], [box[2], box[3]], [box[0], box[3]]])
     obstacles = [np.asarray(o, dtype=float) for o in obstacles]
     obstacle_planes = [halfplanes(o) for o in obstacles]
-    free = free_space_polygon(obstacles, box)
-    regions: list[np.ndarray] = []
+    regions: list[_Region] = []
 
     # 1. one region per uncovered boundary edge of the offset object, longest first
     for a, b, normal in _seed_edges(obstacles, box):
-        probe = _probe_points(a, b, normal)
-        if any(_contains_all(r, probe) for r in regions):
+        probes = _probe_points(a, b, normal)
+        if any(r.contains_all(probes) for r in regions):
             continue
         seed = np.array([a, b])
-        region = _grow(seed, np.array([normal, -normal]), box_poly, obstacles, obstacle_planes)
-        if region is not None and signed_area(region) > AREA_TOL:
-            regions.append(region)
+        grown = _grow(seed, np.array([normal, -normal]), box_poly, obstacles, obstacle_planes)
+        if grown is not None and signed_area(grown) > AREA_TOL:
+            regions.append(_Region(grown, 0.5 * (probes[0] + probes[1])[None, :]))
 
     # 2. fill what is left, seeding with convex pieces of the leftover
+    free = free_space_polygon(obstacles, box)
     for _ in range(4):
-        covered = shapely.union_all([to_polygon(r) for r in regions]) if regions else None
+        covered = shapely.union_all([r.shape for r in regions]) if regions else None
         left = free if covered is None else free.difference(covered)
         parts = [p for p in polygon_parts(left) if p.area > AREA_TOL]
         if not parts:
@@ -131,21 +131,39 @@ def cover_free_space(obstacles: list[np.ndarray], box) -> list[ConvexRegion]:
             for seed in decompose(_clean(part)):
                 if signed_area(seed) <= AREA_TOL:
                     continue
-                if (
-                    regions
-                    and to_polygon(seed)
-                    .difference(shapely.union_all([to_polygon(r) for r in regions]))
-                    .area
-                    <= AREA_TOL
-                ):
+                probes = seed.mean(axis=0)[None, :]
+                if any(r.contains_all(seed) for r in regions):
                     continue
-                _, seed_normals = _edge_normals(seed)
-                region = _grow(seed, seed_normals, box_poly, obstacles, obstacle_planes)
-                regions.append(region if region is not None else seed)
+                seed_normals, _ = halfplanes(seed)
+                grown = _grow(seed, seed_normals, box_poly, obstacles, obstacle_planes)
+                regions.append(_Region(grown if grown is not None else seed, probes))
 
     # 3. drop regions the others already cover, smallest first
-    regions = _prune(regions)
-    return [ConvexRegion.from_vertices(r) for r in regions]
+    return [ConvexRegion.from_vertices(r.vertices) for r in _prune(regions)]
+
+
+class _Region:
+    """Working record: vertices, half-planes, and a probe point just off its seed.
+
+    The probe of an edge seed is off the edge's midpoint, which (for edges on the convex hull
+    of the obstacles) only this region can contain, so pruning can skip it cheaply.
+    """
+
+    def __init__(self, vertices: np.ndarray, probes: np.ndarray):
+        self.vertices = vertices
+        self.A, self.b = halfplanes(vertices)
+        self.probes = probes
+        self.area = signed_area(vertices)
+        self._shape: Polygon | None = None
+
+    @property
+    def shape(self) -> Polygon:
+        if self._shape is None:
+            self._shape = to_polygon(self.vertices)
+        return self._shape
+
+    def contains_all(self, points: np.ndarray, tol: float = 1e-12) -> bool:
+        return bool(np.all(points @ self.A.T <= self.b + tol))
 
 
 def _seed_edges(obstacles, box):
@@ -178,35 +196,26 @@ def _probe_points(a, b, normal, eps: float = 1e-7) -> np.ndarray:
     return np.array([a + t * d, b - t * d]) + eps * normal
 
 
-def _contains_all(region: np.ndarray, points: np.ndarray) -> bool:
-    a, b = halfplanes(region)
-    return bool(np.all(points @ a.T <= b + 1e-12))
-
-
-def _edge_normals(poly: np.ndarray):
-    a, b = halfplanes(poly)
-    return b, a
-
-
 def _grow(seed, seed_normals, box_poly, obstacles, obstacle_planes) -> np.ndarray | None:
     """Largest-area greedy convex region ⊇ seed inside the box avoiding obstacle interiors."""
     region = box_poly.copy()
     centre = seed.mean(axis=0)
     order = sorted(
         range(len(obstacles)),
-        key=lambda j: float(np.min(np.linalg.norm(obstacles[j] - centre, axis=1))),
+        key=lambda j: float(np.min(np.sum((obstacles[j] - centre) ** 2, axis=1))),
     )
+    seed_normals = np.asarray(seed_normals, dtype=float)
     for j in order:
         ob = obstacles[j]
-        if not _overlaps(region, ob):
+        ob_a, ob_b = obstacle_planes[j]
+        if not _overlaps(region, ob, ob_a, ob_b):
             continue
-        normals_k, _ = obstacle_planes[j]
+        directions = np.vstack([-ob_a, seed_normals])
+        limits = (ob @ directions.T).min(axis=0)  # the obstacle starts at d·x = limit
+        valid = (seed @ directions.T).max(axis=0) <= limits + SEP_TOL
         best, best_area = None, -1.0
-        for d in np.vstack([-normals_k, seed_normals]):
-            limit = float(np.min(ob @ d))
-            if float(np.max(seed @ d)) > limit + SEP_TOL:
-                continue
-            clipped = clip_halfplane(region, d, limit)
+        for d, limit in zip(directions[valid], limits[valid], strict=True):
+            clipped = clip_halfplane(region, d, float(limit))
             area = signed_area(clipped) if len(clipped) else 0.0
             if area > best_area:
                 best, best_area = clipped, area
@@ -216,15 +225,12 @@ def _grow(seed, seed_normals, box_poly, obstacles, obstacle_planes) -> np.ndarra
     return region
 
 
-def _overlaps(region: np.ndarray, obstacle: np.ndarray) -> bool:
-    """Positive-area intersection of two convex CCW polygons."""
-    a, b = halfplanes(region)
-    piece = obstacle
-    for k in range(len(a)):
-        piece = clip_halfplane(piece, a[k], b[k])
-        if len(piece) < 3:
-            return False
-    return signed_area(piece) > AREA_TOL
+def _overlaps(region: np.ndarray, obstacle: np.ndarray, ob_a: np.ndarray, ob_b: np.ndarray) -> bool:
+    """Interiors of two convex CCW polygons overlap by more than SEP_TOL (separating axes)."""
+    reg_a, reg_b = halfplanes(region)
+    if np.any((obstacle @ reg_a.T).min(axis=0) >= reg_b - SEP_TOL):
+        return False
+    return not np.any((region @ ob_a.T).min(axis=0) >= ob_b - SEP_TOL)
 
 
 def _clean(part: Polygon) -> Polygon:
@@ -235,12 +241,23 @@ def _clean(part: Polygon) -> Polygon:
     return cleaned if cleaned.is_valid else part
 
 
-def _prune(regions: list[np.ndarray]) -> list[np.ndarray]:
-    keep = sorted(regions, key=signed_area)
+def _prune(regions: list[_Region]) -> list[_Region]:
+    """Drop regions covered by the union of the others, smallest first.
+
+    A region whose probe points (just off its seed) no other region contains is needed, so
+    only the remaining candidates pay for an exact shapely check.
+    """
+    keep = sorted(regions, key=lambda r: r.area)
     i = 0
     while i < len(keep):
-        others = [to_polygon(r) for k, r in enumerate(keep) if k != i]
-        if others and to_polygon(keep[i]).difference(shapely.union_all(others)).area <= AREA_TOL:
+        others = [r for k, r in enumerate(keep) if k != i]
+        probes = keep[i].probes
+        probe_covered = all(any(o.contains_all(p[None, :]) for o in others) for p in probes)
+        if (
+            probe_covered
+            and keep[i].shape.difference(shapely.union_all([o.shape for o in others])).area
+            <= AREA_TOL
+        ):
             del keep[i]
         else:
             i += 1

@@ -50,11 +50,13 @@ def minkowski_difference(pa: np.ndarray, pb: np.ndarray) -> np.ndarray:
 def halfplanes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(A, b) with unit outward rows such that the convex CCW polygon is {x : A x <= b}."""
     v = np.asarray(poly, dtype=float)
-    d = np.roll(v, -1, axis=0) - v
-    lengths = np.linalg.norm(d, axis=1)
+    d = np.concatenate((v[1:], v[:1])) - v
+    lengths = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
     keep = lengths > 0.0
-    normals = np.column_stack([d[:, 1], -d[:, 0]])[keep] / lengths[keep, None]
-    b = np.einsum("ij,ij->i", normals, v[keep])
+    normals = np.empty((int(keep.sum()), 2))
+    normals[:, 0] = d[keep, 1] / lengths[keep]
+    normals[:, 1] = -d[keep, 0] / lengths[keep]
+    b = normals[:, 0] * v[keep, 0] + normals[:, 1] * v[keep, 1]
     return normals, b
 
 

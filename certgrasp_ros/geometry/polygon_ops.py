@@ -19,7 +19,7 @@ LENGTH_TOL = 1e-9
 def signed_area(vertices: np.ndarray) -> float:
     """Shoelace area, positive for counter-clockwise vertices."""
     x, y = vertices[:, 0], vertices[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(x[:-1] @ y[1:] - x[1:] @ y[:-1] + x[-1] * y[0] - x[0] * y[-1])
 
 
 def as_ccw(vertices: np.ndarray) -> np.ndarray:
@@ -114,23 +114,29 @@ def clip_halfplane(vertices: np.ndarray, a: np.ndarray, b: float) -> np.ndarray:
     if n == 0:
         return vertices
     s = vertices @ a - b
+    if np.all(s <= 0.0):
+        return vertices
+    if np.all(s >= 0.0):
+        return np.zeros((0, 2))
     out: list[np.ndarray] = []
     for i in range(n):
         j = (i + 1) % n
-        pi, pj, si, sj = vertices[i], vertices[j], s[i], s[j]
+        si, sj = s[i], s[j]
         if si <= 0.0:
-            out.append(pi)
+            out.append(vertices[i])
         if (si < 0.0 < sj) or (sj < 0.0 < si):
-            t = si / (si - sj)
-            out.append(pi + t * (pj - pi))
+            out.append(vertices[i] + (si / (si - sj)) * (vertices[j] - vertices[i]))
     if len(out) < 3:
         return np.zeros((0, 2))
-    return remove_duplicates(np.array(out), tol=1e-15)
+    pts = np.array(out)
+    step = np.linalg.norm(pts - np.roll(pts, 1, axis=0), axis=1)
+    pts = pts[step > 1e-15]
+    return pts if len(pts) >= 3 else np.zeros((0, 2))
 
 
 def ring_edges(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Start and end points of every edge of a closed ring."""
-    return vertices, np.roll(vertices, -1, axis=0)
+    return vertices, np.concatenate((vertices[1:], vertices[:1]))
 
 
 def to_polygon(vertices: np.ndarray) -> Polygon:
