@@ -45,7 +45,7 @@ def test_baseline_refuses_a_plan_that_does_not_end_in_contact():
 
 def test_initial_poses_stay_in_the_q0_box():
     plan = plan_from_dict(_plan([GRASP + 0.02 * NORMALS, GRASP]))
-    poses = sample_initial_poses(plan.certificate, 500, np.random.default_rng(1))
+    poses = sample_initial_poses(plan, 500, np.random.default_rng(1), q0="box")
     assert poses.shape == (500, 3)
     assert poses[:, 0].min() >= -0.002 and poses[:, 0].max() <= 0.002
     assert poses[:, 1].min() >= -0.001 and poses[:, 1].max() <= 0.003
@@ -61,7 +61,7 @@ def test_pose_errors_wrap_angles_and_weigh_rotation_by_length():
 
 def test_comparison_on_a_form_closure_squeeze_succeeds_for_both():
     plan = plan_from_dict(_plan([GRASP + 0.02 * NORMALS, GRASP + 0.01 * NORMALS, GRASP]))
-    poses, outcomes = compare_strategies(plan, 3, seed=2, max_step=0.002)
+    poses, outcomes = compare_strategies(plan, 3, seed=2, q0="box", max_step=0.002)
     assert poses.shape == (3, 3) and [o.name for o in outcomes][0] == "certified"
     for outcome in outcomes:
         summary = outcome.summary()
@@ -87,7 +87,14 @@ def test_bad_plans_are_input_errors(mutate, message):
 def test_missing_q0_box_is_an_input_error():
     plan = plan_from_dict({**_plan([GRASP, GRASP]), "certificate": {"certified": False}})
     with pytest.raises(InputError, match="inner_box"):
-        sample_initial_poses(plan.certificate, 3, np.random.default_rng(0))
+        sample_initial_poses(plan, 3, np.random.default_rng(0), q0="box")
+
+
+def test_verifier_sampler_refuses_a_plan_it_cannot_certify():
+    # perpendicular squeeze from 3 cm: the square can escape between the fingers at t = 1
+    plan = plan_from_dict(_plan([GRASP + 0.03 * NORMALS, GRASP]))
+    with pytest.raises(InputError, match="does not certify"):
+        sample_initial_poses(plan, 3, np.random.default_rng(0), q0="verifier")
 
 
 def test_form_closure_quality_separates_closure_from_same_sense_torques():

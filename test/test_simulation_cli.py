@@ -12,16 +12,25 @@ GRASP = np.array([[A + R, 0.01], [0.01, A + R], [-(A + R), -0.01], [-0.01, -(A +
 NORMALS = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
 
+@pytest.fixture(scope="module")
+def certified_square():
+    """A squeeze from 2 mm outside a form-closure grasp: the verifier certifies it."""
+    from certgrasp_ros.verifier import verify_plan
+
+    wp = np.array([GRASP + f * 0.002 * NORMALS for f in (1.0, 0.6, 0.3, 0.1, 0.0)])
+    cert = verify_plan([np.array([[-A, -A], [A, -A], [A, A], [-A, A]])], R, wp)
+    assert cert.certified, cert.to_dict()["reasons"]
+    return wp, cert.to_dict()
+
+
 @pytest.fixture()
-def plan_file(tmp_path):
-    start = GRASP + 0.02 * NORMALS + np.array([0.004, 0.0])
+def plan_file(tmp_path, certified_square):
+    wp, cert = certified_square
     data = {
         "format": "certgrasp-plan/1",
         "object": {"name": "square", "pieces": [[[-A, -A], [A, -A], [A, A], [-A, A]]]},
         "finger_radius": R, "goal": [0, 0, 0],
-        "waypoints": [start.tolist(), GRASP.tolist()],
-        "certificate": {"certified": True, "q0": {"inner_box": {
-            "x": [-0.002, 0.002], "y": [-0.002, 0.002], "theta_deg": [-10, 10]}}},
+        "waypoints": wp.tolist(), "certificate": cert,
     }
     path = tmp_path / "square.json"
     path.write_text(json.dumps(data))
@@ -37,11 +46,23 @@ def test_json_summary_for_plan_and_baseline(plan_file, tmp_path, capsys):
     names = [s["strategy"] for s in out["strategies"]]
     assert names == ["certified", "force-closure baseline"]
     assert all(s["runs"] == 2 for s in out["strategies"])
+    assert out["q0_sampler"] == "verifier"
+    assert out["strategies"][0]["success_rate"] == 1.0  # certified: every run reaches the goal
+    assert out["strategies"][0]["max_penetration_m"] <= 1e-5
     assert fig.stat().st_size > 10_000
 
 
+def test_box_sampler_and_searched_baseline(plan_file, capsys):
+    code = main(["simulate", str(plan_file), "--samples", "2", "--q0", "box", "--baseline",
+                 "--baseline-grasp", "search", "--json", "--step-mm", "2"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["strategies"][1]["strategy"] == "force-closure baseline (searched grasp)"
+
+
 def test_text_summary_names_success_rate(plan_file, capsys):
-    assert main(["simulate", str(plan_file), "--samples", "1", "--step-mm", "2"]) == 0
+    assert main(["simulate", str(plan_file), "--samples", "1", "--q0", "box",
+                 "--step-mm", "2"]) == 0
     out = capsys.readouterr().out
     assert "within 1 mm / 1 deg" in out and "L1 error median" in out
 

@@ -23,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baseline-grasp", choices=["plan", "search"], default="plan",
                         help="baseline ends at the plan's final contacts (default) or at an "
                              "independently searched best form-closure grasp")
+    parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
+                        help="sample initial poses from the re-verified exact Q0 (default) or "
+                             "uniformly in the plan certificate's q0.inner_box")
     parser.add_argument("--step-mm", type=float, default=None,
                         help="longest finger move per simulation sub-step [mm] "
                              "(default finger radius / 4)")
@@ -57,7 +60,8 @@ def main(args: argparse.Namespace) -> int:
     options = {"max_step": args.step_mm * 1e-3} if args.step_mm else {}
     poses, outcomes = compare_strategies(plan, args.samples, args.seed,
                                          baseline=args.baseline,
-                                         baseline_grasp=args.baseline_grasp, **options)
+                                         baseline_grasp=args.baseline_grasp, q0=args.q0,
+                                         **options)
     summaries = [o.summary() for o in outcomes]
     if args.output:
         from certgrasp_ros.simulation.figure import write_comparison_figure
@@ -69,10 +73,12 @@ def main(args: argparse.Namespace) -> int:
             raise InputError(f"cannot write {args.output}: {exc.strerror}") from exc
     if args.json:
         json.dump({"plan": args.plan, "object": plan.name, "samples": args.samples,
-                   "seed": args.seed, "strategies": summaries}, sys.stdout, indent=2)
+                   "seed": args.seed, "q0_sampler": args.q0, "strategies": summaries},
+                  sys.stdout, indent=2)
         print()
     else:
-        print(f"{plan.name}: {args.samples} initial poses from Q0 (seed {args.seed})")
+        where = "the verifier's Q0" if args.q0 == "verifier" else "the certificate's Q0 box"
+        print(f"{plan.name}: {args.samples} initial poses from {where} (seed {args.seed})")
         for s in summaries:
             print(_format(s))
         if args.output:

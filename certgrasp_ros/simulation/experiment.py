@@ -88,30 +88,31 @@ def q0_box(certificate: dict) -> np.ndarray:
     return out
 
 
-def sample_initial_poses(certificate: dict, n: int, rng: np.random.Generator) -> np.ndarray:
-    """n initial poses (n,3) drawn uniformly from the certificate's Q0 inner box.
+def sample_initial_poses(plan: PlanForSimulation, n: int, rng: np.random.Generator,
+                         q0: str = "verifier") -> np.ndarray:
+    """n initial poses (n,3) drawn from the plan's certified initial set.
 
-    The verifier's own sampler (``certgrasp_ros.verifier.sample_q0``) is preferred when it
-    is installed, since it can sample Q0 itself rather than the box inscribed in it.
+    q0="verifier": re-verify the plan (certgrasp_ros.verifier) and sample its exact Q0
+    (uniform by area x orientation), as the paper samples "initial configurations certified
+    by our model"; q0="box": uniform in the stored certificate's q0.inner_box (fast, smaller).
     """
     if n < 1:
         raise InputError("number of samples must be at least 1")
-    sampler = _verifier_sampler()
-    if sampler is not None:
-        poses = np.asarray(sampler(certificate, n, rng), dtype=float)
-        if poses.shape != (n, 3):
-            raise RuntimeError(f"verifier sample_q0 returned shape {poses.shape}, want ({n}, 3)")
-        return poses
-    box = q0_box(certificate)
-    return box[:, 0] + rng.random((n, 3)) * (box[:, 1] - box[:, 0])
+    if q0 == "box":
+        box = q0_box(plan.certificate)
+        return box[:, 0] + rng.random((n, 3)) * (box[:, 1] - box[:, 0])
+    if q0 != "verifier":
+        raise InputError(f"unknown Q0 sampler {q0!r} (use 'verifier' or 'box')")
+    from certgrasp_ros.verifier import verify_plan
 
-
-def _verifier_sampler():
-    try:
-        from certgrasp_ros.verifier import sample_q0  # type: ignore[attr-defined]
-    except ImportError:
-        return None
-    return sample_q0
+    cert = verify_plan([np.asarray(p, dtype=float) for p in plan.pieces], plan.finger_radius,
+                       plan.waypoints)
+    poses = cert.sample_q0(n, rng)
+    if not cert.certified or len(poses) < n:
+        reasons = "; ".join(cert.to_dict().get("reasons", [])) or "empty Q0"
+        raise InputError(f"verifier does not certify this plan ({reasons}); "
+                         "use the box sampler to simulate it anyway")
+    return np.asarray(poses, dtype=float)
 
 
 def pose_errors(final_poses: np.ndarray, goal: np.ndarray, char_length: float) -> dict:
@@ -165,14 +166,15 @@ def run_strategy(name: str, plan: PlanForSimulation, waypoints: np.ndarray,
 
 def compare_strategies(plan: PlanForSimulation, n_samples: int, seed: int, *,
                        baseline: bool = True, baseline_grasp: str = "plan",
-                       **sim_options) -> tuple[np.ndarray, list]:
+                       q0: str = "verifier", **sim_options) -> tuple[np.ndarray, list]:
     """Sample Q0 once, run the certified plan (and the baseline) from the same poses.
 
     baseline_grasp: "plan" (baseline ends at the plan's final contacts) or "search"
-    (baseline ends at an independently searched best form-closure grasp).
+    (baseline ends at an independently searched best form-closure grasp); q0: see
+    sample_initial_poses.
     """
     rng = np.random.default_rng(seed)
-    poses = sample_initial_poses(plan.certificate, n_samples, rng)
+    poses = sample_initial_poses(plan, n_samples, rng, q0=q0)
     label = "certified" if plan.certificate.get("certified") else "plan (not certified)"
     outcomes = [run_strategy(label, plan, plan.waypoints, poses, **sim_options)]
     if baseline:
