@@ -156,6 +156,11 @@ BAD_PIECES = [
     ([SQUARE, [[0, 0], [0.1, 0], [0.2, 0]]], "degenerate"),
     ([[[0, 0], [0.1, 0.1], [0.1, 0], [0, 0.1]]], "self-intersecting"),
     ([[[0, 0], [5, 0], [5, 5]]], "units are metres"),
+    (  # a pentagram turns left at every vertex but is not a convex piece
+        [[[0.05 * np.cos(a), 0.05 * np.sin(a)] for a in np.arange(5) * 4 * np.pi / 5]],
+        "self-intersecting",
+    ),
+    ([SQUARE, [[0, 0], [0.1, 0], [float("nan"), 0.1]]], "piece 1: non-finite"),
 ]
 
 

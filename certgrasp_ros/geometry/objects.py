@@ -70,14 +70,15 @@ def object_from_polygon(
     points, name: str = "object", finger_radius: float | None = None, source: str = "inline"
 ) -> PlanarObject:
     """Validate a simple polygon (either orientation) and decompose it into convex pieces."""
-    ring = _clean_ring(points, what="polygon")
-    _check_size([ring], what="polygon")
+    label = f"object '{name}': polygon"
+    ring = _clean_ring(points, what=label)
+    _check_size([ring], what=label)
     if _thickness(ring) < MIN_AREA_RATIO * _ring_diameter(ring):
-        raise InputError(f"object '{name}': polygon is degenerate (all vertices on one line)")
+        raise InputError(f"{label} is degenerate (all vertices on one line)")
     poly = Polygon(ring)
     if not poly.is_valid or not poly.exterior.is_simple:
-        raise InputError(f"object '{name}': polygon is self-intersecting")
-    _check_area([ring], what="polygon")
+        raise InputError(f"{label} is self-intersecting")
+    _check_area([ring], labels=[label])
     poly = orient(poly, 1.0)
     pieces = decompose(poly)
     return _make(name, pieces, poly, finger_radius, source)
@@ -97,18 +98,19 @@ def object_from_pieces(
     if not isinstance(pieces, Sequence) or isinstance(pieces, str) or len(pieces) == 0:
         raise InputError(f"object '{name}': pieces is empty or not a list of polygons")
     rings = []
-    for k, piece in enumerate(pieces):
-        ring = _clean_ring(piece, what=f"piece {k}")
+    labels = [f"object '{name}': piece {k}" for k in range(len(pieces))]
+    for label, piece in zip(labels, pieces, strict=True):
+        ring = _clean_ring(piece, what=label)
         if _thickness(ring) < MIN_AREA_RATIO * _ring_diameter(ring):
-            raise InputError(f"object '{name}': piece {k} is degenerate (zero or near-zero area)")
+            raise InputError(f"{label} is degenerate (zero or near-zero area)")
         ring = as_ccw(ring)
+        if not Polygon(ring).is_valid:  # also catches star polygons that only turn left
+            raise InputError(f"{label} is self-intersecting")
         if not is_convex_ccw(ring, tol=1e-9 * _ring_diameter(ring)):
-            if not Polygon(ring).is_valid:
-                raise InputError(f"object '{name}': piece {k} is self-intersecting")
-            raise InputError(f"object '{name}': piece {k} is not convex")
+            raise InputError(f"{label} is not convex")
         rings.append(remove_collinear(ring))
-    _check_size(rings, what="pieces")
-    _check_area(rings, what="pieces")
+    _check_size(rings, what=f"object '{name}': pieces")
+    _check_area(rings, labels=labels)
     union = shapely.union_all([to_polygon(r) for r in rings])
     if not isinstance(union, Polygon):
         n = len(union.geoms) if isinstance(union, MultiPolygon) else "several"
@@ -281,7 +283,7 @@ def _clean_ring(points, what: str) -> np.ndarray:
         raise InputError(f"{what}: non-finite coordinate (nan or inf)")
     ring = remove_duplicates(arr, tol=1e-12 * max(1.0, float(np.abs(arr).max())))
     if len(ring) < 3:
-        raise InputError(f"{what}: fewer than 3 distinct vertices ({len(ring)})")
+        raise InputError(f"{what} has fewer than 3 distinct vertices ({len(ring)})")
     return ring
 
 
@@ -300,17 +302,16 @@ def _check_size(rings: list[np.ndarray], what: str) -> None:
     diameter = _ring_diameter(pts)
     if diameter < MIN_DIAMETER or diameter > MAX_DIAMETER:
         raise InputError(
-            f"{what}: size {diameter:.4g} is outside [{MIN_DIAMETER}, {MAX_DIAMETER}] "
+            f"{what}: size {diameter:.4g} m is outside [{MIN_DIAMETER}, {MAX_DIAMETER}] m "
             "(units are metres)"
         )
 
 
-def _check_area(rings: list[np.ndarray], what: str) -> None:
+def _check_area(rings: list[np.ndarray], labels: list[str]) -> None:
     diameter = _ring_diameter(np.vstack(rings))
-    for k, ring in enumerate(rings):
+    for label, ring in zip(labels, rings, strict=True):
         if abs(signed_area(ring)) < MIN_AREA_RATIO * diameter**2:
-            label = what if len(rings) == 1 else f"piece {k}"
-            raise InputError(f"{label}: degenerate (zero or near-zero area)")
+            raise InputError(f"{label} is degenerate (zero or near-zero area)")
 
 
 def _make(name, pieces, polygon, finger_radius, source) -> PlanarObject:
