@@ -119,3 +119,17 @@ def test_searched_grasp_is_form_closure_in_contact_and_deterministic():
     assert np.array_equal(centres, again[0])
     with pytest.raises(InputError, match="4 fingers"):
         search_form_closure_grasp(SQUARE, R, 3, rng)
+
+
+def test_baseline_start_is_pushed_out_until_no_finger_starts_on_the_object():
+    wp = np.array([GRASP + 0.002 * NORMALS, GRASP])
+    turned = np.array([[0.0, 0.0, np.deg2rad(20)]])  # corners sweep ~ 8 mm past the faces
+    naive = force_closure_baseline(SQUARE, R, wp, clear_of=turned)
+    sep = np.linalg.norm(naive[0] - naive[-1], axis=1)
+    assert np.allclose(sep, sep[0]) and 0.004 < sep[0] < 0.03
+    assert np.isclose((sep[0] - 0.002) / 1e-3, round((sep[0] - 0.002) / 1e-3))
+    from certgrasp_ros.simulation import simulate_plan
+
+    assert simulate_plan(SQUARE, R, naive, turned[0]).initial_penetration == 0.0
+    smaller = force_closure_baseline(SQUARE, R, wp, separation=sep[0] - 1e-3)
+    assert simulate_plan(SQUARE, R, smaller, turned[0]).initial_penetration > 0.0

@@ -43,7 +43,8 @@ def _format(summary: dict) -> str:
         f"worst {summary['max_translation_error_m'] * 1e3:.3g} mm / "
         f"{summary['max_rotation_error_deg']:.3g} deg; jammed {summary['jammed_runs']}, "
         f"started in collision {summary['started_in_collision']}, "
-        f"max penetration {summary['max_penetration_m'] * 1e3:.3g} mm"
+        f"max penetration {summary['max_penetration_m'] * 1e3:.3g} mm; "
+        f"finger travel {summary['mean_finger_travel_m'] * 1e3:.3g} mm"
     )
 
 

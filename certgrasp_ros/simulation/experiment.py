@@ -151,6 +151,8 @@ class StrategyOutcome:
             "jammed_runs": int(sum(r.jammed for r in self.results)),
             "started_in_collision": int(sum(r.initial_penetration > 1e-5 for r in self.results)),
             "max_penetration_m": float(max(r.max_penetration for r in self.results)),
+            "mean_finger_travel_m": float(np.mean(np.linalg.norm(
+                self.waypoints[0] - self.waypoints[-1], axis=1))),
         }
 
 
@@ -179,7 +181,7 @@ def compare_strategies(plan: PlanForSimulation, n_samples: int, seed: int, *,
     outcomes = [run_strategy(label, plan, plan.waypoints, poses, **sim_options)]
     if baseline:
         naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
-                                       grasp=baseline_grasp, seed=seed)
+                                       grasp=baseline_grasp, seed=seed, clear_of=poses)
         name = "force-closure baseline" + (" (searched grasp)" if baseline_grasp == "search"
                                            else "")
         outcomes.append(run_strategy(name, plan, naive, poses, **sim_options))

@@ -46,7 +46,7 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
     import matplotlib.pyplot as plt
 
     n = len(outcomes)
-    fig = plt.figure(figsize=(12, 4.2 if n == 1 else 6.5))
+    fig = plt.figure(figsize=(12.5, 4.5 if n == 1 else 7.5))
     grid = fig.add_gridspec(n, 3, width_ratios=[1.1, 1.1, 1.0])
     ax0 = fig.add_subplot(grid[:, 0])
     _draw_poses(ax0, pieces, initial_poses, "0.45", 0.35)
@@ -60,7 +60,7 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
         _draw_poses(ax, pieces, [np.zeros(3)], "purple", 0.8)
         _draw_fingers(ax, outcome.waypoints, finger_radius, color)
         rate = outcome.success.mean() * 100
-        ax.set_title(f"{outcome.name}: final poses ({rate:.0f}% within 1 mm / 1°)", fontsize=9)
+        ax.set_title(f"{outcome.name}: final poses\n{rate:.0f}% within 1 mm / 1°", fontsize=9)
     for ax in fig.axes:
         ax.set_aspect("equal")
         ax.set_xlabel("x [cm]")
@@ -74,7 +74,8 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
                  color=colors[k % len(colors)])
     axe.set_yscale("log")
     axe.set_ylabel("L1 final-pose error |dx|+|dy|+l|dθ|  [mm]")
-    axe.set_title(f"final-pose error (values < {_FLOOR_MM:g} mm drawn at it)", fontsize=9)
+    axe.set_title(f"final-pose error\n(values < {_FLOOR_MM:g} mm drawn at {_FLOOR_MM:g})",
+                  fontsize=9)
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -41,12 +41,15 @@ def force_closure_baseline(
     separation: float | None = None,
     grasp: str = "plan",
     seed: int = 0,
+    clear_of: np.ndarray | None = None,
 ) -> np.ndarray:
     """Naive waypoints (N_T, N, 2): each finger moves straight along its contact normal.
 
     separation: start distance of every finger from its final contact (metres); default is
     the certified plan's mean finger travel, so both strategies sweep comparable distances.
     grasp: "plan" (the plan's final contacts) or "search" (best form-closure quality).
+    clear_of: initial poses (M,3); the separation is then grown in 1 mm steps until no
+    finger starts on the object in any of them (a finger cannot be put down on the object).
     """
     wp = np.asarray(waypoints, dtype=float)
     if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 2:
@@ -63,8 +66,34 @@ def force_closure_baseline(
         separation = float(np.mean(np.linalg.norm(wp[0] - wp[-1], axis=1)))
     if not separation > 0:
         raise InputError("baseline start separation must be positive")
+    if clear_of is not None:
+        separation = clear_separation(pieces, finger_radius, final, normals, clear_of,
+                                      separation)
     fractions = np.linspace(1.0, 0.0, wp.shape[0])
     return final[None] + fractions[:, None, None] * separation * normals[None]
+
+
+def clear_separation(pieces: list, finger_radius: float, final: np.ndarray,
+                     normals: np.ndarray, poses: np.ndarray, start: float,
+                     increment: float = 1e-3, limit: float = 0.5) -> float:
+    """Smallest start + k * increment at which every finger start is off the object."""
+    packed = pack_pieces(pieces)
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    separation = start
+    while separation <= limit:
+        fingers = final + separation * normals
+        clear = True
+        for x, y, th in poses:
+            c, s_ = np.cos(th), np.sin(th)
+            local = (fingers - [x, y]) @ np.array([[c, -s_], [s_, c]])
+            d, _ = object_distance(packed, local)
+            if d.min() < finger_radius:
+                clear = False
+                break
+        if clear:
+            return separation
+        separation += increment
+    raise InputError(f"no baseline start separation up to {limit:g} m clears the object")
 
 
 def boundary_samples(pieces: list, finger_radius: float, per_facet: int = 9):
