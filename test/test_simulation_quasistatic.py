@@ -145,3 +145,13 @@ def test_contacts_whose_torques_agree_leave_a_turned_square_free():
     assert res.final_pose[2] > 0.1 and not res.jammed
     obj = _union(SQUARE, res.final_pose)
     assert min(obj.distance(Point(f)) for f in same_sense) >= R - 1.5e-5
+
+
+def test_small_offset_push_matches_the_ellipsoidal_limit_surface_rate():
+    """Pushing at offset b: omega / u = -b / (c^2 + b^2), v_x / u = c^2 / (c^2 + b^2)."""
+    b, push = 0.01, 0.0004
+    c = A * np.sqrt(2.0 / 3.0)
+    wp = [[[-(A + R), b]], [[-(A + R) + push, b]]]
+    res = simulate_plan(SQUARE, R, wp, [0.0, 0.0, 0.0], max_step=2e-5, tol=1e-8)
+    assert res.final_pose[2] == pytest.approx(-b * push / (c * c + b * b), rel=0.03)
+    assert res.final_pose[0] == pytest.approx(c * c * push / (c * c + b * b), rel=0.03)
