@@ -10,7 +10,7 @@ from shapely.geometry import Polygon
 from certgrasp_ros.geometry.decomposition import decompose, piece_adjacency, triangulate
 from certgrasp_ros.geometry.objects import load_object, object_from_polygon
 from certgrasp_ros.geometry.polygon_ops import is_convex_ccw, signed_area
-from certgrasp_ros.geometry.random_polygons import random_polygon
+from certgrasp_ros.geometry.random_polygons import interior_angles, random_polygon
 
 
 def _check_partition(poly: Polygon, pieces: list[np.ndarray]) -> None:
@@ -36,6 +36,8 @@ def test_random_simple_polygons_decompose_into_few_convex_pieces():
         _check_partition(poly, pieces)
         n_tri = len(triangulate(poly))
         assert len(pieces) <= n_tri
+        reflex = int(np.sum(interior_angles(np.asarray(poly.exterior.coords)[:-1]) > np.pi + 1e-9))
+        assert len(pieces) <= reflex + 1  # the reflex-cut bound
         if poly.convex_hull.area - poly.area > 1e-12:
             nonconvex += 1
             total_pieces += len(pieces)
@@ -44,6 +46,22 @@ def test_random_simple_polygons_decompose_into_few_convex_pieces():
             assert len(pieces) == 1
     assert nonconvex > 40
     assert total_pieces < 0.6 * total_triangles, (total_pieces, total_triangles)
+
+
+def test_reflex_cuts_beat_triangles_on_a_comb():
+    """A comb with k teeth on a base bar: base + k teeth = k + 1 pieces, not 4k - 2 triangles."""
+    k, w, base, h = 5, 0.02, 0.01, 0.05
+    pts = [[0.0, 0.0], [(2 * k - 1) * w, 0.0]]
+    for t in range(k - 1, -1, -1):
+        x0 = 2 * t * w
+        pts += [[x0 + w, h], [x0, h]]
+        if t > 0:
+            pts += [[x0, base], [x0 - w, base]]
+    poly = Polygon(pts)
+    assert poly.is_valid and len(triangulate(poly)) == 4 * k - 2
+    pieces = decompose(poly)
+    _check_partition(poly, pieces)
+    assert len(pieces) == k + 1
 
 
 def test_polygons_with_holes_decompose():
