@@ -43,6 +43,7 @@ def test_hole_facets_point_into_the_hole():
     _check_outward(frame, facets)
     hole = [f for f in facets if np.max(np.abs(f.start)) < 0.03]
     assert len(hole) == 4
+    assert [f.ring for f in facets] == [0, 0, 0, 0, 1, 1, 1, 1]
     for f in hole:  # normal points to the centre of the hole
         assert np.dot(f.normal, -f.point(0.5)) > 0
     outer = [f for f in facets if f not in hole]

@@ -21,7 +21,9 @@ class Facet:
     """One boundary segment: start -> end with the object on the left (CCW outer ring).
 
     `piece` is the index of the convex piece the facet lies on (the one holding the longest
-    part of it); `pieces` lists every piece holding a positive-length part of it.
+    part of it); `pieces` lists every piece holding a positive-length part of it. `ring` is
+    0 for the exterior ring and k for the k-th hole; facets of one ring are consecutive and
+    in boundary order (CCW around the object on the exterior).
     """
 
     index: int
@@ -31,6 +33,7 @@ class Facet:
     length: float
     piece: int
     pieces: tuple[int, ...] = ()
+    ring: int = 0
 
     def point(self, rho: float) -> np.ndarray:
         """The point start + rho (end - start)."""
@@ -45,7 +48,7 @@ def boundary_facets(obj, tol: float = 1e-9) -> list[Facet]:
     facets: list[Facet] = []
     for part in polygon_parts(obj.polygon):
         part = orient(part, 1.0)  # exterior CCW, holes CW: object always on the left
-        for ring in (part.exterior, *part.interiors):
+        for ring_index, ring in enumerate((part.exterior, *part.interiors)):
             verts = remove_collinear(ring_array(ring), tol=tol)
             for k in range(len(verts)):
                 a, b = verts[k], verts[(k + 1) % len(verts)]
@@ -63,6 +66,7 @@ def boundary_facets(obj, tol: float = 1e-9) -> list[Facet]:
                         length=length,
                         piece=piece,
                         pieces=tuple(i for i, _ in owners),
+                        ring=ring_index,
                     )
                 )
     return facets
