@@ -1,0 +1,94 @@
+# ABB YuMi (IRB 14000) as certgrasp_ros sees it. SI units: metres, radians, seconds.
+# The kinematics code is robot-agnostic; everything YuMi-specific is here and in urdf/yumi.urdf.
+robot: yumi
+urdf: yumi.urdf                 # urdf/ of this package (or a path, or example-robot-data://...)
+base_frame: yumi_base_link      # x forward, y left, z up (REP-103)
+
+# The robot stands on the table: the table surface is the z = 0 plane of yumi_base_link.
+table_z: 0.0
+# Grasp frame = goal frame of the planar problem (plan waypoints are in it), expressed in
+# yumi_base_link. 0.40 m in front of the robot on its mid-plane, where both arms reach with
+# vertical fingers; z = table + 3 mm: the free ends of the point fingers (the URDF's
+# gripper_*_finger_*_tip links) travel 3 mm above the table surface.
+grasp_frame: {xyz: [0.40, 0.0, 0.003], rpy: [0.0, 0.0, 0.0]}
+
+# Thin cylindrical fingers (the paper's point fingers). Must match urdf/yumi.urdf (tested).
+finger_radius: 0.004            # plans for this robot must use this radius
+finger_length: 0.05             # from the jaw origin to the free end of the cylinder
+# Gripper stroke: each jaw travels 0..0.025 m (URDF limits of gripper_X_joint). The cylinder
+# axes sit finger_radius outside the jaw origins, so the finger distance (opening) is
+# 2 * (q + finger_radius): 0.008 (cylinders touching) to 0.058 m. opening_margin is kept
+# away from both ends in the planner's opening range.
+opening_margin: 0.001
+
+# Approach from above: the trajectory starts (and retreats) this high above the first (last)
+# waypoint; > 0.05 m so the finger ends clear objects up to 5 cm tall. Reach regions are
+# sampled at this height too.
+approach_height: 0.06
+
+# Joint velocity limits = velocity_scale * URDF limits (a safety scale for open-loop runs).
+velocity_scale: 0.25
+# ABB EGM streams joint references at 250 Hz.
+stream_rate_hz: 250
+
+# Gripper centres (midpoint of a gripper's two fingers) at least this far apart in the plane.
+# Circumscribed circle of the URDF gripper footprint (box 0.05 x 0.035 plus jaws at full
+# opening: 0.066 x 0.035, radius 0.0374 m) doubled plus 5 mm: safe for any pair of yaws.
+min_hand_distance: 0.08
+
+# Gripper yaw psi (grasp frame, rad) = direction from the gripper's first planner finger to its
+# second. The planner chooses one per gripper per plan; the reach regions hold for all.
+yaw_candidates: [0.0, 1.5707963267948966, 3.141592653589793, -1.5707963267948966]
+
+# Finger -> jaw map. Planner fingers are numbered in cyclic order around the object. With a
+# 5 cm stroke and objects of about 10 cm, one gripper cannot span the object, so each gripper
+# takes two consecutive fingers (as in the authors' reference code: fingers 1-2 on one hand,
+# 3-4 on the other): right gripper fingers (0, 1), left gripper fingers (2, 3). Finger i of a
+# pair (i, j) is held by the first jaw_tips entry, j by the second.
+arms:
+  right:
+    joints: [yumi_joint_1_r, yumi_joint_2_r, yumi_joint_7_r, yumi_joint_3_r, yumi_joint_4_r,
+             yumi_joint_5_r, yumi_joint_6_r]   # kinematic order 1, 2, 7, 3, 4, 5, 6
+    gripper_joint: gripper_r_joint              # gripper_r_joint_m mimics it
+    gripper_frame: gripper_r_base
+    jaw_tips: [gripper_r_finger_r_tip, gripper_r_finger_l_tip]
+    planner_fingers: [0, 1]
+    finger_direction: [0.0, 0.0, 1.0]           # fingers point along +z of gripper_r_base
+    # IK seed and preferred (elbow-out) posture: fingers down at grasp-frame (0, -0.12).
+    seed: [1.44, -1.46, -1.42, 0.44, -2.45, 1.33, -2.21]
+    preferred: [1.44, -1.46, -1.42, 0.44, -2.45, 1.33, -2.21]
+    reach_y: [-0.36, 0.06]                      # stay on the right side (no arm-arm collisions)
+  left:
+    joints: [yumi_joint_1_l, yumi_joint_2_l, yumi_joint_7_l, yumi_joint_3_l, yumi_joint_4_l,
+             yumi_joint_5_l, yumi_joint_6_l]
+    gripper_joint: gripper_l_joint
+    gripper_frame: gripper_l_base
+    jaw_tips: [gripper_l_finger_r_tip, gripper_l_finger_l_tip]
+    planner_fingers: [2, 3]
+    finger_direction: [0.0, 0.0, 1.0]
+    # mirror image of the right arm: (-q1, q2, -q7, q3, -q4, q5, -q6)
+    seed: [-1.44, -1.46, 1.42, 0.44, 2.45, 1.33, 2.21]
+    preferred: [-1.44, -1.46, 1.42, 0.44, 2.45, 1.33, 2.21]
+    reach_y: [-0.06, 0.36]
+
+# Reachability sampling on the grasp plane (grasp frame). The computed regions ship in
+# config/reach_yumi.json (keyed by a hash of the URDF and this file's kinematic settings);
+# `certgrasp reach --robot yumi --recompute` rebuilds them.
+reach: {x: [-0.26, 0.26], y: [-0.36, 0.36], step: 0.02, validation_samples: 200,
+        cache: reach_yumi.json}
+
+ik:
+  damping: 1.0e-6               # plus |error|^2 (Levenberg-style)
+  max_iterations: 200
+  tol_position: 1.0e-5          # m
+  tol_rotation: 1.0e-4          # rad
+  posture_gain: 0.05            # null-space pull towards `preferred`
+  joint_margin: 0.02            # rad kept from every joint limit
+  max_step: 0.3                 # rad per iteration
+
+trajectory:
+  cartesian_step: 0.002         # m: finger travel between consecutive joint points
+  accel_time: 0.2               # s: trapezoid ramp per segment (robot stops at waypoints)
+  position_tolerance: 0.001     # m: FK vs planned finger positions
+  vertical_tolerance_deg: 2.0   # finger axis vs grasp-plane normal
+  interpolation_tolerance: 0.001  # m: joint-space midpoints vs straight finger segments
