@@ -9,7 +9,12 @@ from scipy.spatial import ConvexHull
 from shapely.geometry import Point, Polygon
 
 from certgrasp_ros.errors import InputError
-from certgrasp_ros.geometry.minkowski import halfplanes, minkowski_difference, minkowski_sum
+from certgrasp_ros.geometry.minkowski import (
+    halfplanes,
+    minkowski_difference,
+    minkowski_sum,
+    pairwise_differences,
+)
 from certgrasp_ros.geometry.objects import load_object, object_from_polygon
 from certgrasp_ros.geometry.offset import offset_pieces
 from certgrasp_ros.geometry.polygon_ops import is_convex_ccw, signed_area
@@ -34,6 +39,15 @@ def test_minkowski_difference_equals_hull_of_pairwise_differences():
         assert is_convex_ccw(diff)
         assert Polygon(diff).symmetric_difference(hull).area < 1e-12
         assert len(diff) <= len(pa) + len(pb)
+
+
+def test_pairwise_differences_cover_every_pair():
+    t = load_object("T")
+    diffs = pairwise_differences(t.pieces)
+    assert set(diffs) == {(0, 0), (0, 1), (1, 0), (1, 1)}
+    # P ⊕ (−P) is centrally symmetric; (a, b) is the reflection of (b, a)
+    assert Polygon(diffs[0, 1]).symmetric_difference(Polygon(-diffs[1, 0])).area < 1e-15
+    assert Polygon(diffs[0, 0]).symmetric_difference(Polygon(-diffs[0, 0])).area < 1e-15
 
 
 def test_minkowski_of_parallel_edges_has_no_collinear_vertices():

@@ -114,6 +114,8 @@ def test_duplicate_and_closing_vertices_are_cleaned():
     pts = [[0, 0], [0, 0], [0.1, 0], [0.1, 0.1], [0.1, 0.1], [0, 0.1], [0, 0]]
     obj = object_from_polygon(pts)
     assert len(obj.pieces) == 1 and len(obj.pieces[0]) == 4
+    near = [[0, 0], [0.1, 0], [0.1 + 1e-10, 1e-10], [0.1, 0.1], [0, 0.1]]  # 0.1 nm apart
+    assert len(object_from_polygon(near).pieces[0]) == 4
 
 
 def test_clockwise_polygon_gives_ccw_pieces():
@@ -131,7 +133,7 @@ BAD_POLYGONS = [
     ([[0, 0], [0.1, float("inf")], [0, 0.1]], "non-finite"),
     ([[0, 0], [0.1, 0.1], [0.1, 0], [0, 0.1]], "self-intersecting"),
     ([[0, 0], [0.05, 0], [0.1, 0]], "degenerate"),
-    ([[0, 0], [0.1, 0], [0.1, 1e-9], [0, 1e-9]], "degenerate"),
+    ([[0, 0], [0.1, 0], [0.1, 1e-8], [0, 1e-8]], "degenerate"),
     ([[0, 0], [10, 0], [10, 10], [0, 10]], "units are metres"),
     ([[0, 0], [0.001, 0], [0.001, 0.001], [0, 0.001]], "units are metres"),
     ([["a", 0], [1, 0], [0, 1]], "number pairs"),

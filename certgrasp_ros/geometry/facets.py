@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from shapely.geometry import Point, Polygon
 from shapely.geometry.polygon import orient
 
 from certgrasp_ros.geometry.polygon_ops import cross2, polygon_parts, remove_collinear, ring_array
@@ -56,7 +57,14 @@ def boundary_facets(obj, tol: float = 1e-9) -> list[Facet]:
                 length = float(np.linalg.norm(d))
                 normal = np.array([d[1], -d[0]]) / length
                 owners = _owners(a, b, obj.pieces, tol=max(tol, 1e-7))
-                piece = max(owners, key=lambda kv: kv[1])[0] if owners else -1
+                if owners:
+                    piece = max(owners, key=lambda kv: kv[1])[0]
+                else:  # not on any piece edge within tolerance: the nearest piece
+                    mid = Point(0.5 * (a + b))
+                    piece = min(
+                        range(len(obj.pieces)),
+                        key=lambda i: Polygon(obj.pieces[i]).exterior.distance(mid),
+                    )
                 facets.append(
                     Facet(
                         index=len(facets),

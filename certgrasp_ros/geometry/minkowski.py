@@ -63,3 +63,15 @@ def halfplanes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _start_lowest(v: np.ndarray) -> np.ndarray:
     k = int(np.lexsort((v[:, 0], v[:, 1]))[0])  # lowest y, then lowest x
     return np.roll(v, -k, axis=0)
+
+
+def pairwise_differences(
+    pieces_a: list[np.ndarray], pieces_b: list[np.ndarray] | None = None
+) -> dict[tuple[int, int], np.ndarray]:
+    """`{(a, b): P_a ⊕ (−P_b)}` for every piece pair (pieces_b defaults to pieces_a)."""
+    pieces_b = pieces_a if pieces_b is None else pieces_b
+    return {
+        (a, b): minkowski_difference(pa, pb)
+        for a, pa in enumerate(pieces_a)
+        for b, pb in enumerate(pieces_b)
+    }

@@ -40,6 +40,7 @@ MAX_DIAMETER = 2.0  # m; larger than the robot's reach
 # Relative area below which a polygon counts as degenerate (area / diameter^2).
 MIN_AREA_RATIO = 1e-6
 BENCHMARK_FILE = "objects.yaml"
+DUPLICATE_TOL = 1e-9  # m; consecutive vertices closer than this are one vertex
 
 
 @dataclass(frozen=True, eq=False)
@@ -281,7 +282,7 @@ def _clean_ring(points, what: str) -> np.ndarray:
         raise InputError(f"{what}: vertices must be [x, y] number pairs")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{what}: non-finite coordinate (nan or inf)")
-    ring = remove_duplicates(arr, tol=1e-12 * max(1.0, float(np.abs(arr).max())))
+    ring = remove_duplicates(arr, tol=DUPLICATE_TOL)
     if len(ring) < 3:
         raise InputError(f"{what} has fewer than 3 distinct vertices ({len(ring)})")
     return ring
