@@ -1,0 +1,154 @@
+"""The apriltag_pose node on a real ROS graph: bag replay, unsynchronised inputs, bad params."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import wait_for
+
+BAG = Path(__file__).parent / "data" / "bags" / "camera_poses"
+TRUTH = json.loads((BAG.parent / "camera_poses_truth.json").read_text())
+Q0_BOX = {"x": [-0.005, 0.005], "y": [-0.004, 0.004], "theta_deg": [-8.0, 8.0]}
+
+
+def _values(array) -> dict:
+    return {kv.key: kv.value for kv in array.status[0].values}
+
+
+def _stamp_ns(header) -> int:
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+@pytest.fixture
+def certificate(probe):
+    """A certified plan's certificate on the latched topic (kept alive by the publisher)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from certgrasp_ros.nodes.node_support import LATCHED_QOS
+    from certgrasp_ros.ros_messages import certificate_msg
+
+    pub = probe.node.create_publisher(DiagnosticArray, "/certified_grasp/certificate", LATCHED_QOS)
+    cert = {"certified": True, "reasons": [], "q0": {"inner_box": Q0_BOX}}
+    pub.publish(certificate_msg({"certificate": cert}, probe.node.get_clock().now().to_msg()))
+    return pub
+
+
+def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped
+    from std_msgs.msg import Bool
+
+    from certgrasp_ros.bags.player import BagPlayer
+    from certgrasp_ros.perception.pose import invert, load_perception_config, planar_pose
+
+    for msg_type, topic in ((PoseStamped, "/object_pose"), (Bool, "/object_in_q0"),
+                            (DiagnosticArray, "/object_placement")):
+        probe.subscribe(msg_type, topic)
+    node = node_procs("apriltag_pose_node", {"object": "T", "image_qos": "reliable"})
+    player = BagPlayer(probe.node, BAG)
+    wait_for(lambda: not node.alive() or (
+        all(p.get_subscription_count() > 0 for p in player.publishers.values())
+        and certificate.get_subscription_count() > 0), 60, "apriltag_pose subscriptions")
+    assert node.alive(), node.output()
+    time.sleep(0.5)  # the latched certificate reaches the node
+    stamps = {t["stamp_ns"]: t for t in TRUTH}
+
+    def seen():
+        return {_stamp_ns(m.header) for m in probe.received("/object_placement")} & set(stamps)
+
+    player.play()
+    wait_for(lambda: len(seen()) == len(stamps) or not node.alive(), 30, "a placement per frame")
+    assert node.alive(), node.output()
+    assert len(seen()) == len(stamps), node.output()
+
+    by_label = {}
+    for msg in probe.received("/object_placement"):
+        key = _stamp_ns(msg.header)
+        if key in stamps:
+            by_label[stamps[key]["label"]] = (msg.status[0], _values(msg))
+    status, values = by_label["inside"]
+    assert values["status"] == "ok" and values["in_q0"] == "true", status.message
+    assert status.message.startswith("The object is inside Q0")
+    status, values = by_label["outside"]
+    assert values["in_q0"] == "false"
+    assert "Move the object" in status.message and "towards the robot" in status.message
+    assert "rotate it" in status.message and "counter-clockwise" in status.message
+    assert by_label["empty"][1]["status"] == "no_tag"
+    assert by_label["other_object"][1]["status"] == "wrong_tag"
+    assert "T_tag" in by_label["other_object"][0].message
+
+    # /object_pose: base frame, at the recorded stamp, where the object really was
+    config = load_perception_config()
+    poses = {_stamp_ns(m.header): m for m in probe.received("/object_pose")}
+    inside = next(t for t in TRUTH if t["label"] == "inside")
+    pose = poses[inside["stamp_ns"]]
+    assert pose.header.frame_id == "yumi_base_link"
+    q = pose.pose.orientation
+    x, y, z, w = q.x, q.y, q.z, q.w
+    base_T_object = np.eye(4)
+    base_T_object[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    base_T_object[:3, 3] = [pose.pose.position.x, pose.pose.position.y, pose.pose.position.z]
+    px, py, pth = planar_pose(invert(config.base_T_grasp) @ base_T_object)
+    tx, ty, tth = inside["tags"][0]["planar"]
+    assert math.hypot(px - tx, py - ty) < 1e-3
+    assert abs(math.degrees(pth - tth)) < 0.3
+    assert {_stamp_ns(m.header) for m in probe.received("/object_pose")} <= set(stamps)
+    assert [m.data for m in probe.received("/object_in_q0")].count(True) >= 1
+
+
+def test_unsynchronised_inputs_are_reported(probe, node_procs):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import CameraInfo, Image
+
+    probe.subscribe(DiagnosticArray, "/object_placement")
+    node = node_procs("apriltag_pose_node", {"sync_timeout": 0.5})
+    img_pub = probe.node.create_publisher(Image, "/camera/camera/color/image_raw",
+                                          qos_profile_sensor_data)
+    info_pub = probe.node.create_publisher(CameraInfo, "/camera/camera/color/camera_info",
+                                           qos_profile_sensor_data)
+    wait_for(lambda: not node.alive() or (img_pub.get_subscription_count()
+                                          and info_pub.get_subscription_count()), 60,
+             "apriltag_pose subscriptions")
+    assert node.alive(), node.output()
+
+    def complaint():
+        for msg in probe.received("/object_placement"):
+            if "not synchronised" in msg.status[0].message:
+                return msg
+        return None
+
+    deadline = time.monotonic() + 20
+    k = 0
+    while complaint() is None and time.monotonic() < deadline:
+        k += 1
+        image = Image(height=8, width=8, encoding="mono8", step=8, data=bytes(64))
+        image.header.stamp.sec, image.header.stamp.nanosec = 100 + k, 0
+        info = CameraInfo(height=8, width=8, k=[500.0, 0, 4, 0, 500.0, 4, 0, 0, 1])
+        info.header.stamp.sec, info.header.stamp.nanosec = 100 + k, 5_000_000  # 5 ms apart
+        img_pub.publish(image)
+        info_pub.publish(info)
+        time.sleep(0.1)
+    msg = complaint()
+    assert msg is not None, node.output()
+    assert msg.status[0].level == msg.status[0].ERROR
+    assert _values(msg)["status"] == "not_synchronised"
+
+
+def test_parallel_tag_lists_are_checked_at_startup(node_procs):
+    node = node_procs("apriltag_pose_node", {"tag.ids": [0, 1], "tag.sizes": [0.04],
+                                             "tag.frames": ["a", "b"]})
+    node.proc.wait(timeout=60)
+    assert node.proc.returncode == 2
+    out = node.output()
+    assert "tag.sizes has 1 entries but tag.ids has 2" in out
+    assert "Traceback" not in out
