@@ -117,7 +117,13 @@ def sure_obstacles(ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None, dtheta: 
     to pa for an instant).
     """
     ks_arr = np.asarray(ks, dtype=float)
-    th0, th1 = ks_arr * dtheta, (ks_arr + 1.0) * dtheta
+    return sure_obstacles_between(ps, pa, pb, ks_arr * dtheta, (ks_arr + 1.0) * dtheta)
+
+
+def sure_obstacles_between(ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None,
+                           th0: np.ndarray, th1: np.ndarray) -> list:
+    """Sure obstacles for orientation intervals [th0[i], th1[i]], each no wider than the Δθ
+    the pieces were prepared for (a narrower interval only makes the erosion generous)."""
     moving = pb is not None and not np.array_equal(pa, pb)
     parts = []
     for verts in ps.sure:
@@ -132,10 +138,10 @@ def sure_obstacles(ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None, dtheta: 
             per_angle.append(g)
         parts.append(shapely.intersection(per_angle[0], per_angle[1]))
     if not parts:
-        return [Polygon() for _ in ks]
+        return [Polygon() for _ in th0]
     stacked = np.concatenate(parts, axis=1)
     unions = shapely.union_all(stacked, axis=1)
-    return [_polygonal(u) for u in np.atleast_1d(unions)]
+    return [polygonal(u) for u in np.atleast_1d(unions)]
 
 
 def dilated_obstacles(ps: PieceSet, p: np.ndarray, dtheta: float, ks: list[int]) -> list:
@@ -148,18 +154,18 @@ def dilated_obstacles(ps: PieceSet, p: np.ndarray, dtheta: float, ks: list[int])
         g = shapely.convex_hull(_copies(p, both))
         parts.append(g)
     unions = shapely.union_all(np.concatenate(parts, axis=1), axis=1)
-    return [_polygonal(u) for u in np.atleast_1d(unions)]
+    return [polygonal(u) for u in np.atleast_1d(unions)]
 
 
 def slice_obstacles(ps: PieceSet, p: np.ndarray, theta: float = 0.0):
     """Obstacles of one exact slice (outer polygon of the disc sum; exact when r = 0)."""
     parts = [_copies(p, _rotated(v, np.array([theta])))[0] for v in ps.outer]
-    return _polygonal(shapely.union_all(np.concatenate(parts)))
+    return polygonal(shapely.union_all(np.concatenate(parts)))
 
 
 def components(union) -> Cell:
     """Bounded components (holes minus islands) and the cover of a union of obstacles."""
-    union = _polygonal(union)
+    union = polygonal(union)
     if union.is_empty:
         return Cell(holes=[], cover=None)
     polys = list(union.geoms) if isinstance(union, MultiPolygon) else [union]
@@ -171,7 +177,7 @@ def components(union) -> Cell:
             hole = Polygon(ring)
             islands = [f for f in filled if f is not None and _inside(f, hole)]
             region = hole.difference(shapely.union_all(islands)) if islands else hole
-            region = _polygonal(region)
+            region = polygonal(region)
             if region.is_empty:
                 continue
             # A hole minus islands is connected; keep any sliver pieces together.
@@ -188,7 +194,7 @@ def _inside(inner: Polygon, outer: Polygon) -> bool:
     return outer.contains(inner.representative_point())
 
 
-def _polygonal(g):
+def polygonal(g):
     """Keep only the areal part of a GEOS result (lower-dimensional bits carry no area)."""
     if g is None or g.is_empty:
         return Polygon()

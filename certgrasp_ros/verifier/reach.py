@@ -23,8 +23,12 @@ from certgrasp_ros.verifier.cspace_cells import (
     Cell,
     PieceSet,
     components,
+    polygonal,
     sure_obstacles,
+    sure_obstacles_between,
 )
+
+PROOF_DEPTH = 3  # halvings of (τ, θ) tried when proving a stray group holds no free pose
 
 
 @dataclass
@@ -47,6 +51,8 @@ class LayerReach:
     nodes: set[tuple[int, int]]  # (k, hole index)
     groups: int = 1
     k_range: tuple[int, int] | None = None
+    members: list[set[tuple[int, int]]] = field(default_factory=list)  # θ-linked groups
+    pruned: int = 0  # groups proven to contain no free pose (dropped)
 
 
 @dataclass
@@ -125,6 +131,8 @@ class Reach:
             if fail:
                 result.failure = fail
                 return self._done(result)
+            if nxt.groups > 1:
+                self._prune(nxt)
             result.layers.append(nxt)
             if abs(layer.tb - round(layer.tb)) < 1e-12:
                 inst = Layer(layer.tb, layer.tb, layer.pb, layer.pb)
@@ -200,13 +208,65 @@ class Reach:
                         if ra != rb:
                             parent[ra] = rb
         # Nodes of one cell can also be joined only through other cells; count groups.
-        groups = len({find(n) for n in parent})
-        return self._summary(layer, set(parent), groups), None
+        members: dict[tuple[int, int], set] = {}
+        for n in parent:
+            members.setdefault(find(n), set()).add(n)
+        lr = self._summary(layer, set(parent), len(members))
+        lr.members = list(members.values())
+        return lr, None
 
     def _summary(self, layer: Layer, nodes: set, groups: int | None) -> LayerReach:
         ks = [k for k, _ in nodes]
         return LayerReach(layer=layer, nodes=nodes, groups=groups if groups is not None else 1,
                           k_range=(min(ks), max(ks)))
+
+    # ---- stray groups ------------------------------------------------------------------
+    def _prune(self, lr: LayerReach) -> None:
+        """Drop θ-linked groups that provably hold no free pose anywhere in their cells.
+
+        The possible free space of a cell can contain pockets made only of the slack of the
+        over-approximation. Such a pocket, cut off from the main group, would read as a
+        split. A group is dropped only if, after halving its cells in τ and θ up to
+        PROOF_DEPTH times, the sure obstacles of the sub-cells cover its regions entirely:
+        then no object pose can be there, so dropping it loses nothing.
+        """
+        keep = [g for g in lr.members if not all(self._node_empty(lr.layer, n) for n in g)]
+        lr.pruned = len(lr.members) - len(keep)
+        if keep:
+            lr.members = keep
+            lr.nodes = set().union(*keep)
+            lr.groups = len(keep)
+            ks = [k for k, _ in lr.nodes]
+            lr.k_range = (min(ks), max(ks))
+
+    def _node_empty(self, layer: Layer, node: tuple[int, int]) -> bool:
+        k, h = node
+        pending = [(layer.ta, layer.tb, k * self.dtheta, (k + 1) * self.dtheta,
+                    self.cell(layer, k).holes[h])]
+        for _ in range(PROOF_DEPTH):
+            nxt = []
+            for ta, tb, a, b, region in pending:
+                spans = [(ta, tb)] if ta == tb else [(ta, 0.5 * (ta + tb)), (0.5 * (ta + tb), tb)]
+                m = 0.5 * (a + b)
+                for t0, t1 in spans:
+                    pa, pb = self._fingers(layer, t0), self._fingers(layer, t1)
+                    sure = sure_obstacles_between(self.ps, pa, pb, np.array([a, m]),
+                                                  np.array([m, b]))
+                    for (s0, s1), obstacle in zip(((a, m), (m, b)), sure, strict=True):
+                        rest = polygonal(region.difference(obstacle))
+                        if not rest.is_empty:
+                            nxt.append((t0, t1, s0, s1, rest))
+            if not nxt:
+                return True
+            pending = nxt
+        return False
+
+    @staticmethod
+    def _fingers(layer: Layer, t: float) -> np.ndarray:
+        if layer.tb == layer.ta:
+            return layer.pa
+        s = (t - layer.ta) / (layer.tb - layer.ta)
+        return layer.pa + s * (layer.pb - layer.pa)
 
     def _escape(self, layer: Layer, k: int) -> Failure:
         t = layer.ta + 1.0
