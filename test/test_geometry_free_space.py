@@ -10,6 +10,7 @@ from shapely.geometry import Point, Polygon
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.geometry.facets import boundary_facets
 from certgrasp_ros.geometry.free_space import (
+    cover_free_space,
     default_box,
     free_space_cover,
     free_space_polygon,
@@ -86,6 +87,25 @@ def test_points_in_regions_are_free_for_a_disc_finger():
         for p in rng.uniform(lo, hi, size=(50, 2)):
             if r.contains(p, tol=0.0):
                 assert obj.polygon.distance(Point(p)) >= radius - 1e-12
+
+
+@pytest.mark.parametrize("edge_seeds,grow_rounds", [(False, 4), (False, 0), (True, 0)])
+def test_each_construction_step_alone_gives_a_valid_cover(edge_seeds, grow_rounds):
+    """Piece-seeded growing and the plain convex partition are exact covers on their own."""
+    for name in ("T", "L_shape", "square_frame", "rpg03"):
+        obj = load_object(name)
+        obstacles = offset_pieces(obj.pieces, 0.004, 2, "outer")
+        box = default_box(obj)
+        regions = cover_free_space(obstacles, box, edge_seeds=edge_seeds, grow_rounds=grow_rounds)
+        free = free_space_polygon(obstacles, box)
+        union = shapely.union_all([Polygon(r.vertices) for r in regions])
+        assert union.symmetric_difference(free).area < 1e-12, name
+        obstacle_union = shapely.union_all([Polygon(o) for o in obstacles])
+        for r in regions:
+            assert is_convex_ccw(r.vertices, tol=1e-12)
+            assert Polygon(r.vertices).intersection(obstacle_union).area < 1e-14
+        if not edge_seeds and grow_rounds == 0:  # a partition: areas add up
+            assert sum(r.area for r in regions) == pytest.approx(free.area, rel=1e-9)
 
 
 def test_bad_box_is_rejected():

@@ -102,15 +102,22 @@ def free_space_polygon(obstacles: list[np.ndarray], box) -> shapely.Geometry:
     return shapely_box(*box).difference(union)
 
 
-def cover_free_space(obstacles: list[np.ndarray], box) -> list[ConvexRegion]:
-    """The cover of `box \\ interior(∪ obstacles)` for convex CCW obstacle pieces."""
+def cover_free_space(
+    obstacles: list[np.ndarray], box, edge_seeds: bool = True, grow_rounds: int = 4
+) -> list[ConvexRegion]:
+    """The cover of `box \\ interior(∪ obstacles)` for convex CCW obstacle pieces.
+
+    `edge_seeds=False` skips step 1 (regions grown only from pieces of the free space);
+    `grow_rounds=0` skips growing in step 2 (the cover is then a convex partition of the
+    free space). Both exist so that every step can be tested on its own.
+    """
     box_poly = np.array([[box[0], box[1]], [box[2], box[1]], [box[2], box[3]], [box[0], box[3]]])
     obstacles = [np.asarray(o, dtype=float) for o in obstacles]
     obstacle_planes = [halfplanes(o) for o in obstacles]
     regions: list[_Region] = []
 
     # 1. one region per uncovered boundary edge of the offset object, longest first
-    for a, b, normal in _seed_edges(obstacles, box):
+    for a, b, normal in _seed_edges(obstacles, box) if edge_seeds else []:
         probes = _probe_points(a, b, normal)
         if any(r.contains_all(probes) for r in regions):
             continue
@@ -119,9 +126,11 @@ def cover_free_space(obstacles: list[np.ndarray], box) -> list[ConvexRegion]:
         if grown is not None and signed_area(grown) > AREA_TOL:
             regions.append(_Region(grown, 0.5 * (probes[0] + probes[1])[None, :]))
 
-    # 2. fill what is left, seeding with convex pieces of the leftover
+    # 2. fill what is left, seeding with convex pieces of the leftover; the last round
+    #    takes the leftover pieces as they are (they are free by construction)
     free = free_space_polygon(obstacles, box)
-    for _ in range(4):
+    rounds = max(0, int(grow_rounds))
+    for round_ in range(rounds + 1):
         covered = shapely.union_all([r.shape for r in regions]) if regions else None
         left = free if covered is None else free.difference(covered)
         parts = [p for p in polygon_parts(left) if p.area > AREA_TOL]
@@ -129,13 +138,13 @@ def cover_free_space(obstacles: list[np.ndarray], box) -> list[ConvexRegion]:
             break
         for part in sorted(parts, key=lambda p: -p.area):
             for seed in decompose(_clean(part)):
-                if signed_area(seed) <= AREA_TOL:
+                if signed_area(seed) <= AREA_TOL or any(r.contains_all(seed) for r in regions):
                     continue
+                grown = None
+                if round_ < rounds:
+                    seed_normals, _ = halfplanes(seed)
+                    grown = _grow(seed, seed_normals, box_poly, obstacles, obstacle_planes)
                 probes = seed.mean(axis=0)[None, :]
-                if any(r.contains_all(seed) for r in regions):
-                    continue
-                seed_normals, _ = halfplanes(seed)
-                grown = _grow(seed, seed_normals, box_poly, obstacles, obstacle_planes)
                 regions.append(_Region(grown if grown is not None else seed, probes))
 
     # 3. drop regions the others already cover, smallest first
