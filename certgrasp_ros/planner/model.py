@@ -1,0 +1,314 @@
+"""MIQP1 (the paper's certified-grasping program) as a mixed-integer program, in cm.
+
+Decision variables: finger waypoints p[t] (2 x N) for t = 0..N_T-1, and per constraint
+group the auxiliary points and binaries named below. Each paper certificate is one
+function; each adds named constraint groups (see `LinearProgram`):
+
+- `add_observability`   final grasp: contacts on the chosen facets of O_r, first-order form
+                         closure made linear by the fixed facet tuple (candidates.py);
+- `add_invariance`       at every slice of every segment a loop of C-obstacles
+                         CO_i(theta) = p_i - R(theta) O_r in the cyclic order 1..N: witness
+                         points w_i in CO_i ∩ CO_{i+1}, consecutive witnesses in ONE convex
+                         piece of CO_i (piece binaries per obstacle per segment), witnesses
+                         in angular sectors around the goal at theta = 0 (winding number 1);
+                         the same pieces at both ends of a segment (the paper's non-break
+                         condition: the cage persists along the straight segment);
+- `add_convergence`      at +-cap[k] a cap point c inside every finger's chosen C-obstacle
+                         piece: the loop's interior is covered, so the component around the
+                         goal is compact with limit orientations inside the schedule's range;
+- `add_non_penetration`  each finger's segment in one convex free region (binaries per
+                         finger per segment), at every free slice of the step;
+- `add_smoothness`       |p''| <= a_max and the paper's cost sum ||p''||^2.
+
+Why the loops make a cage (the argument the margins serve): witnesses with the same pieces
+at neighbouring slices and at both ends of a segment are interpolated bilinearly in
+(time, theta); the interpolated witness stays in its pieces if the sampled memberships hold
+with the margin `interpolation_margin` (arc sagitta + witness motion between slices). The
+loops then form a continuous tube of closed curves inside the C-obstacles around the goal
+axis for theta in [-cap, cap], closed at both ends by covered caps (a fan from the cap point
+over the loop lies in the C-obstacles): the free configurations inside are a compact set.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from certgrasp_ros.planner.candidates import CONTACT_END_MARGIN, GraspCandidate
+from certgrasp_ros.planner.object_model import CM, ObjectModel, Piece
+from certgrasp_ros.planner.program import Affine, LinearProgram, VariableMatrix, scaled, total
+from certgrasp_ros.planner.schedule import Schedule
+
+SECTOR_GAP = math.radians(3.0)  # between neighbouring witness sectors
+SECTOR_OFFSETS = 7  # sector rotations to choose from, per loop (spanning +-45°)
+WITNESS_STEP = 2.0  # cm, max witness motion between neighbouring slices (sets a margin)
+BASE_MARGIN = 0.01  # cm, numerical room on every membership
+CAP_MARGIN = 0.01  # cm, depth of the fingers inside the object at a cap
+ACCEL_MAX = 4.0  # cm per step^2 (|p''|_inf)
+
+
+@dataclass
+class ModelOptions:
+    fingers: int = 4
+    form_closure_fraction: float = 0.5  # of the candidate's best LP margin
+    caps: tuple[bool, ...] | None = None  # per segment; default all
+    accel_max: float = ACCEL_MAX
+    # Each finger may only use free regions that hold its final contact (the candidate LP's):
+    # fingers approach their final facets from outside. Much faster; False searches all.
+    regions_near_contact: bool = True
+    sector_offsets: int = 3
+
+
+@dataclass
+class Miqp1:
+    """The built program and handles to its variables."""
+
+    program: LinearProgram
+    p: list[VariableMatrix]  # per waypoint, (2, N) cm
+    schedule: Schedule
+    om: ObjectModel
+    candidate: GraspCandidate
+    pieces: list = field(default_factory=list)  # piece choice blocks per segment (or None)
+
+    def waypoints_cm(self, x: np.ndarray) -> np.ndarray:
+        """(N_T, N, 2) finger positions in cm from a solution vector."""
+        return np.stack([p.values(x).T for p in self.p])
+
+
+def rot(theta: float) -> np.ndarray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def big_m(a_rot: np.ndarray, rhs: np.ndarray, radius: float) -> np.ndarray:
+    """Tight big-M per row of a_rot x <= rhs for |x| <= radius: max(radius |a| - rhs, 0)."""
+    return np.maximum(radius * np.linalg.norm(a_rot, axis=1) - rhs, 0.0) + 1e-3
+
+
+def member(prog: LinearProgram, name: str, piece: Piece, theta: float, x: Affine,
+           margin: float, choice: Affine | None = None, radius: float = 0.0) -> None:
+    """x ∈ R(theta) piece shrunk by `margin`: A R^T x <= b - margin (if `choice` = 1)."""
+    a_rot = piece.A @ rot(theta).T
+    rhs = piece.b - margin
+    lhs = a_rot @ x
+    if choice is not None:
+        lhs = lhs + scaled(big_m(a_rot, rhs, radius), choice) - big_m(a_rot, rhs, radius)
+    prog.add_le(name, lhs, rhs)
+
+
+def interpolation_margin(slices, object_radius: float) -> float:
+    """Membership margin that keeps bilinearly interpolated witnesses inside their pieces."""
+    if len(slices) < 2:
+        return BASE_MARGIN
+    delta = max(b - a for a, b in zip(slices[:-1], slices[1:], strict=False))
+    sagitta = object_radius * (1.0 - math.cos(delta / 2.0))
+    return BASE_MARGIN + sagitta + delta / 4.0 * math.sqrt(2.0) * WITNESS_STEP
+
+
+def build_miqp1(om: ObjectModel, schedule: Schedule, candidate: GraspCandidate,
+                options: ModelOptions) -> Miqp1:
+    """Variables, then each certificate's constraint groups, then the cost (paper order)."""
+    prog = LinearProgram()
+    n, steps = options.fingers, schedule.steps
+    x0, y0, x1, y1 = om.box
+    p = [prog.variable(f"p[{t}]", (2, n), lb=np.tile([x0, y0], n), ub=np.tile([x1, y1], n))
+         for t in range(steps)]
+    model = Miqp1(prog, p, schedule, om, candidate)
+    add_observability(model, options)
+    model.pieces = add_invariance(model, options)
+    add_convergence(model, options)
+    add_non_penetration(model, options)
+    add_smoothness(model, options)
+    return model
+
+
+def final_contacts_guess(om: ObjectModel, candidate: GraspCandidate) -> np.ndarray:
+    """The candidate LP's contact points (N, 2) cm."""
+    return np.array([om.facets[j].point(r) for j, r in zip(candidate.facets, candidate.rho,
+                                                            strict=True)])
+
+
+# -- observability (t = N_T) -------------------------------------------------------------------
+def add_observability(model: Miqp1, options: ModelOptions) -> None:
+    """Contacts on the candidate's facets at the goal, first-order form closure (linear)."""
+    prog, om, cand = model.program, model.om, model.candidate
+    n = options.fingers
+    rho = prog.variable("observability.rho", n, lb=CONTACT_END_MARGIN,
+                        ub=1.0 - CONTACT_END_MARGIN)
+    final = model.p[-1]
+    tau = []
+    for i, j in enumerate(cand.facets):
+        f = om.facets[j]
+        prog.add_eq("observability.contact", final.col(i),
+                    scaled(f.end - f.start, rho[i, 0]) + f.start)
+        force = -f.normal
+        tau.append(final[0, i] * force[1] - final[1, i] * force[0])
+    gap = 2.0 * om.finger_radius * CM + 0.2
+    for i in range(n - 1):
+        if cand.facets[i] == cand.facets[i + 1]:
+            length = om.facets[cand.facets[i]].length
+            prog.add_le("observability.finger_spacing", rho[i, 0] + gap / length, rho[i + 1, 0])
+    margin = options.form_closure_fraction * cand.margin
+    pos = total([t * w for t, w in zip(tau, cand.positive_ray, strict=True)])
+    neg = total([t * w for t, w in zip(tau, cand.negative_ray, strict=True)])
+    prog.add("observability.form_closure_positive", pos, lb=margin)
+    prog.add("observability.form_closure_negative", neg, ub=-margin)
+
+
+# -- invariance (loops at every slice, persistence along segments) -----------------------------
+def add_invariance(model: Miqp1, options: ModelOptions) -> list:
+    """Loops of C-obstacles enclosing the goal; returns the piece choices per segment."""
+    prog, om, sch = model.program, model.om, model.schedule
+    n = options.fingers
+    pieces = om.obstacle_pieces
+    multi = len(pieces) > 1
+    radius = om.box_radius + om.object_radius
+    base_angle = _sector_base(final_contacts_guess(om, model.candidate))
+    choices = []
+    for k, slices in enumerate(sch.loop_slices):
+        y = None
+        if multi:
+            y = prog.binary(f"invariance.piece[{k}]", (len(pieces), n))
+            for i in range(n):
+                prog.add_eq("invariance.one_piece", total([y[a, i] for a in range(len(pieces))]),
+                            1.0)
+        choices.append(y)
+        margin = interpolation_margin(slices, om.object_radius)
+        for e in (0, 1):
+            pt = model.p[k + e]
+            prev = None
+            for s, theta in enumerate(slices):
+                w = prog.variable(f"invariance.witness[{k},{e},{s}]", (2, n), lb=-radius,
+                                  ub=radius)
+                for i in range(n):
+                    for finger in (i, (i + 1) % n):
+                        for a, piece in enumerate(pieces):
+                            member(prog, "invariance.loop_overlap", piece, theta,
+                                   pt.col(finger) - w.col(i), margin,
+                                   None if y is None else y[a, finger], 2 * radius)
+                if prev is not None:
+                    prog.add("invariance.witness_step", w.vec() - prev.vec(),
+                             lb=-WITNESS_STEP, ub=WITNESS_STEP)
+                prev = w
+                if abs(theta) < 1e-12:
+                    add_enclosure(prog, f"[{k},{e}]", w, n, radius, base_angle,
+                                  options.sector_offsets)
+    return choices
+
+
+def _sector_base(contacts: np.ndarray) -> float:
+    """Rotation of sector 0 so witness i (between fingers i, i+1) sits mid-sector."""
+    n = len(contacts)
+    width = 2.0 * math.pi / n
+    angles = []
+    for i in range(n):
+        mid = contacts[i] + contacts[(i + 1) % n]
+        a = math.atan2(mid[1], mid[0]) - (i + 0.5) * width
+        angles.append([math.cos(a), math.sin(a)])
+    m = np.mean(angles, axis=0)
+    return math.atan2(m[1], m[0])
+
+
+def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radius: float,
+                  base_angle: float, offsets: int = SECTOR_OFFSETS) -> None:
+    """Witness i in angular sector i around the goal (one binary per sector rotation).
+
+    Sectors of 360°/N minus a gap: consecutive witnesses differ by less than 180°, so the
+    loop polygon w_1..w_N winds exactly once around the goal.
+    """
+    sigma = prog.binary(f"invariance.sector_rotation{tag}", offsets)
+    prog.add_eq("invariance.one_rotation", total([sigma[o, 0] for o in range(offsets)]), 1.0)
+    width = 2.0 * math.pi / n
+    big = 2.0 * radius
+    for o in range(offsets):
+        phi0 = base_angle + ((o / (offsets - 1) - 0.5) * (math.pi / 2.0) if offsets > 1 else 0.0)
+        for i in range(n):
+            lo = phi0 + i * width + SECTOR_GAP / 2
+            hi = phi0 + (i + 1) * width - SECTOR_GAP / 2
+            # u_lo x w >= 0 and w x u_hi >= 0
+            rows = np.array([[-math.sin(lo), math.cos(lo)], [math.sin(hi), -math.cos(hi)]])
+            expr = rows @ w.col(i) - scaled([big, big], sigma[o, 0]) + big
+            prog.add("invariance.sector", expr, lb=0.0)
+
+
+# -- convergence (caps at the limit orientations) ----------------------------------------------
+def add_convergence(model: Miqp1, options: ModelOptions) -> None:
+    """At +-cap[k], at both ends of segment k, one object pose swallows every finger."""
+    prog, om, sch = model.program, model.om, model.schedule
+    n = options.fingers
+    radius = om.box_radius + om.object_radius
+    # Default: every segment but the last (at the final grasp the fingers are in first-order
+    # form closure, so no pose of the object swallows all of them: a cap there is infeasible).
+    caps = options.caps if options.caps is not None else (True,) * (len(sch.cap) - 1) + (False,)
+    for k, cap in enumerate(sch.cap):
+        if not caps[k]:
+            continue
+        y = model.pieces[k]
+        for sign in (-1, 1):
+            for e in (0, 1):
+                c = prog.variable(f"convergence.cap[{k},{sign},{e}]", 2, lb=-radius, ub=radius)
+                pt = model.p[k + e]
+                for i in range(n):
+                    for a, piece in enumerate(om.obstacle_pieces):
+                        member(prog, "convergence.cap_cover", piece, sign * cap,
+                               pt.col(i) - c.col(0), CAP_MARGIN,
+                               None if y is None else y[a, i], 2 * radius)
+
+
+# -- non-penetration ---------------------------------------------------------------------------
+def allowed_regions(model: Miqp1, options: ModelOptions) -> list[list[int]]:
+    """Per finger, the free regions it may use (all, or those holding its final contact)."""
+    om = model.om
+    everything = list(range(len(om.regions)))
+    if not options.regions_near_contact:
+        return [everything] * options.fingers
+    out = []
+    for q in final_contacts_guess(om, model.candidate):
+        near = [r for r, reg in enumerate(om.regions) if np.all(reg.A @ q <= reg.b + 1e-6)]
+        out.append(near or everything)
+    return out
+
+
+def add_non_penetration(model: Miqp1, options: ModelOptions) -> None:
+    """Finger segments in one free region each, at the free slices of the segment."""
+    prog, om, sch = model.program, model.om, model.schedule
+    n = model.p[0].cols
+    regions = om.regions
+    radius = om.box_radius
+    allowed = allowed_regions(model, options)
+    for k in range(sch.steps - 1):
+        z = prog.binary(f"non_penetration.region[{k}]", (len(regions), n))
+        for i in range(n):
+            prog.add_eq("non_penetration.one_region",
+                        total([z[r, i] for r in allowed[i]]), 1.0)
+            for r in set(range(len(regions))) - set(allowed[i]):
+                prog.add_eq("non_penetration.one_region", z[r, i], 0.0)
+        for e in (0, 1):
+            t = k + e
+            slices = set(sch.free_slices[k])
+            if t == 0:
+                slices |= set(sch.start_slices)
+            slices = sorted(slices)
+            delta = max((b - a for a, b in zip(slices[:-1], slices[1:], strict=False)),
+                        default=0.0)
+            for theta in slices:
+                is_contact = t == sch.steps - 1 and abs(theta) < 1e-12
+                margin = -1e-4 if is_contact else (
+                    BASE_MARGIN + radius * (1.0 - math.cos(delta / 2.0)))
+                for i in range(n):
+                    for r in allowed[i]:
+                        member(prog, "non_penetration.free_region", regions[r], theta,
+                               model.p[t].col(i), margin,
+                               z[r, i] if len(allowed[i]) > 1 else None, radius)
+
+
+# -- smoothness and cost -----------------------------------------------------------------------
+def add_smoothness(model: Miqp1, options: ModelOptions) -> None:
+    """|p''|_inf <= a_max; the paper's cost sum_t sum_i ||p''||^2 (unit time steps)."""
+    prog, p = model.program, model.p
+    for t in range(1, len(p) - 1):
+        acc = p[t + 1].vec() - 2.0 * p[t].vec() + p[t - 1].vec()
+        prog.add("smoothness.accel_bound", acc, lb=-options.accel_max, ub=options.accel_max)
+        prog.squares.append(acc)

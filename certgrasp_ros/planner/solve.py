@@ -1,0 +1,222 @@
+"""Plan a certified grasp: candidates -> MILP (HiGHS) -> QP polish -> independent verifier.
+
+The MIQP1 cost is quadratic; HiGHS does not solve MIQPs through CasADi, so the discrete
+part is solved as a MILP (feasibility, zero objective: fastest), then every binary is fixed
+and the convex QP with the paper's exact cost sum ||p''||^2 is solved over the same
+constraints. The returned trajectory is the QP's, so the reported cost is exactly the
+paper's cost of the returned waypoints.
+
+Nothing is called certified unless `certgrasp_ros.verifier.verify_plan` says so; when the
+verifier rejects a plan, the next final-grasp candidate is tried within the time limit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.planner.candidates import GraspCandidate, grasp_candidates
+from certgrasp_ros.planner.model import ModelOptions, build_miqp1
+from certgrasp_ros.planner.object_model import CM, ObjectModel, build_object_model
+from certgrasp_ros.planner.program import SOLVERS, solve
+from certgrasp_ros.planner.schedule import Schedule, make_schedule
+
+DEFAULT_FINGER_RADIUS = 0.004  # m: YuMi's thin cylindrical fingers (8 mm diameter)
+MIN_FINGERS = 4
+
+
+@dataclass
+class PlanOptions:
+    fingers: int = 4
+    steps: int = 5
+    theta: float = math.radians(22.5)  # rad, requested +- range
+    finger_radius: float | None = None  # m; None: the object's, else DEFAULT_FINGER_RADIUS
+    solver: str = "highs"
+    time_limit: float = 60.0  # s, whole planning call
+    max_candidates: int = 12
+    q0_box: tuple[float, ...] | None = None  # m/rad (x1, x2, y1, y2, th1, th2)
+    gripper_constraints: object | None = None  # planner.gripper_constraints.GripperConstraints
+    verify: bool = True
+    verify_options: dict = field(default_factory=dict)
+
+
+@dataclass
+class Attempt:
+    candidate: tuple[int, ...]
+    status: str
+    reason: str
+    solve_time_s: float
+    certified: bool = False
+
+
+@dataclass
+class PlanResult:
+    certified: bool
+    waypoints: np.ndarray | None  # (N_T, N, 2) m, goal frame
+    limit_orientations: list[list[float]]
+    certificate: dict | None
+    solver: dict
+    attempts: list[Attempt]
+    reason: str
+    time_to_certified_s: float | None
+    total_time_s: float
+    finger_radius: float
+
+    def plan_dict(self, obj) -> dict:
+        """The plan-file contract (DESIGN §6) for this result."""
+        return {
+            "format": "certgrasp-plan/1",
+            "object": obj.to_dict(),
+            "finger_radius": self.finger_radius,
+            "goal": [0.0, 0.0, 0.0],
+            "waypoints": self.waypoints.tolist() if self.waypoints is not None else [],
+            "limit_orientations": self.limit_orientations,
+            "certificate": self.certificate or {"certified": False, "reasons": [self.reason]},
+            "solver": self.solver,
+        }
+
+
+def check_request(obj, options: PlanOptions) -> float:
+    """Validate the request; returns the finger radius (m)."""
+    if options.fingers < MIN_FINGERS:
+        raise ValueError(
+            "first-order form closure in the plane needs at least 4 fingers "
+            f"(asked for {options.fingers})")
+    if options.steps < 3:
+        raise InputError(f"--steps must be >= 3 (got {options.steps})")
+    if not (0.0 < options.theta < math.radians(60.0)):
+        raise InputError("--theta must be in (0, 60) degrees")
+    if options.solver not in SOLVERS:
+        raise InputError(f"--solver must be one of {', '.join(SOLVERS)}")
+    if not (options.time_limit > 0):
+        raise InputError("--time-limit must be > 0 s")
+    radius = options.finger_radius
+    if radius is None:
+        radius = obj.finger_radius if obj.finger_radius is not None else DEFAULT_FINGER_RADIUS
+    if not (math.isfinite(radius) and radius >= 0.0):
+        raise InputError(f"--finger-radius {radius} must be >= 0 m")
+    return float(radius)
+
+
+def plan_grasp(obj, options: PlanOptions) -> PlanResult:
+    """Plan, polish and verify; the first verified candidate wins."""
+    t_start = time.perf_counter()
+    try:
+        radius = check_request(obj, options)
+    except ValueError as exc:
+        if isinstance(exc, InputError):
+            raise
+        return _failed(str(exc), [], t_start, options, None)
+    om = build_object_model(obj, radius)
+    gap = 2.0 * radius * CM + 0.2
+    candidates = grasp_candidates(om.facets, options.fingers, gap)
+    if not candidates:
+        return _failed("no final grasp in first-order form closure exists on this object's "
+                       "facets for the finger radius (contacts do not fit)", [], t_start,
+                       options, radius)
+    schedule = make_schedule(options.theta, options.steps)
+    attempts: list[Attempt] = []
+    last_solver: dict = {}
+    for cand in candidates[: options.max_candidates]:
+        remaining = options.time_limit - (time.perf_counter() - t_start)
+        if remaining <= 0.5:
+            break
+        attempt, result = _try_candidate(obj, om, schedule, cand, options, remaining, radius)
+        attempts.append(attempt)
+        if result is None:
+            continue
+        waypoints, certificate, solver_stats = result
+        last_solver = solver_stats
+        if attempt.certified or not options.verify:
+            now = time.perf_counter() - t_start
+            return PlanResult(attempt.certified, waypoints, schedule.limit_orientations(),
+                              certificate, solver_stats, attempts,
+                              "" if attempt.certified else attempt.reason,
+                              now if attempt.certified else None, now, radius)
+    reason = _summary(attempts, options, time.perf_counter() - t_start)
+    res = _failed(reason, attempts, t_start, options, radius)
+    res.solver = last_solver
+    return res
+
+
+def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate,
+                   options: PlanOptions, time_limit: float, radius: float):
+    t0 = time.perf_counter()
+    model = build_miqp1(om, schedule, cand, ModelOptions(fingers=options.fingers))
+    if options.gripper_constraints is not None:
+        from certgrasp_ros.planner.gripper_constraints import add_gripper_constraints
+
+        add_gripper_constraints(model, options.gripper_constraints)
+    prog = model.program
+    milp = solve(prog, solver=options.solver, time_limit=max(time_limit - 0.3, 0.5))
+    if not milp.success:
+        return Attempt(cand.facets, milp.status, f"MILP {milp.status}",
+                       time.perf_counter() - t0), None
+    fixed = {int(i): float(milp.x[i]) for b in prog.blocks.values() if b.binary
+             for i in b.indices}
+    qp_solver = "highs" if options.solver == "bonmin" else options.solver
+    qp = solve(prog, solver=qp_solver, time_limit=max(time_limit - milp.solve_time_s, 1.0),
+               fixed=fixed, quadratic=True)
+    x = qp.x if qp.success else milp.x
+    waypoints = model.waypoints_cm(x) / CM
+    cost = trajectory_cost(waypoints)
+    stats = {
+        "solver": options.solver, "status": milp.status,
+        "qp_status": qp.status, "solve_time_s": round(milp.solve_time_s + qp.solve_time_s, 4),
+        "milp_time_s": round(milp.solve_time_s, 4), "qp_time_s": round(qp.solve_time_s, 4),
+        "binaries": prog.num_binaries, "constraints": prog.num_constraints,
+        "variables": prog.num_variables, "cost": cost,
+        "final_facets": list(cand.facets), "form_closure_lp_margin_cm": cand.margin,
+    }
+    certificate = None
+    certified = False
+    reason = ""
+    if options.verify:
+        certificate = _verify(obj, radius, waypoints, options)
+        certified = bool(certificate.get("certified"))
+        if not certified:
+            reason = "verifier rejected the plan: " + "; ".join(
+                certificate.get("reasons") or ["no reason given"])
+    elapsed = time.perf_counter() - t0
+    return (Attempt(cand.facets, milp.status, reason, elapsed, certified),
+            (waypoints, certificate, stats))
+
+
+def trajectory_cost(waypoints: np.ndarray) -> float:
+    """The paper's cost: sum over fingers and inner steps of ||p(t+1) - 2p(t) + p(t-1)||^2 (m^2)."""
+    w = np.asarray(waypoints, dtype=float)
+    acc = w[2:] - 2.0 * w[1:-1] + w[:-2]
+    return float(np.sum(acc**2))
+
+
+def _verify(obj, radius, waypoints, options) -> dict:
+    from certgrasp_ros.verifier import verify_plan
+
+    cert = verify_plan([np.asarray(p) for p in obj.pieces], radius, waypoints.tolist(),
+                       **options.verify_options)
+    return cert.to_dict()
+
+
+def _summary(attempts: list[Attempt], options: PlanOptions, elapsed: float) -> str:
+    if not attempts:
+        return f"time limit of {options.time_limit:g} s reached before any MIP was solved"
+    rejected = [a for a in attempts if a.reason.startswith("verifier")]
+    infeasible = [a for a in attempts if a.status.lower().startswith("infeasible")]
+    parts = [f"{len(attempts)} final-grasp candidates tried in {elapsed:.1f} s"]
+    if infeasible:
+        parts.append(f"{len(infeasible)} MIPs infeasible")
+    if rejected:
+        parts.append(f"{len(rejected)} rejected by the verifier (last: {rejected[-1].reason})")
+    others = [a for a in attempts if a not in rejected and a not in infeasible]
+    if others:
+        parts.append(f"{len(others)} without a solution ({others[-1].status})")
+    return "; ".join(parts)
+
+
+def _failed(reason, attempts, t_start, options, radius) -> PlanResult:
+    return PlanResult(False, None, [], None, {}, attempts, reason, None,
+                      time.perf_counter() - t_start, radius if radius is not None else 0.0)
