@@ -152,7 +152,7 @@ def object_from_dict(
     return object_from_pieces(data["pieces"], obj_name, radius, source)
 
 
-def load_object(spec) -> PlanarObject:
+def load_object(spec: str | Path | Mapping | PlanarObject) -> PlanarObject:
     """Load an object from a file path, `FILE#NAME`, or a benchmark name.
 
     `spec` may be a path to .yaml/.yml/.json holding one object, `FILE#NAME` selecting from a
