@@ -57,7 +57,7 @@ arms:
     # IK seed and preferred (elbow-out) posture: fingers down at grasp-frame (0, -0.12).
     seed: [1.44, -1.46, -1.42, 0.44, -2.45, 1.33, -2.21]
     preferred: [1.44, -1.46, -1.42, 0.44, -2.45, 1.33, -2.21]
-    reach_y: [-0.36, 0.06]                      # stay on the right side (no arm-arm collisions)
+    reach_y: [-0.50, 0.06]                      # stay on the right side (no arm-arm collisions)
   left:
     joints: [yumi_joint_1_l, yumi_joint_2_l, yumi_joint_7_l, yumi_joint_3_l, yumi_joint_4_l,
              yumi_joint_5_l, yumi_joint_6_l]
@@ -69,12 +69,12 @@ arms:
     # mirror image of the right arm: (-q1, q2, -q7, q3, -q4, q5, -q6)
     seed: [-1.44, -1.46, 1.42, 0.44, 2.45, 1.33, 2.21]
     preferred: [-1.44, -1.46, 1.42, 0.44, 2.45, 1.33, 2.21]
-    reach_y: [-0.06, 0.36]
+    reach_y: [-0.06, 0.50]
 
 # Reachability sampling on the grasp plane (grasp frame). The computed regions ship in
 # config/reach_yumi.json (keyed by a hash of the URDF and this file's kinematic settings);
 # `certgrasp reach --robot yumi --recompute` rebuilds them.
-reach: {x: [-0.26, 0.26], y: [-0.36, 0.36], step: 0.02, validation_samples: 200,
+reach: {x: [-0.28, 0.34], y: [-0.50, 0.50], step: 0.02, validation_samples: 200,
         cache: reach_yumi.json}
 
 ik:

@@ -1,0 +1,242 @@
+"""From a certified finger plan to a timed joint trajectory for both arms, or a reason why not.
+
+The plan's fingers move on straight segments between waypoints (grasp frame = the plan's goal
+frame). Each gripper holds two of them: per sample along a segment, its centre is their
+midpoint, its yaw the direction from its first finger to its second and its opening their
+distance (which fixes the gripper joint). The motion is: start `approach_height` above the
+first waypoint, descend vertically, follow the waypoints, retreat vertically. Segments are
+sampled finely (`cartesian_step`) so that the executor's linear interpolation in joint space
+stays on the straight finger segments, and every sample is solved by IK seeded with the
+previous one (a fresh multi-seed solve only if that fails).
+
+Nothing is returned unchecked: an independent forward-kinematics pass asserts that every
+point puts every finger within `position_tolerance` of its planned position with the finger
+axes vertical within `vertical_tolerance`, that joint-space midpoints stay on the segments,
+that no joint limit is crossed, that the hands keep `min_hand_distance`, that times increase
+strictly and that no joint exceeds its velocity limit. Any failure raises `KinematicsError`
+naming the waypoint, arm or finger and the size of the error.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.robot.config import RobotConfig, load_robot_config
+from certgrasp_ros.robot.errors import KinematicsError
+from certgrasp_ros.robot.ik import arm_seeds, solve_arm_ik, solve_arm_ik_seeds
+from certgrasp_ros.robot.model import RobotModel
+from certgrasp_ros.robot.time_parametrization import segment_times
+
+
+@dataclass(frozen=True)
+class _Sample:
+    fingers: np.ndarray  # (N, 3) planned point-finger positions, grasp frame
+    label: str  # where on the plan this sample is, for messages
+
+
+def _waypoints(plan: dict, n_fingers: int) -> np.ndarray:
+    try:
+        wp = np.asarray(plan["waypoints"], dtype=float)
+    except KeyError:
+        raise InputError("plan has no 'waypoints'") from None
+    except (TypeError, ValueError):
+        raise InputError("plan waypoints must be numbers") from None
+    if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 1:
+        raise InputError(f"plan waypoints must have shape (time steps, fingers, 2), got {wp.shape}")
+    if wp.shape[1] != n_fingers:
+        raise InputError(f"plan has {wp.shape[1]} fingers but the robot's grippers hold "
+                         f"{n_fingers}")
+    if not np.all(np.isfinite(wp)):
+        raise InputError("plan waypoints must be finite")
+    return wp
+
+
+def _segments(wp: np.ndarray, cfg: RobotConfig) -> list[list[_Sample]]:
+    """Keyframes (approach, waypoints, retreat) sampled into straight finger segments."""
+    lift = np.array([0.0, 0.0, cfg.approach_height])
+    flat = [np.column_stack([w, np.zeros(len(w))]) for w in wp]
+    keys = [(flat[0] + lift, "approach above waypoint 0")]
+    keys += [(f, f"waypoint {k}") for k, f in enumerate(flat)]
+    keys.append((flat[-1] + lift, f"retreat above waypoint {len(flat) - 1}"))
+    if cfg.approach_height <= 0:
+        keys = keys[1:-1]
+    segments = [[_Sample(keys[0][0], keys[0][1])]]
+    for (a, la), (b, lb) in zip(keys, keys[1:], strict=False):
+        travel = float(np.max(np.linalg.norm(b - a, axis=1)))
+        if travel < 1e-9:
+            continue  # no motion: no new points
+        n = max(1, int(np.ceil(travel / cfg.trajectory.cartesian_step)))
+        seg = []
+        for i in range(1, n + 1):
+            s = i / n
+            label = lb if i == n else f"between {la} and {lb} (s = {s:.2f})"
+            seg.append(_Sample((1 - s) * a + s * b, label))
+        segments.append(seg)
+    return segments
+
+
+def _gripper_pose(fingers: np.ndarray, pair: tuple[int, int]) -> tuple[np.ndarray, float, float]:
+    """Centre (x, y, height), yaw and opening of a gripper holding fingers pair = (i, j)."""
+    pi, pj = fingers[pair[0]], fingers[pair[1]]
+    d = pj[:2] - pi[:2]
+    return 0.5 * (pi + pj), float(np.arctan2(d[1], d[0])), float(np.linalg.norm(d))
+
+
+def _solve_sample(robot: RobotModel, sample: _Sample, q_prev: np.ndarray, fresh: bool
+                  ) -> np.ndarray:
+    q = q_prev.copy()
+    for arm in robot.arms.values():
+        centre, yaw, opening = _gripper_pose(sample.fingers, arm.config.planner_fingers)
+        lo, hi = arm.opening_range()
+        if not lo - 1e-9 <= opening <= hi + 1e-9:
+            i, j = arm.config.planner_fingers
+            raise KinematicsError(
+                f"{sample.label}: fingers {i} and {j} are {opening * 1e3:.1f} mm apart, outside "
+                f"the {arm.name} gripper's range {lo * 1e3:.1f}..{hi * 1e3:.1f} mm")
+        q[arm.gripper_q_idx] = np.clip(arm.gripper_value(opening), arm.gripper_lower,
+                                       arm.gripper_upper)
+        target = robot.tool_target(centre[:2], yaw, float(centre[2]))
+        result = None
+        if not fresh:
+            result = solve_arm_ik(robot, arm, target, q)
+        if result is None or not result.converged:
+            result = solve_arm_ik_seeds(robot, arm, target, arm_seeds(robot, arm, q, yaw))
+        if not result.converged:
+            raise KinematicsError(f"{sample.label}: {arm.name} arm cannot reach gripper centre "
+                                  f"({centre[0]:.3f}, {centre[1]:.3f}) m, yaw "
+                                  f"{np.rad2deg(yaw):.0f} deg: {result.message}")
+        q[arm.q_idx] = result.q[arm.q_idx]
+    return q
+
+
+def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.ndarray,
+           v_max: np.ndarray) -> dict:
+    """Independent FK checks of the final points; raises KinematicsError on any violation."""
+    cfg, tr = robot.cfg, robot.cfg.trajectory
+    idx = robot.joint_indices()
+    names = robot.joint_names()
+    lower, upper = robot.model.lowerPositionLimit[idx], robot.model.upperPositionLimit[idx]
+    worst_pos, worst_tilt, worst_mid, closest = 0.0, 0.0, 0.0, np.inf
+    for k, (sample, q) in enumerate(zip(samples, qs, strict=True)):
+        q_full = robot.q_neutral.copy()
+        q_full[idx] = q
+        bad = np.flatnonzero((q < lower - 1e-9) | (q > upper + 1e-9))
+        if bad.size:
+            j = bad[0]
+            raise KinematicsError(f"{sample.label}: joint {names[j]} = {q[j]:.4f} outside its "
+                                  f"limits [{lower[j]:.4f}, {upper[j]:.4f}]")
+        fingers = robot.fingers_in_grasp(q_full)
+        for f, planned in enumerate(sample.fingers):
+            err = float(np.linalg.norm(fingers[f] - planned))
+            worst_pos = max(worst_pos, err)
+            if err > tr.position_tolerance:
+                raise KinematicsError(f"{sample.label}: finger {f} is {err * 1e3:.2f} mm from its "
+                                      f"planned position (tolerance "
+                                      f"{tr.position_tolerance * 1e3:.1f} mm)")
+        centres = []
+        for arm in robot.arms.values():
+            tilt = robot.tool_axis_tilt(arm)
+            worst_tilt = max(worst_tilt, tilt)
+            if tilt > tr.vertical_tolerance:
+                raise KinematicsError(f"{sample.label}: {arm.name} fingers tilt "
+                                      f"{np.rad2deg(tilt):.2f} deg from vertical (tolerance "
+                                      f"{np.rad2deg(tr.vertical_tolerance):.1f} deg)")
+            i, j = arm.config.planner_fingers
+            centres.append(0.5 * (fingers[i][:2] + fingers[j][:2]))
+        gap = float(np.linalg.norm(centres[0] - centres[1]))
+        closest = min(closest, gap)
+        if gap < cfg.min_hand_distance - 1e-9:
+            raise KinematicsError(f"{sample.label}: gripper centres are {gap * 1e3:.1f} mm apart, "
+                                  f"less than min_hand_distance "
+                                  f"{cfg.min_hand_distance * 1e3:.1f} mm")
+        if k > 0:
+            q_mid = robot.q_neutral.copy()
+            q_mid[idx] = 0.5 * (qs[k - 1] + q)
+            mid = robot.fingers_in_grasp(q_mid)
+            for f in range(len(sample.fingers)):
+                line = 0.5 * (samples[k - 1].fingers[f] + sample.fingers[f])
+                err = float(np.linalg.norm(mid[f] - line))
+                worst_mid = max(worst_mid, err)
+                if err > tr.interpolation_tolerance:
+                    raise KinematicsError(
+                        f"{sample.label}: joint interpolation moves finger {f} "
+                        f"{err * 1e3:.2f} mm off its straight segment")
+    dt = np.diff(times)
+    if dt.size and np.min(dt) <= 0:
+        k = int(np.argmin(dt)) + 1
+        raise KinematicsError(f"{samples[k].label}: time_from_start not strictly increasing")
+    speed = np.abs(np.diff(qs, axis=0)) / dt[:, None] if dt.size else np.zeros((0, len(idx)))
+    ratio = speed / v_max if speed.size else np.zeros((0, len(idx)))
+    if ratio.size and np.max(ratio) > 1.0 + 1e-9:
+        k, j = np.unravel_index(np.argmax(ratio), ratio.shape)
+        raise KinematicsError(f"{samples[k + 1].label}: joint {names[j]} moves at "
+                              f"{speed[k, j]:.3f}, above its limit {v_max[j]:.3f}")
+    return {"max_finger_error_m": worst_pos, "max_tilt_deg": float(np.rad2deg(worst_tilt)),
+            "max_interpolation_error_m": worst_mid, "min_hand_distance_m": closest,
+            "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0}
+
+
+def velocity_limits(robot: RobotModel) -> np.ndarray:
+    """Trajectory velocity limits (joint_names order): velocity_scale x URDF limits."""
+    arms = list(robot.arms.values())
+    urdf = np.concatenate([a.velocity for a in arms] + [[a.gripper_velocity] for a in arms])
+    return robot.cfg.velocity_scale * urdf
+
+
+def plan_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
+    """A copy of `plan` with `joint_trajectory`, `grasp_frame`, `finger_links`, `robot` and a
+    `kinematics` summary added; raises KinematicsError when any check fails."""
+    t0 = time.perf_counter()
+    cfg = load_robot_config(cfg)
+    robot = RobotModel(cfg)
+    n_fingers = sum(len(a.planner_fingers) for a in cfg.arms)
+    wp = _waypoints(plan, n_fingers)
+    radius = plan.get("finger_radius")
+    if radius is not None and abs(float(radius) - cfg.finger_radius) > 1e-6:
+        raise KinematicsError(f"plan finger radius {float(radius) * 1e3:.1f} mm differs from "
+                              f"{cfg.name}'s fingers ({cfg.finger_radius * 1e3:.1f} mm): its "
+                              "certificate does not hold for this robot")
+    segments = _segments(wp, cfg)
+    idx = robot.joint_indices()
+    v_max = velocity_limits(robot)
+    q_full = robot.seed_configuration()
+    samples: list[_Sample] = []
+    points: list[np.ndarray] = []
+    times: list[float] = []
+    t_end = 0.0
+    for n_seg, seg in enumerate(segments):
+        q_seg = []
+        for k, sample in enumerate(seg):
+            q_full = _solve_sample(robot, sample, q_full, fresh=(n_seg == 0 and k == 0))
+            q_seg.append(q_full[idx].copy())
+        q_seg = np.asarray(q_seg)
+        if n_seg == 0:
+            local = np.zeros(1)
+        else:
+            # prepend the segment's start (last point so far) to time the chords from it
+            q_with_start = np.vstack([points[-1], q_seg])
+            s = np.linspace(0.0, 1.0, len(q_with_start))
+            local = segment_times(q_with_start, s, v_max, cfg.trajectory.accel_time)[1:]
+        samples += seg
+        points += list(q_seg)
+        times += list(t_end + local)
+        t_end = times[-1]
+    qs, ts = np.asarray(points), np.asarray(times)
+    summary = _check(robot, samples, qs, ts, v_max)
+    summary.update({"points": len(points), "duration_s": float(ts[-1]),
+                    "compute_time_s": time.perf_counter() - t0})
+    out = dict(plan)
+    out["joint_trajectory"] = {
+        "joint_names": robot.joint_names(),
+        "points": [{"positions": [float(v) for v in q], "time_from_start": float(t)}
+                   for q, t in zip(qs, ts, strict=True)],
+    }
+    out["grasp_frame"] = {"xyz": list(cfg.grasp_xyz), "rpy": list(cfg.grasp_rpy)}
+    out["finger_links"] = robot.finger_links()
+    out["robot"] = cfg.name
+    out["kinematics"] = summary
+    return out
