@@ -223,21 +223,28 @@ def _options(given: dict) -> dict:
 
 
 def _goal_free(obj, radius: float, wp: np.ndarray, tol: float) -> list[str]:
-    """Exact: every finger keeps distance >= r - tol from the object at q*, always."""
+    """Exact: every finger centre keeps signed distance >= r - tol from the object at q*,
+    at every waypoint and along every straight segment between waypoints."""
     reasons = []
     n_t, n_f = wp.shape[:2]
+    shrunk = None if radius > tol else obj.buffer(-(tol - radius), join_style="mitre")
     for i in range(n_f):
         for w in range(n_t):
-            d = obj.distance(Point(wp[w, i]))
-            if d < radius - tol:
+            p = Point(wp[w, i])
+            depth = radius - (-obj.boundary.distance(p) if obj.contains(p) else obj.distance(p))
+            if depth > tol:
                 where = "at the goal" if w == n_t - 1 else f"at t = {w + 1}"
                 reasons.append(f"finger {i + 1} penetrates the object {where} "
-                               f"(depth {1e3 * (radius - d):.3f} mm)")
+                               f"(depth {1e3 * depth:.3f} mm)")
                 break
         else:
             for w in range(n_t - 1):
                 seg = LineString([wp[w, i], wp[w + 1, i]])
-                if seg.length > 0 and obj.distance(seg) < radius - tol:
+                if seg.length == 0:
+                    continue
+                hits = (obj.distance(seg) < radius - tol) if shrunk is None \
+                    else seg.intersects(shrunk)
+                if hits:
                     reasons.append(f"finger {i + 1} passes through the object at the goal pose "
                                    f"between t = {w + 1} and t = {w + 2}")
                     break

@@ -1,0 +1,63 @@
+"""Verify a plan file independently: caging, convergence, uniqueness, form closure.
+
+Exit code 0 when the plan is certified, 1 when it is not, 2 for bad input. The verdict is
+computed from the object pieces, the finger radius and the waypoints only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from certgrasp_ros.verifier import DEFAULTS, Certificate, verify_plan_file
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("plan", help="plan JSON file (DESIGN §6)")
+    parser.add_argument("--json", action="store_true", help="print the certificate as JSON")
+    parser.add_argument("--dtheta", type=float, default=DEFAULTS["dtheta_deg"], metavar="DEG",
+                        help="orientation cell width in degrees (default %(default)s)")
+    parser.add_argument("--max-finger-step", type=float, default=DEFAULTS["max_finger_step"],
+                        metavar="M", help="largest finger motion per time cell in metres "
+                        "(default %(default)s)")
+
+
+def main(args: argparse.Namespace) -> int:
+    cert = verify_plan_file(args.plan, dtheta_deg=args.dtheta,
+                            max_finger_step=args.max_finger_step)
+    if args.json:
+        print(json.dumps(cert.to_dict(), indent=2))
+    else:
+        print(summary(cert, args.plan))
+    return 0 if cert.certified else 1
+
+
+def summary(cert: Certificate, name: str = "plan") -> str:
+    """A few human lines: verdict, each check, Q0, limit orientations, reasons."""
+    d = cert.to_dict()
+    verdict = "CERTIFIED" if cert.certified else "NOT CERTIFIED"
+    lines = [f"{name}: {verdict} (verified in {d['verify_time_s']:.2f} s at "
+             f"Δθ = {d['resolution']['dtheta_deg']}°, finger step "
+             f"{1e3 * d['resolution']['max_finger_step_m']:.1f} mm)"]
+    for key, value in cert.checks.items():
+        lines.append(f"  {'yes' if value else 'NO '}  {key.replace('_', ' ')}")
+    lines.append(f"  form-closure margin {d['form_closure_margin']:.3f}")
+    q0 = d["q0"]
+    lo, hi = q0["theta_range_deg"]
+    lines.append(f"  Q0: θ in [{lo:.1f}°, {hi:.1f}°], area at θ = 0: "
+                 f"{1e4 * q0['area_at_theta0_m2']:.2f} cm²")
+    if q0["inner_box"]:
+        b = q0["inner_box"]
+        lines.append(f"  Q0 inner box: x [{1e3 * b['x'][0]:.1f}, {1e3 * b['x'][1]:.1f}] mm, "
+                     f"y [{1e3 * b['y'][0]:.1f}, {1e3 * b['y'][1]:.1f}] mm, "
+                     f"θ [{b['theta_deg'][0]:.1f}°, {b['theta_deg'][1]:.1f}°]")
+    lims = ", ".join("-" if x is None else f"[{x[0]:.1f}, {x[1]:.1f}]"
+                     for x in d["limit_orientations_deg"])
+    lines.append(f"  limit orientations per waypoint (deg): {lims}")
+    if d["final_extent_mm"] is not None and not math.isnan(d["final_extent_mm"]):
+        lines.append(f"  final reachable set: within {d['final_extent_mm']:.3f} mm and "
+                     f"±{d['final_extent_deg']:.2f}° of the goal")
+    for reason in d["reasons"]:
+        lines.append(f"  reason: {reason}")
+    return "\n".join(lines)
