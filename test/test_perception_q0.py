@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from certgrasp_ros.errors import InputError
+from certgrasp_ros.errors import InputError, NotCertifiedError
 from certgrasp_ros.perception.pose import transform
 from certgrasp_ros.perception.q0_guidance import Q0Box, advise_placement, placement_sentence
 
@@ -89,9 +89,9 @@ def test_box_from_certificate_and_key_values():
         "certificate.q0.inner_box.theta_deg": json.dumps([-5.0, 4.0]),
     }
     assert Q0Box.from_key_values(values) == box
-    with pytest.raises(InputError, match="not certified"):
+    with pytest.raises(NotCertifiedError, match="not certified"):
         Q0Box.from_key_values({**values, "certificate.certified": "false"})
-    with pytest.raises(InputError, match="not certified"):
+    with pytest.raises(NotCertifiedError, match="not certified"):
         Q0Box.from_certificate({**cert, "certified": False})
 
 

@@ -32,7 +32,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Bool
 
-from certgrasp_ros.errors import InputError
+from certgrasp_ros.errors import InputError, NotCertifiedError
 from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare, run_node
 from certgrasp_ros.perception.camera_info import CameraModel
 from certgrasp_ros.perception.detection import (
@@ -180,7 +180,10 @@ class AprilTagPoseNode(Node):
             plan = json.loads(Path(path).read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise InputError(f"cannot read plan_file {path}: {exc}") from None
-        self.q0 = Q0Box.from_certificate(plan.get("certificate") or {})
+        try:
+            self.q0 = Q0Box.from_certificate(plan.get("certificate") or {})
+        except NotCertifiedError as exc:
+            raise InputError(f"plan_file {path}: {exc}") from None
         self.goal = tuple(float(v) for v in plan.get("goal", [0.0, 0.0, 0.0]))
         self.q0_note = f"Q0 from {path}"
 
@@ -190,7 +193,7 @@ class AprilTagPoseNode(Node):
             return
         try:
             q0 = Q0Box.from_key_values(values)
-        except InputError as exc:
+        except (InputError, NotCertifiedError) as exc:
             self.q0, self.q0_note = None, str(exc)
             self.get_logger().warning(f"certificate without a usable Q0: {exc}")
             return

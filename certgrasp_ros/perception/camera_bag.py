@@ -137,10 +137,41 @@ def write_camera_bag(
     return truth
 
 
+def write_test_image(path: str | Path, shot: Shot, *, seed: int = 5) -> dict:
+    """One synthetic frame as an image file (JPEG/PNG by suffix) and its truth."""
+    camera = load_camera_info(config_path("camera_d415.yaml"))
+    config = load_perception_config()
+    by_tag = {o.tag_id: o for o in config.objects.values()}
+    placed = [
+        object_tag(i, config.tags.size_of(i), config.base_T_grasp, p,
+                   by_tag[i].object_T_tag if i in by_tag else np.eye(4))
+        for i, p in shot.tags
+    ]
+    frame = render_tags(camera, config.base_T_camera, placed, rng=seed)
+    if not cv2.imwrite(str(path), cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR),
+                       [cv2.IMWRITE_JPEG_QUALITY, 92]):
+        raise OSError(f"cannot write {path}")
+    return {
+        "label": shot.label,
+        "tags": [{"id": i, "planar": list(p),
+                  "camera_T_tag": frame.camera_T_tags[i].tolist(),
+                  "corners_px": frame.corners_px[i].tolist()} for i, p in shot.tags],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("path", help="bag directory to create (must not exist)")
+    parser.add_argument("path", help="bag directory to create (must not exist), or with "
+                        "--image an image file")
+    parser.add_argument("--image", action="store_true",
+                        help="write one image of object T (tag 0) instead of a bag")
     args = parser.parse_args()
+    if args.image:
+        shot = Shot("T", ((0, (0.012, -0.018, math.radians(25.0))),))
+        truth = write_test_image(args.path, shot)
+        Path(args.path).with_suffix(".json").write_text(json.dumps(truth, indent=2) + "\n")
+        print(f"wrote {args.path}")
+        return
     truth = write_camera_bag(args.path)
     out = Path(args.path)
     (out.parent / f"{out.name}_truth.json").write_text(json.dumps(truth, indent=2) + "\n")

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from certgrasp_ros.errors import InputError
+from certgrasp_ros.errors import InputError, NotCertifiedError
 
 DEFAULT_MARGIN_M = 0.002  # aim this far inside the box edge (or a quarter of its width)
 DEFAULT_MARGIN_RAD = math.radians(1.0)
@@ -71,7 +71,7 @@ class Q0Box:
     def from_certificate(cls, certificate: Mapping) -> Q0Box:
         """From a certificate dict (plan file `certificate` or `Certificate.to_dict()`)."""
         if not certificate.get("certified", False):
-            raise InputError("the plan is not certified: it has no Q0 to place the object in")
+            raise NotCertifiedError("the plan is not certified: it has no Q0 for the object")
         box = (certificate.get("q0") or {}).get("inner_box")
         if box is None:
             raise InputError("the certificate has no q0.inner_box")
@@ -81,7 +81,7 @@ class Q0Box:
     def from_key_values(cls, values: Mapping[str, str], prefix: str = "certificate.") -> Q0Box:
         """From the flattened key/values of the latched certificate DiagnosticArray."""
         if values.get(f"{prefix}certified") != "true":
-            raise InputError("the published plan is not certified: no Q0")
+            raise NotCertifiedError("the published plan is not certified: no Q0")
         box = {}
         for key in ("x", "y", "theta_deg"):
             raw = values.get(f"{prefix}q0.inner_box.{key}")

@@ -1,0 +1,128 @@
+"""`certgrasp detect`: the offline command, its JSON, and its one-line errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from certgrasp_ros.cli.main import main
+
+IMAGES = Path(__file__).parent / "data" / "images"
+IMAGE = IMAGES / "tag36h11_0_T.jpg"
+TRUTH = json.loads(IMAGE.with_suffix(".json").read_text())
+
+
+def run(capsys, *argv) -> tuple[int, str, str]:
+    code = main(["detect", *map(str, argv)])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_text_output(capsys):
+    code, out, _ = run(capsys, IMAGE)
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0].startswith("tag 0 (T_tag): position [")
+    m = re.match(r"object T: x ([+-][\d.]+) mm, y ([+-][\d.]+) mm, θ ([+-][\d.]+)° in the grasp "
+                 r"frame \(height [+-][\d.]+ mm, tilt [\d.]+°\)$", lines[1])
+    assert m, lines[1]
+    x, y, th = (float(v) for v in m.groups())
+    assert (x, y, th) == pytest.approx((12.0, -18.0, 25.0), abs=0.3)
+
+
+def test_json_output_matches_truth(capsys):
+    code, out, _ = run(capsys, IMAGE, "--json", "--object", "T")
+    assert code == 0
+    doc = json.loads(out)
+    (tag,) = doc["tags"]
+    assert set(tag) >= {"id", "corners", "position", "quaternion", "reprojection_error_px"}
+    truth = TRUTH["tags"][0]
+    np.testing.assert_allclose(tag["corners"], truth["corners_px"], atol=0.15)  # JPEG
+    camera_T_tag = np.array(truth["camera_T_tag"])
+    assert np.linalg.norm(np.subtract(tag["position"], camera_T_tag[:3, 3])) < 1e-3
+    assert np.linalg.norm(tag["quaternion"]) == pytest.approx(1.0)
+    obj = doc["object"]
+    x, y, th = truth["planar"]
+    assert math.hypot(obj["x"] - x, obj["y"] - y) < 1e-3
+    assert abs(obj["theta"] - th) < math.radians(0.3)
+    assert doc["q0"] is None
+
+
+def test_tag_size_flag_scales_distance(capsys):
+    _, out, _ = run(capsys, IMAGE, "--json")
+    _, out_half, _ = run(capsys, IMAGE, "--json", "--tag-size", "0.02")
+    z = json.loads(out)["tags"][0]["position"][2]
+    z_half = json.loads(out_half)["tags"][0]["position"][2]
+    assert z_half == pytest.approx(z / 2, rel=1e-6)
+
+
+def test_plan_gives_q0_advice(capsys, tmp_path):
+    plan = tmp_path / "plan.json"
+    cert = {"certified": True, "q0": {"inner_box": {"x": [-0.004, 0.004], "y": [-0.004, 0.004],
+                                                  "theta_deg": [-10, 10]}}}
+    plan.write_text(json.dumps({"goal": [0.0, 0.0, 0.0], "certificate": cert}))
+    code, out, _ = run(capsys, IMAGE, "--plan", plan)
+    assert code == 0
+    # object at (12, -18) mm, 25°: back to x 2 mm, y -2 mm, θ 9°
+    m = re.fullmatch(
+        r"Outside Q0\. Move the object ([\d.]+) mm towards the robot and ([\d.]+) mm to the "
+        r"robot's left, then rotate it ([\d.]+)° clockwise \(seen from above\) about its "
+        r"origin\.", out.splitlines()[-1])
+    assert m, out
+    assert tuple(float(v) for v in m.groups()) == pytest.approx((10, 16, 16), abs=0.5)
+    _, out, _ = run(capsys, IMAGE, "--plan", plan, "--json")
+    assert json.loads(out)["q0"]["inside"] is False
+    plan.write_text(json.dumps({"certificate": {**cert, "certified": False}}))
+    code, _, err = run(capsys, IMAGE, "--plan", plan)
+    assert code == 1 and "not certified" in err
+
+
+def test_no_tag_exits_1(capsys, tmp_path):
+    blank = tmp_path / "blank.png"
+    cv2.imwrite(str(blank), np.full((720, 1280), 128, np.uint8))
+    code, out, _ = run(capsys, blank, "--object", "T")
+    assert code == 1
+    assert "no tags detected" in out and "not found: no tag seen" in out
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["/nonexistent/image.png"], "image not found: /nonexistent/image.png"),
+        ([IMAGE, "--camera", "/nonexistent/cam.yaml"], "camera file not found"),
+        ([IMAGE, "--tag-size", "-1"], "--tag-size must be positive"),
+        ([IMAGE, "--object", "banana"], "object 'banana' has no tag"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(capsys, argv, words):
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert words in err and len(err.strip().splitlines()) == 1
+
+
+def test_not_an_image_and_bad_camera_file(capsys, tmp_path):
+    junk = tmp_path / "junk.png"
+    junk.write_text("not a png")
+    code, _, err = run(capsys, junk)
+    assert code == 2 and "cannot read image" in err
+    cam = tmp_path / "cam.yaml"
+    cam.write_text("image_width: 1280\n")
+    code, _, err = run(capsys, IMAGE, "--camera", cam)
+    assert code == 2 and "image_height" in err and len(err.strip().splitlines()) == 1
+
+
+def test_real_command_line():
+    proc = subprocess.run(
+        [sys.executable, "-m", "certgrasp_ros.cli.main", "detect", str(IMAGE), "--json"],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["object"]["name"] == "T"
