@@ -50,10 +50,10 @@ def save_plan(plan: dict, path: str | os.PathLike) -> None:
     NumPy arrays and scalars are converted to lists and floats; NaN/inf are refused,
     because they would make the file unreadable by strict JSON parsers.
     """
-    validate_plan(plan, source="plan to save")
+    text = json.dumps(plan, indent=2, default=_to_json, allow_nan=False)
+    validate_plan(json.loads(text), source="plan to save")  # check what readers will see
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(plan, indent=2, default=_to_json, allow_nan=False)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
@@ -152,18 +152,20 @@ def _convex_piece(raw: Any, where: str) -> np.ndarray:
     v = v[keep]
     if len(v) < 3:
         raise InputError(f"{where} is degenerate (fewer than 3 distinct vertices)")
+    e = np.roll(v, -1, axis=0) - v
+    cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
+    scale = float(np.max(np.linalg.norm(e, axis=1))) ** 2
+    if np.any(cross > 1e-9 * scale) and np.any(cross < -1e-9 * scale):
+        raise InputError(f"{where} is not convex")
     x, y = v[:, 0], v[:, 1]
     area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
     if abs(area) < MIN_PIECE_AREA:
         raise InputError(f"{where} is degenerate (area {abs(area):.3g} m^2)")
     if area < 0:
         v = v[::-1].copy()
-    e = np.roll(v, -1, axis=0) - v
-    cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
-    scale = float(np.max(np.linalg.norm(e, axis=1))) ** 2
-    if np.any(cross < -1e-9 * scale):
-        raise InputError(f"{where} is not convex")
-    # A convex ring whose turning sums to more than one revolution self-intersects.
+        e = np.roll(v, -1, axis=0) - v
+        cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
+    # A ring that always turns left but winds more than once self-intersects.
     turn = np.arctan2(cross, np.sum(e * np.roll(e, -1, axis=0), axis=1))
     if abs(float(np.sum(turn)) - 2 * math.pi) > 1e-6:
         raise InputError(f"{where} is not convex (self-intersecting)")
