@@ -94,7 +94,8 @@ def sample_initial_poses(plan: PlanForSimulation, n: int, rng: np.random.Generat
 
     q0="verifier": re-verify the plan (certgrasp_ros.verifier) and sample its exact Q0
     (uniform by area x orientation), as the paper samples "initial configurations certified
-    by our model"; q0="box": uniform in the stored certificate's q0.inner_box (fast, smaller).
+    by our model"; InputError if the verifier does not certify the plan. q0="box": uniform
+    in the stored certificate's q0.inner_box (fast, smaller, trusts the stored certificate).
     """
     if n < 1:
         raise InputError("number of samples must be at least 1")
@@ -177,7 +178,9 @@ def compare_strategies(plan: PlanForSimulation, n_samples: int, seed: int, *,
     """
     rng = np.random.default_rng(seed)
     poses = sample_initial_poses(plan, n_samples, rng, q0=q0)
-    label = "certified" if plan.certificate.get("certified") else "plan (not certified)"
+    # with the verifier sampler the plan was just certified; otherwise trust the file
+    certified = q0 == "verifier" or bool(plan.certificate.get("certified"))
+    label = "certified" if certified else "plan (not certified)"
     outcomes = [run_strategy(label, plan, plan.waypoints, poses, **sim_options)]
     if baseline:
         naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
