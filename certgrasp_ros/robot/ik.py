@@ -20,6 +20,7 @@ from certgrasp_ros.robot.config import IKSettings
 from certgrasp_ros.robot.model import ArmKinematics, RobotModel
 
 _STALL_ITERATIONS = 25  # iterations without a 2 % error decrease: give up
+_POSTURE_OFF_ERROR = 1e-3  # |log6 error| below which the posture term is switched off
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,10 @@ def solve_arm_ik(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3, q_see
         jac_err = -pin.Jlog6(iMd.inverse()) @ jac
         # Levenberg-style damping grows with the error: big steps far away, exact near the goal.
         damping = s.damping + float(err @ err)
-        posture = s.posture_gain * (q_pref - q[arm.q_idx])
+        # Posture pull only while the task error is large: near the target its second-order
+        # effect on the task would otherwise leave a small steady-state error.
+        gain = s.posture_gain if size > _POSTURE_OFF_ERROR**2 else 0.0
+        posture = gain * (q_pref - q[arm.q_idx])
         posture[-1] = 0.0  # the last joint sets the yaw; it has no preferred value
         # Active set: a joint at a limit whose step would push it further out is frozen and
         # the step recomputed without it (plain clipping would fight the task forever).

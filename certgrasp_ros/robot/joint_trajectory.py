@@ -180,6 +180,60 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
             "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0}
 
 
+def check_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
+    """Re-check a plan's `joint_trajectory` from the plan alone (e.g. a loaded plan file):
+    every point's fingers lie on the planned path (approach, straight segments between the
+    waypoints, retreat) within `position_tolerance`, every waypoint is passed in order, plus
+    the vertical / limit / hand-distance / time / velocity checks. Raises KinematicsError."""
+    cfg = load_robot_config(cfg)
+    robot = RobotModel(cfg)
+    wp = _waypoints(plan, sum(len(a.planner_fingers) for a in cfg.arms))
+    traj = plan.get("joint_trajectory")
+    if not isinstance(traj, dict) or not traj.get("points"):
+        raise KinematicsError("plan has no joint_trajectory points")
+    if list(traj.get("joint_names", [])) != robot.joint_names():
+        raise KinematicsError(f"joint_names differ from {cfg.name}'s: expected "
+                              f"{robot.joint_names()}")
+    qs = np.asarray([p["positions"] for p in traj["points"]], float)
+    ts = np.asarray([p["time_from_start"] for p in traj["points"]], float)
+    if qs.ndim != 2 or qs.shape[1] != len(robot.joint_names()):
+        raise KinematicsError("joint_trajectory positions do not match joint_names")
+    segments = _segments(wp, cfg)
+    keys = [seg[-1].fingers for seg in segments]
+    labels = [seg[-1].label for seg in segments]
+    tol = cfg.trajectory.position_tolerance
+    idx = robot.joint_indices()
+    samples: list[_Sample] = []
+    seg, matched = 0, 0  # on segment keys[seg-1] -> keys[seg]; keys[:matched] passed in order
+    for k, q in enumerate(qs):
+        q_full = robot.q_neutral.copy()
+        q_full[idx] = q
+        fingers = robot.fingers_in_grasp(q_full)
+        p = np.array([fingers[f] for f in range(len(keys[0]))])
+        while matched < len(keys) and np.max(np.linalg.norm(p - keys[matched], axis=1)) <= tol:
+            matched += 1
+        while True:
+            a, b = keys[max(seg - 1, 0)], keys[seg]
+            d = b - a
+            s = float(np.clip(np.sum((p - a) * d) / max(float(np.sum(d * d)), 1e-18), 0.0, 1.0))
+            foot = a + s * d
+            err = float(np.max(np.linalg.norm(p - foot, axis=1)))
+            if err <= tol:
+                break
+            if matched <= seg:
+                raise KinematicsError(f"trajectory point {k}: moves on without reaching "
+                                      f"{labels[seg]} (fingers {err * 1e3:.2f} mm off the path)")
+            if seg + 1 >= len(keys):
+                raise KinematicsError(f"trajectory point {k}: fingers {err * 1e3:.2f} mm off "
+                                      f"the planned path after {labels[seg]}")
+            seg += 1
+        samples.append(_Sample(foot, f"trajectory point {k}"))
+    if matched < len(keys):
+        raise KinematicsError(f"the trajectory never reaches {labels[matched]} within "
+                              f"{tol * 1e3:.1f} mm")
+    return _check(robot, samples, qs, ts, velocity_limits(robot))
+
+
 def velocity_limits(robot: RobotModel) -> np.ndarray:
     """Trajectory velocity limits (joint_names order): velocity_scale x URDF limits."""
     arms = list(robot.arms.values())

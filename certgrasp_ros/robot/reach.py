@@ -32,6 +32,8 @@ from certgrasp_ros.robot.ik import arm_seeds, solve_arm_ik_seeds
 from certgrasp_ros.robot.model import ArmKinematics, RobotModel
 
 CACHE_FORMAT = "certgrasp-reach/1"
+# Bump when sampling, fitting or IK code changes what a region means: old caches are refused.
+ALGORITHM_VERSION = 2
 _CUT_DIRECTIONS = 32
 
 
@@ -288,7 +290,8 @@ def cache_dir() -> Path:
 
 
 def _payload(cfg: RobotConfig, regions: dict[str, ReachRegion], seconds: float) -> dict:
-    return {"format": CACHE_FORMAT, "robot": cfg.name, "fingerprint": cfg.fingerprint(),
+    return {"format": CACHE_FORMAT, "algorithm": ALGORITHM_VERSION, "robot": cfg.name,
+            "fingerprint": cfg.fingerprint(),
             "yaw_candidates": list(cfg.yaw_candidates), "heights": list(_heights(cfg)),
             "compute_time_s": seconds,
             "regions": {name: r.to_dict() for name, r in regions.items()}}
@@ -299,7 +302,8 @@ def _read(path: Path, cfg: RobotConfig) -> dict[str, ReachRegion] | None:
         data = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    if data.get("format") != CACHE_FORMAT or data.get("fingerprint") != cfg.fingerprint():
+    if (data.get("format") != CACHE_FORMAT or data.get("algorithm") != ALGORITHM_VERSION
+            or data.get("fingerprint") != cfg.fingerprint()):
         return None
     return {name: ReachRegion.from_dict(d) for name, d in data["regions"].items()}
 

@@ -1,0 +1,149 @@
+"""Joint trajectories from finger plans: checks pass on a feasible plan and fail with reasons."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.paths import urdf_path
+from certgrasp_ros.robot.config import load_robot_config
+from certgrasp_ros.robot.demo_plans import squeeze_plan
+from certgrasp_ros.robot.errors import KinematicsError
+from certgrasp_ros.robot.joint_trajectory import check_joint_trajectory, plan_joint_trajectory
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_robot_config("yumi")
+
+
+@pytest.fixture(scope="module")
+def result(cfg):
+    return plan_joint_trajectory(squeeze_plan(finger_radius=cfg.finger_radius), cfg)
+
+
+def _model_fk(names, positions):
+    """Fingers and gripper axes straight from the URDF (own model, no RobotModel helpers)."""
+    model = pin.buildModelFromUrdf(str(urdf_path("yumi.urdf")), True)
+    data = model.createData()
+    q = pin.neutral(model)
+    for name, value in zip(names, positions, strict=True):
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    pin.framesForwardKinematics(model, data, q)
+    return model, data
+
+
+def test_output_has_the_contract_fields(result, cfg):
+    jt = result["joint_trajectory"]
+    names = jt["joint_names"]
+    assert len(names) == 16 and len(set(names)) == 16
+    assert names[-2:] == ["gripper_r_joint", "gripper_l_joint"]
+    assert all(len(p["positions"]) == 16 for p in jt["points"])
+    times = [p["time_from_start"] for p in jt["points"]]
+    assert times[0] == 0.0 and np.all(np.diff(times) > 0)
+    assert result["grasp_frame"] == {"xyz": list(cfg.grasp_xyz), "rpy": list(cfg.grasp_rpy)}
+    assert result["finger_links"] == ["gripper_r_finger_r_tip", "gripper_r_finger_l_tip",
+                                      "gripper_l_finger_r_tip", "gripper_l_finger_l_tip"]
+    assert result["robot"] == "yumi"
+    assert "waypoints" in result and "joint_trajectory" not in squeeze_plan(finger_radius=0.004)
+
+
+def test_waypoints_reproduced_by_urdf_fk(result, cfg):
+    """Every plan waypoint is hit (in order) by some trajectory point within 1 mm, with the
+    gripper z axes vertical within 2 deg, computed from the URDF independently."""
+    jt = result["joint_trajectory"]
+    grasp = pin.SE3(pin.rpy.rpyToMatrix(*cfg.grasp_rpy), np.array(cfg.grasp_xyz))
+    per_point = []
+    for point in jt["points"]:
+        model, data = _model_fk(jt["joint_names"], point["positions"])
+        tips = np.array([grasp.actInv(data.oMf[model.getFrameId(f)].translation)
+                         for f in result["finger_links"]])
+        tilt = [np.degrees(np.arccos(-data.oMf[model.getFrameId(g)].rotation[2, 2]))
+                for g in ("gripper_r_base", "gripper_l_base")]
+        per_point.append((tips, max(tilt)))
+    assert max(t for _, t in per_point) < 2.0
+    k = 0
+    for w in np.asarray(result["waypoints"]):
+        planned = np.column_stack([w, np.zeros(len(w))])
+        def err(i, planned=planned):
+            return np.max(np.linalg.norm(per_point[i][0] - planned, axis=1))
+
+        while k < len(per_point) and err(k) > 1e-3:
+            k += 1
+        assert k < len(per_point), "a waypoint is never reached"
+    first, last = per_point[0][0], per_point[-1][0]
+    np.testing.assert_allclose(first[:, 2], cfg.approach_height, atol=1e-3)  # from above
+    np.testing.assert_allclose(last[:, 2], cfg.approach_height, atol=1e-3)  # retreat
+
+
+def test_limits_and_velocities_respected(result, cfg):
+    jt = result["joint_trajectory"]
+    model = pin.buildModelFromUrdf(str(urdf_path("yumi.urdf")), True)
+    ids = [model.joints[model.getJointId(n)] for n in jt["joint_names"]]
+    lower = np.array([model.lowerPositionLimit[j.idx_q] for j in ids])
+    upper = np.array([model.upperPositionLimit[j.idx_q] for j in ids])
+    vmax = cfg.velocity_scale * np.array([model.velocityLimit[j.idx_v] for j in ids])
+    q = np.array([p["positions"] for p in jt["points"]])
+    t = np.array([p["time_from_start"] for p in jt["points"]])
+    assert np.all(q >= lower) and np.all(q <= upper)
+    speed = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
+    assert np.all(speed <= vmax * (1 + 1e-9))
+    assert np.max(speed / vmax) > 0.5  # and the timing is not absurdly slow
+
+
+def test_recheck_of_the_returned_trajectory_passes(result, cfg):
+    summary = check_joint_trajectory(result, cfg)
+    assert summary["max_finger_error_m"] < 1e-3 and summary["max_tilt_deg"] < 2.0
+
+
+def test_recheck_catches_a_corrupted_point(result, cfg):
+    bad = copy.deepcopy(result)
+    mid = len(bad["joint_trajectory"]["points"]) // 2
+    bad["joint_trajectory"]["points"][mid]["positions"][3] += 0.02  # yumi_joint_3_r
+    with pytest.raises(KinematicsError, match="mm"):
+        check_joint_trajectory(bad, cfg)
+
+
+def test_recheck_catches_too_fast_timing(result, cfg):
+    bad = copy.deepcopy(result)
+    for p in bad["joint_trajectory"]["points"]:
+        p["time_from_start"] *= 0.5
+    with pytest.raises(KinematicsError, match="above its limit"):
+        check_joint_trajectory(bad, cfg)
+
+
+def test_out_of_reach_waypoint_is_refused_with_reason(cfg):
+    plan = squeeze_plan(finger_radius=cfg.finger_radius)
+    plan["waypoints"][-1] = (np.asarray(plan["waypoints"][-1]) + [0.6, 0.0]).tolist()
+    with pytest.raises(KinematicsError, match=r"arm cannot reach gripper centre") as info:
+        plan_joint_trajectory(plan, cfg)
+    assert "waypoint 3" in str(info.value) and "waypoint 4" in str(info.value)
+
+
+def test_opening_beyond_the_stroke_is_refused(cfg):
+    plan = squeeze_plan(finger_radius=cfg.finger_radius, half_opening=(0.035, 0.03))
+    with pytest.raises(KinematicsError, match=r"fingers 0 and 1 are 70.0 mm apart, outside"):
+        plan_joint_trajectory(plan, cfg)
+
+
+def test_hands_too_close_is_refused(cfg):
+    plan = squeeze_plan(finger_radius=cfg.finger_radius, gap=(0.05, 0.035))
+    with pytest.raises(KinematicsError,
+                       match=r"waypoint 3: gripper centres are 77.5 mm apart, less than min_hand"):
+        plan_joint_trajectory(plan, cfg)
+
+
+def test_finger_radius_mismatch_is_refused(cfg):
+    with pytest.raises(KinematicsError, match="finger radius"):
+        plan_joint_trajectory(squeeze_plan(finger_radius=0.006), cfg)
+
+
+def test_malformed_waypoints_are_input_errors(cfg):
+    with pytest.raises(InputError, match="fingers"):
+        plan_joint_trajectory({"waypoints": [[[0, 0], [0, 0], [0, 0]]]}, cfg)
+    with pytest.raises(InputError, match="shape"):
+        plan_joint_trajectory({"waypoints": [[0, 0]]}, cfg)
