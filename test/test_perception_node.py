@@ -41,15 +41,18 @@ def certificate(probe):
 def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate):
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import Image
     from std_msgs.msg import Bool
 
     from certgrasp_ros.bags.player import BagPlayer
     from certgrasp_ros.perception.pose import invert, load_perception_config, planar_pose
 
     for msg_type, topic in ((PoseStamped, "/object_pose"), (Bool, "/object_in_q0"),
-                            (DiagnosticArray, "/object_placement")):
+                            (DiagnosticArray, "/object_placement"),
+                            (Image, "/apriltag/debug_image")):
         probe.subscribe(msg_type, topic)
-    node = node_procs("apriltag_pose_node", {"object": "T", "image_qos": "reliable"})
+    node = node_procs("apriltag_pose_node", {"object": "T", "image_qos": "reliable",
+                                             "publish_debug_image": True})
     player = BagPlayer(probe.node, BAG)
     wait_for(lambda: not node.alive() or (
         all(p.get_subscription_count() > 0 for p in player.publishers.values())
@@ -103,6 +106,8 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
     assert abs(math.degrees(pth - tth)) < 0.3
     assert {_stamp_ns(m.header) for m in probe.received("/object_pose")} <= set(stamps)
     assert [m.data for m in probe.received("/object_in_q0")].count(True) >= 1
+    debug = probe.received("/apriltag/debug_image")
+    assert debug and (debug[0].width, debug[0].height, debug[0].encoding) == (1280, 720, "bgr8")
 
 
 def test_unsynchronised_inputs_are_reported(probe, node_procs):
