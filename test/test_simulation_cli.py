@@ -54,10 +54,11 @@ def test_json_summary_for_plan_and_baseline(plan_file, tmp_path, capsys):
 
 def test_box_sampler_and_searched_baseline(plan_file, capsys):
     code = main(["simulate", str(plan_file), "--samples", "2", "--q0", "box", "--baseline",
-                 "--baseline-grasp", "search", "--json", "--step-mm", "2"])
+                 "--baseline-grasp", "both", "--json", "--step-mm", "2"])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["strategies"][1]["strategy"] == "force-closure baseline (searched grasp)"
+    assert [s["strategy"] for s in out["strategies"]] == [
+        "certified", "force-closure baseline", "force-closure baseline (searched grasp)"]
 
 
 def test_text_summary_names_success_rate(plan_file, capsys):

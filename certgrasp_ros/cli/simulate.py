@@ -20,9 +20,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--baseline", action="store_true",
                         help="also run the naive force-closure baseline from the same poses")
-    parser.add_argument("--baseline-grasp", choices=["plan", "search"], default="plan",
-                        help="baseline ends at the plan's final contacts (default) or at an "
-                             "independently searched best form-closure grasp")
+    parser.add_argument("--baseline-grasp", choices=["plan", "search", "both"],
+                        default="plan",
+                        help="baseline ends at the plan's final contacts (default), at an "
+                             "independently searched best form-closure grasp, or run both")
     parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
                         help="sample initial poses from the re-verified exact Q0 (default) or "
                              "uniformly in the plan certificate's q0.inner_box")

@@ -172,8 +172,8 @@ def compare_strategies(plan: PlanForSimulation, n_samples: int, seed: int, *,
                        q0: str = "verifier", **sim_options) -> tuple[np.ndarray, list]:
     """Sample Q0 once, run the certified plan (and the baseline) from the same poses.
 
-    baseline_grasp: "plan" (baseline ends at the plan's final contacts) or "search"
-    (baseline ends at an independently searched best form-closure grasp); q0: see
+    baseline_grasp: "plan" (baseline ends at the plan's final contacts), "search"
+    (baseline ends at an independently searched best form-closure grasp) or "both"; q0: see
     sample_initial_poses.
     """
     rng = np.random.default_rng(seed)
@@ -183,9 +183,13 @@ def compare_strategies(plan: PlanForSimulation, n_samples: int, seed: int, *,
     label = "certified" if certified else "plan (not certified)"
     outcomes = [run_strategy(label, plan, plan.waypoints, poses, **sim_options)]
     if baseline:
-        naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
-                                       grasp=baseline_grasp, seed=seed, clear_of=poses)
-        name = "force-closure baseline" + (" (searched grasp)" if baseline_grasp == "search"
-                                           else "")
-        outcomes.append(run_strategy(name, plan, naive, poses, **sim_options))
+        if baseline_grasp not in ("plan", "search", "both"):
+            raise InputError(f"unknown baseline grasp {baseline_grasp!r}")
+        grasps = ["plan", "search"] if baseline_grasp == "both" else [baseline_grasp]
+        for grasp in grasps:
+            naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
+                                           grasp=grasp, seed=seed, clear_of=poses)
+            name = "force-closure baseline" + (" (searched grasp)" if grasp == "search"
+                                               else "")
+            outcomes.append(run_strategy(name, plan, naive, poses, **sim_options))
     return poses, outcomes

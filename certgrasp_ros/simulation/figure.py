@@ -46,7 +46,7 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
     import matplotlib.pyplot as plt
 
     n = len(outcomes)
-    fig = plt.figure(figsize=(12.5, 4.5 if n == 1 else 7.5))
+    fig = plt.figure(figsize=(12.5, 4.5 if n == 1 else 3.8 * n))
     grid = fig.add_gridspec(n, 3, width_ratios=[1.1, 1.1, 1.0])
     ax0 = fig.add_subplot(grid[:, 0])
     _draw_poses(ax0, pieces, initial_poses, "0.45", 0.35)
