@@ -336,3 +336,18 @@ def test_transform_helpers():
     T = transform([0.1, -0.2, 0.3], [0.3, -0.2, 1.0])
     np.testing.assert_allclose(invert(T) @ T, np.eye(4), atol=1e-12)
     np.testing.assert_allclose(planar_pose(planar_transform(0.1, 0.2, -0.4)), (0.1, 0.2, -0.4))
+
+
+def test_render_object_frame_round_trip(config):
+    from certgrasp_ros.perception.pipeline import ObjectPerception
+    from certgrasp_ros.perception.q0_guidance import Q0Box
+    from certgrasp_ros.perception.synthetic_camera import render_object_frame
+
+    frame = render_object_frame("rpg03", (-0.02, 0.03, -1.0), rng=9)
+    box = Q0Box.from_inner_box({"x": [-0.005, 0.005], "y": [-0.005, 0.005], "theta_deg": [-5, 5]})
+    result = ObjectPerception(config, frame.camera).process(frame.image, q0=box)
+    assert result.location.object_name == "rpg03" and result.location.tag_id == 3
+    assert result.location.planar == pytest.approx((-0.02, 0.03, -1.0), abs=1e-3)
+    assert not result.advice.inside and "towards the robot" not in result.advice.sentence
+    assert "away from the robot" in result.advice.sentence
+    assert result.to_dict()["q0"]["inside"] is False

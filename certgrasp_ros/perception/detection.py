@@ -206,17 +206,16 @@ def refine_corners_by_edges(
         bright = prof[:, -3:].mean(axis=1)
         contrast = bright - dark
         level = (dark + bright) / 2.0
-        edge_pts = []
-        for k in range(m):
-            if contrast[k] < 10.0:
-                continue
-            above = np.nonzero(prof[k] >= level[k])[0]
-            if not len(above) or above[0] == 0:
-                continue
-            j = above[0]
-            p0, p1 = prof[k, j - 1], prof[k, j]
-            s = offsets[j - 1] + (level[k] - p0) / (p1 - p0) * (offsets[j] - offsets[j - 1])
-            edge_pts.append(base[k] + s * n)
+        # first sample at or above the mid level, linear interpolation with the one before
+        above = prof >= level[:, None]
+        j = np.argmax(above, axis=1)
+        ok = (contrast >= 10.0) & above.any(axis=1) & (j > 0)
+        jj = np.maximum(j, 1)
+        rows = np.arange(m)
+        p0, p1 = prof[rows, jj - 1], prof[rows, jj]
+        frac = (level - p0) / np.where(p1 > p0, p1 - p0, 1.0)
+        s_edge = offsets[jj - 1] + frac * (offsets[1] - offsets[0])
+        edge_pts = (base + s_edge[:, None] * n[None, :])[ok]
         if len(edge_pts) < max(4, m // 2):
             return corners
         fit = _fit_line(_undistort_px(np.asarray(edge_pts), camera))

@@ -220,3 +220,29 @@ def object_tag(
     """The tag printed on an object lying at planar pose (x, y, θ) in the grasp frame."""
     base_T_object = base_T_grasp @ planar_transform(*planar)
     return PlacedTag(tag_id, size, base_T_object @ object_T_tag, border_cells)
+
+
+def render_object_frame(
+    object_name: str,
+    planar: tuple[float, float, float],
+    *,
+    config=None,
+    camera: CameraModel | None = None,
+    settings: RenderSettings | None = None,
+    rng: np.random.Generator | int | None = None,
+) -> SyntheticFrame:
+    """The shipped camera's view of one configured object at (x, y, θ) in the grasp frame.
+
+    For demos and tests: `ObjectPerception(config, frame.camera).process(frame.image)` should
+    give `planar` back.
+    """
+    from certgrasp_ros.paths import config_path
+    from certgrasp_ros.perception.camera_info import load_camera_info
+    from certgrasp_ros.perception.pose import load_perception_config
+
+    config = config or load_perception_config()
+    spec = config.object_tag(object_name)
+    camera = camera or load_camera_info(config_path(config.camera_info_file or "camera_d415.yaml"))
+    tag = object_tag(spec.tag_id, config.tags.size_of(spec.tag_id), config.base_T_grasp, planar,
+                     spec.object_T_tag)
+    return render_tags(camera, config.base_T_camera, [tag], settings=settings, rng=rng)
