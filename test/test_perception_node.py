@@ -149,11 +149,23 @@ def test_unsynchronised_inputs_are_reported(probe, node_procs):
     assert _values(msg)["status"] == "not_synchronised"
 
 
-def test_parallel_tag_lists_are_checked_at_startup(node_procs):
-    node = node_procs("apriltag_pose_node", {"tag.ids": [0, 1], "tag.sizes": [0.04],
-                                             "tag.frames": ["a", "b"]})
+@pytest.mark.parametrize(
+    "params, words",
+    [
+        ({"tag.ids": [0, 1], "tag.sizes": [0.04], "tag.frames": ["a", "b"]},
+         "tag.sizes has 1 entries but tag.ids has 2"),
+        ({"object": "banana"}, "object 'banana' has no tag"),
+        ({"plan_file": "UNCERTIFIED"}, "is not certified"),
+    ],
+)
+def test_bad_parameters_stop_the_node_with_one_line(node_procs, tmp_path, params, words):
+    if params.get("plan_file") == "UNCERTIFIED":
+        plan = tmp_path / "plan.json"
+        plan.write_text(json.dumps({"certificate": {"certified": False}}))
+        params = {"plan_file": str(plan)}
+    node = node_procs("apriltag_pose_node", params)
     node.proc.wait(timeout=60)
     assert node.proc.returncode == 2
     out = node.output()
-    assert "tag.sizes has 1 entries but tag.ids has 2" in out
+    assert words in out
     assert "Traceback" not in out
