@@ -107,6 +107,9 @@ class GraphProbe:
         self.node = Node(name)
         self.executor = MultiThreadedExecutor(num_threads=2)
         self.executor.add_node(self.node)
+        # Entities created while the executor waits are only picked up when it wakes; a
+        # 50 Hz no-op timer keeps it waking (a new client would otherwise never be served).
+        self.node.create_timer(0.02, lambda: None)
         self.messages: dict[str, list] = {}
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -180,7 +183,8 @@ class NodeProcess:
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO)
 
     def output(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text()
 
     def alive(self) -> bool:
@@ -233,6 +237,8 @@ def node_procs(tmp_path):
     yield start
     for proc in reversed(started):
         proc.stop()
+        # shown by pytest only when the test failed: what each node said
+        print(f"----- {proc.module} (exit {proc.proc.returncode}) -----\n{proc.output()}")
 
 
 def publish_plan(probe: GraphProbe, joint_trajectory: dict, certified: bool = True):
@@ -260,3 +266,65 @@ def publish_plan(probe: GraphProbe, joint_trajectory: dict, certified: bool = Tr
     )
     pubs[0].publish(joint_trajectory_msg(traj, stamp))
     return pubs
+
+
+# A 4 cm square squeezed by four fingers from 2 mm outside a form-closure grasp: the
+# verifier certifies it (the same hand-made plan the simulation tests use). Opened by
+# `spread` x 2 mm instead, the fingers no longer cage the square: not certified.
+SQUARE_A, SQUARE_R = 0.02, 0.004
+
+
+def fixture_plan(certified: bool = True, steps: int = 5, duration: float = 2.0) -> dict:
+    """A plan-file dict (DESIGN §6) with waypoints and a synthetic YuMi joint trajectory."""
+    import numpy as np
+
+    a, r = SQUARE_A, SQUARE_R
+    grasp = np.array([[a + r, 0.01], [0.01, a + r], [-(a + r), -0.01], [-0.01, -(a + r)]])
+    normals = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    spread = 0.002 if certified else 0.03
+    fractions = np.linspace(1.0, 0.0, steps) ** 1.5
+    waypoints = np.array([grasp + f * spread * normals for f in fractions])
+    return {
+        "format": "certgrasp-plan/1",
+        "object": {"name": "square", "pieces": [[[-a, -a], [a, -a], [a, a], [-a, a]]]},
+        "finger_radius": r,
+        "goal": [0.0, 0.0, 0.0],
+        "waypoints": waypoints.tolist(),
+        "limit_orientations": [[-0.1, 0.1]] * steps,
+        "certificate": {"certified": certified, "reasons": []},
+        "solver": {"solver": "fixture", "status": "hand-made", "solve_time_s": 0.0},
+        "joint_trajectory": fixture_trajectory(duration=duration),
+        "grasp_frame": {"xyz": [0.4, 0.0, 0.0], "rpy": [0.0, 0.0, 0.0]},
+        "robot": "yumi",
+    }
+
+
+@pytest.fixture(scope="session")
+def plan_files(tmp_path_factory) -> dict[str, Path]:
+    """Plan files on disk: 'certified', 'uncertified' and 'long' (more steps: slower to verify)."""
+    import json
+
+    root = tmp_path_factory.mktemp("plans")
+    plans = {
+        "certified": fixture_plan(True, duration=1.0),
+        "uncertified": fixture_plan(False),
+        "long": fixture_plan(True, steps=25),
+    }
+    paths = {}
+    for name, plan in plans.items():
+        paths[name] = root / f"{name}.json"
+        paths[name].write_text(json.dumps(plan))
+    return paths
+
+
+def set_remote_parameters(probe: GraphProbe, node: str, values: dict, timeout: float = 30.0):
+    """Set parameters of another node through its set_parameters service (like `ros2 param set`).
+
+    Returns the list of rcl_interfaces/SetParametersResult, one per parameter.
+    """
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    request = SetParameters.Request()
+    request.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+    return probe.call(SetParameters, f"/{node}/set_parameters", request, timeout).results

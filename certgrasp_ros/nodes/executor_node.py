@@ -225,6 +225,11 @@ class ExecutorNode(Node):
             if self.certificate_stamp is None:
                 return "no certificate received on /certified_grasp/certificate"
             if self.certificate_stamp != self.trajectory_stamp:
+                if not self.certificate_ok:
+                    return (
+                        "the latest plan request was not certified: the previous "
+                        "trajectory is not executed"
+                    )
                 return "the certificate does not belong to the latest trajectory (stamps differ)"
             if not self.certificate_ok:
                 return "the latest trajectory is not certified"
@@ -319,12 +324,10 @@ class ExecutorNode(Node):
                 self._track(names, ref.positions)
             if streamer.state is not state:
                 state = streamer.state
-                log = (
-                    self.get_logger().error
-                    if state is StreamState.ABORTED
-                    else self.get_logger().info
-                )
-                log(f"{state.value}: {streamer.reason}")
+                if state is StreamState.ABORTED:  # one severity per call site (rclpy)
+                    self.get_logger().error(f"aborted: {streamer.reason}")
+                else:
+                    self.get_logger().info(f"{state.value}: {streamer.reason}")
                 self.publish_status()
             if not streamer.state.active and not self.hold_stream:
                 return
@@ -378,9 +381,8 @@ class ExecutorNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(ExecutorNode, args)
+    return run_node(ExecutorNode, args, name="certgrasp_executor")
 
 
 if __name__ == "__main__":
     raise SystemExit(main())
-

@@ -217,7 +217,7 @@ class MockHardwareNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(MockHardwareNode, args)
+    return run_node(MockHardwareNode, args, name="certgrasp_mock_hardware")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -62,7 +63,7 @@ def declare(
 
 
 def run_node(
-    factory: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1
+    factory: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1, name: str = ""
 ) -> int:
     """Create the node, spin until Ctrl-C / SIGTERM / shutdown, clean up; exit code."""
     rclpy.init(args=list(args) if args is not None else sys.argv)
@@ -78,8 +79,8 @@ def run_node(
             rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except InputError as exc:
-        print(f"{getattr(factory, '__name__', 'node')}: error: {exc}", file=sys.stderr)
+    except (InputError, ParameterException) as exc:
+        print(f"{name or getattr(factory, '__name__', 'node')}: error: {exc}", file=sys.stderr)
         code = 2
     finally:
         if node is not None:

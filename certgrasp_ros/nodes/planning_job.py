@@ -1,0 +1,214 @@
+"""One /plan_grasp request as plain Python, and the worker process that runs it.
+
+The planner node never plans on its own threads: CasADi/HiGHS and the verifier hold the GIL
+for seconds, which would freeze the node (no "busy" answers, no parameter services). A
+separate process (spawned, never forked from a process with DDS threads) runs the job; a
+call that outlives its time limit is ended by killing that process, so the time limit
+bounds every call. The process stays warm between calls (imports paid once).
+
+A job either plans (object + goal + YuMi constraints -> MILP/QP -> verifier -> joint
+trajectory) or loads a precomputed plan file, whose certificate is recomputed by the
+verifier: a plan is published only if `certgrasp_ros.verifier.verify_plan` certifies it now.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import time
+import traceback
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from certgrasp_ros.errors import InputError
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    object: str = "T"
+    goal: tuple[float, float, float] = (0.0, 0.0, 0.0)  # x, y (m), yaw (rad) in the grasp frame
+    steps: int = 5
+    theta_range_deg: float = 22.5
+    solver: str = "highs"
+    time_limit_s: float = 60.0
+    output_dir: str = "out/plans"
+    plan_file: str = ""
+    robot: str = "yumi"
+
+
+def run_job(request: PlanRequest) -> dict:
+    """Plan or load+verify; returns {"certified", "plan", "plan_path", "message"}.
+
+    Raises InputError for bad requests (unknown object, unreadable plan file).
+    """
+    if request.plan_file:
+        return _load_and_verify(request)
+    return _plan(request)
+
+
+def _plan(request: PlanRequest) -> dict:
+    from certgrasp_ros.geometry.objects import load_object
+    from certgrasp_ros.planner.solve import PlanOptions, plan_grasp
+    from certgrasp_ros.robot.config import load_robot_config
+    from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
+    from certgrasp_ros.robot.planning_constraints import gripper_constraints
+
+    t0 = time.perf_counter()
+    obj = load_object(request.object)
+    cfg = load_robot_config(request.robot)
+    options = PlanOptions(
+        steps=request.steps,
+        theta=math.radians(request.theta_range_deg),
+        solver=request.solver,
+        time_limit=request.time_limit_s,
+        gripper_constraints=gripper_constraints(cfg, goal=request.goal),
+    )
+    result = plan_grasp(obj, options)
+    plan = result.plan_dict(obj)
+    plan["goal"] = list(request.goal)
+    if not result.certified:
+        return {
+            "certified": False,
+            "plan": plan,
+            "plan_path": "",
+            "message": f"not certified: {result.reason}",
+        }
+    plan = plan_joint_trajectory(plan, cfg)
+    path = _save(plan, request, obj.name)
+    return {
+        "certified": True,
+        "plan": plan,
+        "plan_path": str(path),
+        "message": _summary(plan, path, time.perf_counter() - t0),
+    }
+
+
+def _load_and_verify(request: PlanRequest) -> dict:
+    from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
+    from certgrasp_ros.verifier import verify_plan
+
+    t0 = time.perf_counter()
+    plan = load_plan(request.plan_file)
+    if "joint_trajectory" not in plan:
+        raise InputError(
+            f"plan file {request.plan_file} has no joint_trajectory (plan it with --robot yumi)"
+        )
+    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan))
+    plan["certificate"] = cert.to_dict()
+    if not cert.certified:
+        return {
+            "certified": False,
+            "plan": plan,
+            "plan_path": request.plan_file,
+            "message": "plan file not certified by the verifier: " + "; ".join(cert.reasons),
+        }
+    return {
+        "certified": True,
+        "plan": plan,
+        "plan_path": request.plan_file,
+        "message": _summary(plan, Path(request.plan_file), time.perf_counter() - t0, loaded=True),
+    }
+
+
+def _save(plan: dict, request: PlanRequest, name: str) -> Path:
+    from certgrasp_ros.plan_file import save_plan
+
+    stamp = time.strftime("%Y%m%d_%H%M%S", time.gmtime())
+    path = Path(request.output_dir) / f"{name}_{stamp}.json"
+    save_plan(plan, path)
+    return path
+
+
+def _summary(plan: dict, path: Path, elapsed: float, loaded: bool = False) -> str:
+    cert = plan.get("certificate") or {}
+    q0 = cert.get("q0") or {}
+    lo, hi = (q0.get("theta_range_deg") or [float("nan"), float("nan")])[:2]
+    solve = (plan.get("solver") or {}).get("solve_time_s")
+    how = (
+        f"loaded and re-verified in {elapsed:.1f} s"
+        if loaded
+        else (
+            f"solve {solve:.2f} s"
+            if isinstance(solve, int | float)
+            else f"planned in {elapsed:.1f} s"
+        )
+    )
+    return (
+        f"certified grasp of {(plan.get('object') or {}).get('name', '?')}: {how}, "
+        f"Q0 theta in [{lo:.1f}, {hi:.1f}] deg, plan {path}"
+    )
+
+
+# --- the worker process -------------------------------------------------------------------
+
+
+def _serve(conn) -> None:
+    """Worker main loop: receive request dicts, answer result dicts (never raises)."""
+    try:  # warm up: pay the heavy imports before the first request
+        import certgrasp_ros.planner.solve  # noqa: F401
+        import certgrasp_ros.verifier  # noqa: F401
+    except ImportError:
+        pass
+    while True:
+        try:
+            request = conn.recv()
+        except EOFError:
+            return
+        try:
+            result = run_job(PlanRequest(**request))
+            answer = {"ok": True, **result}
+        except InputError as exc:
+            answer = {"ok": False, "message": str(exc)}
+        except ImportError as exc:
+            answer = {"ok": False, "message": f"planning pipeline not available: {exc}"}
+        except Exception as exc:  # a planner bug must come back as an answer, not a dead node
+            answer = {
+                "ok": False,
+                "message": f"planning failed: {type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(),
+            }
+        conn.send(answer)
+
+
+class PlanWorker:
+    """A warm worker process; `run` returns the job's answer or raises TimeoutError."""
+
+    def __init__(self) -> None:
+        self._ctx = multiprocessing.get_context("spawn")
+        self._proc = None
+        self._conn = None
+
+    def _ensure(self) -> None:
+        if self._proc is None or not self._proc.is_alive():
+            parent, child = self._ctx.Pipe()
+            self._proc = self._ctx.Process(
+                target=_serve, args=(child,), daemon=True, name="certgrasp_plan_worker"
+            )
+            self._proc.start()
+            child.close()
+            self._conn = parent
+
+    def start(self) -> None:
+        self._ensure()
+
+    def run(self, request: PlanRequest, timeout_s: float) -> dict:
+        self._ensure()
+        self._conn.send(asdict(request))
+        if not self._conn.poll(timeout_s):
+            self.stop()
+            raise TimeoutError(
+                f"planning did not finish within {timeout_s:.0f} s (the worker was stopped)"
+            )
+        try:
+            return self._conn.recv()
+        except EOFError:
+            self.stop()
+            return {"ok": False, "message": "the planning worker died (see the node's log)"}
+
+    def stop(self) -> None:
+        if self._proc is not None:
+            if self._proc.is_alive():
+                self._proc.kill()
+            self._proc.join(timeout=5.0)
+        self._proc = None
+        self._conn = None
