@@ -110,7 +110,12 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
     assert debug and (debug[0].width, debug[0].height, debug[0].encoding) == (1280, 720, "bgr8")
 
 
-def test_unsynchronised_inputs_are_reported(probe, node_procs):
+@pytest.mark.parametrize(
+    "send_info, status, words",
+    [(True, "not_synchronised", "image and camera_info are not synchronised"),
+     (False, "no_camera_info", "images arrive but no camera_info")],
+)
+def test_unpaired_inputs_are_reported(probe, node_procs, send_info, status, words):
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import CameraInfo, Image
@@ -128,7 +133,7 @@ def test_unsynchronised_inputs_are_reported(probe, node_procs):
 
     def complaint():
         for msg in probe.received("/object_placement"):
-            if "not synchronised" in msg.status[0].message:
+            if words in msg.status[0].message:
                 return msg
         return None
 
@@ -138,15 +143,16 @@ def test_unsynchronised_inputs_are_reported(probe, node_procs):
         k += 1
         image = Image(height=8, width=8, encoding="mono8", step=8, data=bytes(64))
         image.header.stamp.sec, image.header.stamp.nanosec = 100 + k, 0
-        info = CameraInfo(height=8, width=8, k=[500.0, 0, 4, 0, 500.0, 4, 0, 0, 1])
-        info.header.stamp.sec, info.header.stamp.nanosec = 100 + k, 5_000_000  # 5 ms apart
         img_pub.publish(image)
-        info_pub.publish(info)
+        if send_info:
+            info = CameraInfo(height=8, width=8, k=[500.0, 0, 4, 0, 500.0, 4, 0, 0, 1])
+            info.header.stamp.sec, info.header.stamp.nanosec = 100 + k, 5_000_000  # 5 ms apart
+            info_pub.publish(info)
         time.sleep(0.1)
     msg = complaint()
     assert msg is not None, node.output()
     assert msg.status[0].level == msg.status[0].ERROR
-    assert _values(msg)["status"] == "not_synchronised"
+    assert _values(msg)["status"] == status
 
 
 @pytest.mark.parametrize(

@@ -149,6 +149,7 @@ class AprilTagPoseNode(Node):
         self._infos: OrderedDict[int, CameraInfo] = OrderedDict()
         self._last_image = self._last_info = self._last_pair = None  # monotonic s
         self._first_both: float | None = None
+        self._first_image: float | None = None
         self.pairs = 0
 
         work = MutuallyExclusiveCallbackGroup()  # detection: one frame at a time
@@ -206,6 +207,8 @@ class AprilTagPoseNode(Node):
         key = _stamp_key(msg.header)
         with self._lock:
             self._last_image = time.monotonic()
+            if self._first_image is None:
+                self._first_image = self._last_image
             info = self._infos.pop(key, None)
             if info is None:
                 self._images[key] = msg
@@ -227,9 +230,15 @@ class AprilTagPoseNode(Node):
         self._process(image, msg)
 
     def _check_sync(self) -> None:
-        """apriltag_ros's silent failure, made loud: both streams flow but never pair."""
+        """apriltag_ros's silent failure, made loud: both streams flow but never pair (or
+        images flow and camera_info never comes)."""
         now = time.monotonic()
         with self._lock:
+            no_info = (
+                self._last_info is None and self._first_image is not None
+                and now - self._first_image > self.sync_timeout
+                and now - self._last_image < self.sync_timeout
+            )
             have_both = self._last_image is not None and self._last_info is not None
             if have_both and self._first_both is None:
                 self._first_both = now
@@ -241,7 +250,15 @@ class AprilTagPoseNode(Node):
             )
             img_stamp = next(reversed(self._images), None)
             info_stamp = next(reversed(self._infos), None)
-        if waiting:
+        if no_info:
+            text = (
+                f"images arrive but no camera_info for {self.sync_timeout:.1f} s: is "
+                f"{self.resolve_topic_name('/camera/camera/color/camera_info')} remapped?"
+            )
+            self.get_logger().warning(text, throttle_duration_sec=5.0)
+            self._publish_status(DiagnosticStatus.ERROR, text, {"status": "no_camera_info"},
+                                 self.get_clock().now().to_msg())
+        elif waiting:
             text = (
                 "image and camera_info are not synchronised: no identical stamps for "
                 f"{self.sync_timeout:.1f} s (latest image {_fmt_stamp(img_stamp)}, "
