@@ -193,7 +193,7 @@ def simulate_plan(
     lag_stiffness: float = 1e6,
     jam_tol: float = 1e-4,
     char_length: float | None = None,
-    max_iter: int = 12,
+    max_iter: int = 30,
 ) -> SimulationResult:
     """Execute a finger plan on the object starting at ``initial_pose`` (goal frame).
 
