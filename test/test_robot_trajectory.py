@@ -147,3 +147,28 @@ def test_malformed_waypoints_are_input_errors(cfg):
         plan_joint_trajectory({"waypoints": [[[0, 0], [0, 0], [0, 0]]]}, cfg)
     with pytest.raises(InputError, match="shape"):
         plan_joint_trajectory({"waypoints": [[0, 0]]}, cfg)
+
+
+def test_move_from_the_ready_posture(result, cfg):
+    from certgrasp_ros.robot.joint_trajectory import velocity_limits
+    from certgrasp_ros.robot.model import RobotModel
+    from certgrasp_ros.robot.start_motion import prepend_move_from, ready_positions
+
+    ready = ready_positions(cfg)
+    jt = result["joint_trajectory"]
+    assert list(ready) == jt["joint_names"]
+    moved = prepend_move_from(jt, ready, cfg)
+    q = np.array([p["positions"] for p in moved["points"]])
+    t = np.array([p["time_from_start"] for p in moved["points"]])
+    np.testing.assert_allclose(q[0], list(ready.values()))
+    assert t[0] == 0.0 and np.all(np.diff(t) > 0)
+    vmax = velocity_limits(RobotModel(cfg))
+    assert np.all(np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None] <= vmax * (1 + 1e-9))
+    tail = moved["points"][-len(jt["points"]):]
+    shift = tail[0]["time_from_start"]
+    assert shift > 0
+    for a, b in zip(tail, jt["points"], strict=True):
+        assert a["positions"] == b["positions"]
+        assert a["time_from_start"] == pytest.approx(b["time_from_start"] + shift)
+    with pytest.raises(InputError, match="lacks joints"):
+        prepend_move_from(jt, {"yumi_joint_1_r": 0.0}, cfg)
