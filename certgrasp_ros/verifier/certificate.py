@@ -93,11 +93,19 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
     goal frame); waypoints: (N_T, N, 2) finger centres. Options default to DEFAULTS."""
     t_start = time.perf_counter()
     opt = _options(locals())
-    pieces = [np.asarray(p, dtype=float) for p in pieces]
-    wp = np.asarray(waypoints, dtype=float)
-    if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 1 or wp.shape[1] < 1:
-        raise InputError("waypoints must have shape (time steps, fingers, 2)")
-    radius = float(finger_radius)
+    # Same validation as plan files: convex pieces made CCW (the half-plane geometry
+    # relies on it), finite waypoints of one finger count, radius >= 0.
+    from certgrasp_ros.plan_file import plan_finger_radius, plan_pieces, plan_waypoints
+
+    as_plan = {"object": {"pieces": [np.asarray(p, dtype=float).tolist() for p in pieces]},
+               "finger_radius": finger_radius.item() if isinstance(finger_radius, np.generic)
+               else finger_radius,
+               "waypoints": np.asarray(waypoints, dtype=float).tolist()}
+    pieces = plan_pieces(as_plan, "verify_plan")
+    radius = plan_finger_radius(as_plan, "verify_plan")
+    wp = plan_waypoints(as_plan, "verify_plan")
+    if wp.ndim != 3 or wp.shape[2] != 2:
+        raise InputError("verify_plan: waypoints must have shape (time steps, fingers, 2)")
     dtheta = math.radians(opt["dtheta_deg"])
     checks = dict.fromkeys(
         ("goal_free", "caged_at_start", "compact_throughout", "unique_throughout",
