@@ -3,7 +3,8 @@
 Top view in the grasp frame, the robot at the bottom: x (forward) up, y (left) to the left.
 Dots are the sampled gripper centres reachable with vertical fingers for every yaw candidate,
 on the plane and at the approach height; the outlines are the convex regions the planner uses.
-`--recompute` samples again (tens of seconds) and refreshes the user cache.
+`--recompute` samples again (tens of seconds) and refreshes the user cache; `--ship` also
+rewrites the default shipped in config/ (do that after editing the URDF or the robot config).
 """
 
 from __future__ import annotations
@@ -25,9 +26,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", required=True, type=Path, help="PNG file to write")
     parser.add_argument("--recompute", action="store_true",
                         help="sample reachability again instead of using the cached regions")
+    parser.add_argument("--ship", action="store_true",
+                        help="with --recompute: also write the regions to the package's config/ "
+                        "file named by the robot config (the default shipped with the package)")
 
 
 def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.paths import config_path
     from certgrasp_ros.robot.config import load_robot_config
     from certgrasp_ros.robot.reach import (
         cache_dir,
@@ -36,6 +41,8 @@ def main(args: argparse.Namespace) -> int:
         write_reach_cache,
     )
 
+    if args.ship and not args.recompute:
+        raise InputError("--ship needs --recompute")
     if args.output.suffix.lower() != ".png":
         raise InputError(f"output {args.output} must be a .png file")
     cfg = load_robot_config(args.robot)
@@ -48,6 +55,10 @@ def main(args: argparse.Namespace) -> int:
         write_reach_cache(cfg, regions, cache_dir() / f"reach_{cfg.name}_{cfg.fingerprint()}.json",
                           seconds)
         print(f"sampled reachability in {seconds:.1f} s")
+        if args.ship:
+            shipped = config_path(cfg.reach.cache)
+            write_reach_cache(cfg, regions, shipped, seconds)
+            print(f"wrote {shipped}")
     else:
         regions = reach_regions(cfg)
     draw_reach(cfg, regions, args.output)
