@@ -35,6 +35,7 @@ CACHE_FORMAT = "certgrasp-reach/1"
 # Bump when sampling, fitting or IK code changes what a region means: old caches are refused.
 ALGORITHM_VERSION = 2
 _CUT_DIRECTIONS = 32
+_START_TRIES = 10  # flood-fill starts tried before declaring an arm unable to reach the plane
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,6 @@ def sample_reachability(robot: RobotModel, arm: ArmKinematics, xs: np.ndarray, y
     robot.forward(q_home)
     home_xy = robot.to_grasp(robot.data.oMf[arm.tool_frame].translation)[:2]
     gx, gy = np.meshgrid(xs, ys)
-    start = np.unravel_index(np.argmin((gx - home_xy[0]) ** 2 + (gy - home_xy[1]) ** 2), gx.shape)
     reachable = np.zeros(gx.shape, bool)
     # per-arm limits (e.g. each arm on its own side: there is no arm-arm collision model);
     # cells outside count as visited and are never sampled
@@ -101,35 +101,37 @@ def sample_reachability(robot: RobotModel, arm: ArmKinematics, xs: np.ndarray, y
     for lim, g in ((arm.config.reach_x, gx), (arm.config.reach_y, gy)):
         if lim is not None:
             visited |= (g < lim[0] - 1e-9) | (g > lim[1] + 1e-9)
-    if visited[start]:
-        allowed = np.flatnonzero(~visited.ravel())
-        if allowed.size == 0:
-            return reachable, {}
-        d2 = ((gx - home_xy[0]) ** 2 + (gy - home_xy[1]) ** 2).ravel()[allowed]
-        start = np.unravel_index(allowed[np.argmin(d2)], gx.shape)
     solutions: dict[tuple[int, int], list[np.ndarray]] = {}
-    queue: deque[tuple[tuple[int, int], list[np.ndarray] | None]] = deque([(start, None)])
-    visited[start] = True
-    while queue:
-        cell, parent = queue.popleft()
-        xy = (gx[cell], gy[cell])
-        sols = []
-        for k, (yaw, h) in enumerate(poses):
-            target = robot.tool_target(xy, yaw, h)
-            seeds = ([parent[k]] if parent is not None else []) + arm_seeds(robot, arm, q_home, yaw)
-            res = solve_arm_ik_seeds(robot, arm, target, seeds)
-            if not res.converged:
-                break
-            sols.append(res.q)
-        if len(sols) != len(poses):
-            continue
-        reachable[cell] = True
-        solutions[cell] = sols
-        i, j = cell
-        for ni, nj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
-            if 0 <= ni < gx.shape[0] and 0 <= nj < gx.shape[1] and not visited[ni, nj]:
-                visited[ni, nj] = True
-                queue.append(((ni, nj), sols))
+    # flood from the cell nearest the preferred posture; if that cell fails, from the next
+    # nearest ones (a few tries)
+    by_distance = np.argsort(((gx - home_xy[0]) ** 2 + (gy - home_xy[1]) ** 2).ravel())
+    starts = [np.unravel_index(k, gx.shape) for k in by_distance if not visited.ravel()[k]]
+    for start in starts[:_START_TRIES]:
+        if reachable.any():
+            break
+        queue: deque[tuple[tuple[int, int], list[np.ndarray] | None]] = deque([(start, None)])
+        visited[start] = True
+        while queue:
+            cell, parent = queue.popleft()
+            xy = (gx[cell], gy[cell])
+            sols = []
+            for k, (yaw, h) in enumerate(poses):
+                target = robot.tool_target(xy, yaw, h)
+                seeds = (([parent[k]] if parent is not None else [])
+                         + arm_seeds(robot, arm, q_home, yaw))
+                res = solve_arm_ik_seeds(robot, arm, target, seeds)
+                if not res.converged:
+                    break
+                sols.append(res.q)
+            if len(sols) != len(poses):
+                continue
+            reachable[cell] = True
+            solutions[cell] = sols
+            i, j = cell
+            for ni, nj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+                if 0 <= ni < gx.shape[0] and 0 <= nj < gx.shape[1] and not visited[ni, nj]:
+                    visited[ni, nj] = True
+                    queue.append(((ni, nj), sols))
     return reachable, solutions
 
 
