@@ -67,3 +67,12 @@ def test_baxter_trajectory_passes_checks(cfg):
 def test_baxter_out_of_reach_is_refused(cfg):
     with pytest.raises(KinematicsError, match="cannot reach"):
         plan_joint_trajectory(_plan(cfg, offset=(0.8, 0.0)), cfg)
+
+
+def test_baxter_gripper_constraints_dataclasses(cfg):
+    pytest.importorskip("certgrasp_ros.planner.gripper_constraints")
+    from certgrasp_ros.robot.planning_constraints import gripper_constraints
+
+    gc = gripper_constraints(cfg, compute=False)
+    assert [g.name for g in gc.grippers] == ["right", "left"]
+    assert gc.min_hand_distance == pytest.approx(0.14)
