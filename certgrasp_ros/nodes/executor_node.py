@@ -12,6 +12,8 @@ jitters with the executor's load); all rules live in certgrasp_ros.execution.
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 import time
 
@@ -109,6 +111,19 @@ class ExecutorNode(Node):
             "Keep streaming the held reference after the end/abort/cancel "
             "(EGM needs a continuous reference)",
         )
+        self.priority = declare(
+            self,
+            "realtime_priority",
+            0,
+            "SCHED_FIFO priority of the stream thread (1-99; 0 = normal scheduling). "
+            "Needs CAP_SYS_NICE / rtprio limits; refused quietly otherwise",
+            low=0,
+            high=99,
+            read_only=True,
+        )
+        # A thread waking from its deadline sleep must get the GIL quickly: with Python's
+        # default 5 ms switch interval, a busy callback thread can delay a tick by 5 ms.
+        sys.setswitchinterval(0.0002)
         self.spin_s = declare(
             self,
             "busy_wait_s",
@@ -304,6 +319,8 @@ class ExecutorNode(Node):
     # --- the stream -------------------------------------------------------------------
     def _stream(self, streamer: TrajectoryStreamer) -> None:
         names = list(streamer.trajectory.joint_names)
+        if self.priority > 0:
+            self._make_realtime(self.priority)
         ticker = DeadlineTicker(1.0 / streamer.settings.rate_hz, spin_s=self.spin_s)
         clock = self.get_clock()
         state = streamer.state
@@ -331,6 +348,18 @@ class ExecutorNode(Node):
                 self.publish_status()
             if not streamer.state.active and not self.hold_stream:
                 return
+
+    def _make_realtime(self, priority: int) -> None:
+        """SCHED_FIFO for this process's threads: the stream thread at `priority`, the others
+        (rclpy executor, DDS) one below, so that none of them is preempted by ordinary load
+        while holding the GIL the stream thread needs (priority inversion)."""
+        try:
+            me = threading.get_native_id()
+            for tid in map(int, os.listdir("/proc/self/task")):
+                level = priority if tid == me else max(priority - 1, 1)
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(level))
+        except (PermissionError, OSError, AttributeError) as exc:
+            self.get_logger().warning(f"realtime_priority {priority} not granted: {exc}")
 
     def _track(self, names: list[str], reference: np.ndarray) -> None:
         current = self.monitor.positions(names)
