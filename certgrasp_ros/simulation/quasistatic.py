@@ -125,10 +125,17 @@ class _Stepper:
         d, n_obj, x_obj = piece_distances(self.packed, local)
         return d - self.radius, n_obj @ rot.T, x_obj @ rot.T + pose[:2]
 
-    def resolve(self, pose: np.ndarray, commanded: np.ndarray, lag: np.ndarray):
-        """Move object (and hold back fingers) until no finger penetrates; returns new state."""
+    def resolve(self, pose: np.ndarray, commanded: np.ndarray, lag: np.ndarray,
+                previous: np.ndarray | None = None):
+        """Move object (and hold back fingers) until no finger penetrates; returns new state.
+
+        previous: finger centres before this sub-step. If the linearised problem is
+        infeasible (a finger wedged deeper than the linearisation can undo), the object stays
+        where it was and the fingers stay at `previous`: the fingers are stuck this sub-step.
+        """
         n_f = commanded.shape[0]
         ok = True
+        pose_in = pose.copy()
         for _ in range(self.max_iter):
             fingers = commanded + lag
             gap, n_w, x_w = self.gaps(pose, fingers)
@@ -154,6 +161,8 @@ class _Stepper:
             z = solve_ldp(g_mat, h)
             if z is None:
                 ok = False
+                if previous is not None:
+                    pose, lag = pose_in, previous - commanded
                 break
             v, omega = z[0:2], z[2] / self.c
             new_lag = (z[3:] / self.sqrt_k).reshape(n_f, 2)
@@ -231,7 +240,8 @@ def simulate_plan(
         n_sub = max(1, int(np.ceil(np.linalg.norm(seg, axis=1).max() / step)))
         for s in range(1, n_sub + 1):
             commanded = wp[k - 1] + seg * (s / n_sub)
-            pose, lag, pen, step_ok = stepper.resolve(pose, commanded, lag)
+            pose, lag, pen, step_ok = stepper.resolve(pose, commanded, lag,
+                                                      previous=paths[-1])
             ok = ok and step_ok
             max_pen = max(max_pen, pen)
             max_lag = max(max_lag, float(np.linalg.norm(lag, axis=1).max()))
@@ -239,7 +249,8 @@ def simulate_plan(
             paths.append(commanded + lag)
         wp_steps.append(len(poses) - 1)
     if not ok:
-        notes.append("contact resolution was infeasible at some sub-step (finger wedged)")
+        notes.append("contact resolution was infeasible at some sub-step: fingers held "
+                     "where they were (wedged)")
     return SimulationResult(
         final_pose=pose.copy(), poses=np.array(poses), finger_paths=np.array(paths),
         waypoint_steps=wp_steps, max_penetration=max_pen, initial_penetration=initial_pen,
