@@ -155,3 +155,17 @@ def test_small_offset_push_matches_the_ellipsoidal_limit_surface_rate():
     res = simulate_plan(SQUARE, R, wp, [0.0, 0.0, 0.0], max_step=2e-5, tol=1e-8)
     assert res.final_pose[2] == pytest.approx(-b * push / (c * c + b * b), rel=0.03)
     assert res.final_pose[0] == pytest.approx(c * c * push / (c * c + b * b), rel=0.03)
+
+
+def test_infeasible_contact_step_holds_fingers_back_instead_of_penetrating(monkeypatch):
+    """If the linearised step has no solution, nothing moves this sub-step (a wedge)."""
+    import certgrasp_ros.simulation.quasistatic as qs
+
+    monkeypatch.setattr(qs, "solve_ldp", lambda g, h: None)
+    wp = [[[-(A + R) - 0.001, 0.0]], [[-(A + R) + 0.003, 0.0]]]  # would push 3 mm into it
+    res = qs.simulate_plan(SQUARE, R, wp, [0.0, 0.0, 0.0], max_step=0.001)
+    assert np.array_equal(res.final_pose, [0.0, 0.0, 0.0])
+    assert res.max_penetration <= 1e-5
+    assert np.allclose(res.finger_paths[-1], [[-(A + R), 0.0]], atol=1e-9)
+    assert res.jammed and res.max_finger_lag == pytest.approx(0.003, abs=1e-9)
+    assert any("wedged" in note for note in res.notes)
