@@ -170,6 +170,7 @@ def test_forward_voxel_reach_stays_inside_the_limit_orientations(pinwheel):
     cert, wp = pinwheel
     grid = voxel_grid(0.012, 0.0005, 26.0, 0.5)
     reach = component_of_goal(free_voxels([SQUARE], 0.0, wp[0], grid))
+    compared = 0
     for w in range(1, len(wp)):
         for s in np.linspace(0.0, 1.0, 11)[1:]:  # finger steps of 0.25 mm
             fingers = wp[w - 1] + s * (wp[w] - wp[w - 1])
@@ -184,6 +185,8 @@ def test_forward_voxel_reach_stays_inside_the_limit_orientations(pinwheel):
         lo, hi = theta_range(reach, grid)
         vlo, vhi = cert.limit_orientations[w]
         assert vlo - 1e-9 <= lo and hi <= vhi + 1e-9, (w, lo, hi, vlo, vhi)
+        compared += 1
+    assert compared >= 3  # waypoints 2..4 at least; the last one may be below a voxel
 
 
 @pytest.mark.parametrize("name", ["square_pinwheel.json", "t_grasp.json"])
@@ -208,6 +211,9 @@ def test_q0_samples_and_inner_box_are_free_and_caged(name):
     grid = voxel_grid(0.02, 0.0005, 30.0, 0.5)
     comp = component_of_goal(free_voxels(pieces, r, wp[0], grid))
     assert not touches_border(comp)
+    lo, hi = theta_range(comp, grid)
+    vlo, vhi = cert.limit_orientations[0]
+    assert vlo <= lo and hi <= vhi
     ix = np.rint((q[:, 0] + 0.02) / 0.0005).astype(int)
     iy = np.rint((q[:, 1] + 0.02) / 0.0005).astype(int)
     it = np.rint((np.degrees(q[:, 2]) + 30.0) / 0.5).astype(int)
