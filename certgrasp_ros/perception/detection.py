@@ -146,26 +146,65 @@ def _distort_px(points: np.ndarray, camera: CameraModel | None) -> np.ndarray:
     return px.reshape(-1, 2)
 
 
-def _fit_line(points: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """Total least squares line n·p = c through points, with one outlier-rejection pass."""
-    if len(points) < 3:
-        return None
-    keep = np.ones(len(points), bool)
+def _fit_lines(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Total least squares lines n·p = c, one per row of `points` (k, m, 2), using the
+    `valid` (k, m) samples, after one pass dropping residuals beyond 3 robust sigmas."""
+    w = valid.astype(float)
     for _ in range(2):
-        centre = points[keep].mean(axis=0)
-        _, _, vt = np.linalg.svd(points[keep] - centre)
-        normal = vt[1]
-        residual = (points - centre) @ normal
-        mad = np.median(np.abs(residual[keep])) + 1e-9
-        new_keep = np.abs(residual) <= max(3.0 * 1.4826 * mad, 0.15)
-        if new_keep.sum() < 3 or np.array_equal(new_keep, keep):
-            break
-        keep = new_keep
-    return normal, float(centre @ normal)
+        count = np.maximum(w.sum(axis=1), 1.0)
+        centre = (points * w[..., None]).sum(axis=1) / count[:, None]
+        d = (points - centre[:, None, :]) * np.sqrt(w)[..., None]
+        cov = np.einsum("kmi,kmj->kij", d, d)
+        _, vecs = np.linalg.eigh(cov)
+        normal = vecs[:, :, 0]  # smallest eigenvalue: across the line
+        residual = np.abs(np.einsum("kmi,ki->km", points - centre[:, None, :], normal))
+        ordered = np.sort(np.where(w > 0, residual, np.inf), axis=1)  # kept ones first
+        kept = np.maximum((w > 0).sum(axis=1), 1)
+        sigma = 1.4826 * ordered[np.arange(len(ordered)), (kept - 1) // 2]
+        w = (valid & (residual <= np.maximum(3.0 * sigma, 0.15)[:, None])).astype(float)
+    return normal, np.einsum("ki,ki->k", normal, centre)
 
 
 def refine_corners_by_edges(
-    gray: np.ndarray, corners: np.ndarray, *, camera: CameraModel | None = None
+    gray: np.ndarray,
+    corners: np.ndarray,
+    *,
+    camera: CameraModel | None = None,
+    passes: int = 4,
+    tolerance_px: float = 0.01,
+) -> np.ndarray:
+    """Repeat `refine_corners_by_edges_once` until corners move less than `tolerance_px`.
+
+    One pass only partly corrects a poor start (OpenCV's unrefined corners are off by
+    1-1.5 px on blurred images: the profiles are then sampled off-centre and slightly
+    askew); the second pass starts from nearly the right lines.
+    """
+    current = np.asarray(corners, dtype=float).reshape(4, 2)
+    # Work on a float copy of the tag's neighbourhood only (converting the whole frame
+    # costs more than the refinement itself).
+    side = float(np.mean(np.linalg.norm(current - np.roll(current, -1, axis=0), axis=1)))
+    pad = int(np.ceil(0.3 * side)) + 6
+    x0 = max(0, int(np.floor(current[:, 0].min())) - pad)
+    y0 = max(0, int(np.floor(current[:, 1].min())) - pad)
+    x1 = min(gray.shape[1], int(np.ceil(current[:, 0].max())) + pad + 1)
+    y1 = min(gray.shape[0], int(np.ceil(current[:, 1].max())) + pad + 1)
+    roi = gray[y0:y1, x0:x1].astype(np.float32)
+    origin = np.array([x0, y0], dtype=float)
+    for _ in range(passes):
+        refined = refine_corners_by_edges_once(roi, current, camera=camera, origin=origin)
+        moved = float(np.max(np.abs(refined - current)))
+        current = refined
+        if moved < tolerance_px:
+            break
+    return current
+
+
+def refine_corners_by_edges_once(
+    gray: np.ndarray,
+    corners: np.ndarray,
+    *,
+    camera: CameraModel | None = None,
+    origin: np.ndarray | None = None,
 ) -> np.ndarray:
     """AprilTag-style corner refinement: sub-pixel edge points → 4 lines → intersections.
 
@@ -178,60 +217,56 @@ def refine_corners_by_edges(
     """
     corners = np.asarray(corners, dtype=float).reshape(4, 2)
     img = gray if gray.dtype == np.float32 else gray.astype(np.float32)
-    side = float(np.mean(np.linalg.norm(corners - np.roll(corners, -1, axis=0), axis=1)))
-    cell = side / 8.0  # 36h11: 6 data cells + 1 black border cell on each side
-    half_width = float(np.clip(0.45 * cell, 1.0, 3.0))  # stay inside border cells
+    origin = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)  # of `gray`
+    ends = np.roll(corners, -1, axis=0)  # side i runs from corner i to corner i+1
+    vec = ends - corners
+    length = np.linalg.norm(vec, axis=1)
+    if length.min() < 4.0:
+        return corners
+    cell = float(length.mean()) / 8.0  # 36h11: 6 data cells + 1 black border cell a side
+    half_width = float(np.clip(0.45 * cell, 1.0, 3.0))  # stay inside the border cells
     offsets = np.arange(-half_width, half_width + 1e-9, 0.25)
-    centre = corners.mean(axis=0)
-    lines = []
-    for i in range(4):
-        a, b = corners[i], corners[(i + 1) % 4]
-        d = b - a
-        length = float(np.linalg.norm(d))
-        if length < 4.0:
-            return corners
-        d /= length
-        n = np.array([d[1], -d[0]])
-        if np.dot(n, (a + b) / 2 - centre) < 0:
-            n = -n  # outward: from black (inside) to white (outside)
-        m = max(6, int(length / 1.5))
-        ts = np.linspace(0.12, 0.88, m) * length
-        base = a[None, :] + ts[:, None] * d[None, :]
-        pts = base[:, None, :] + offsets[None, :, None] * n[None, None, :]
-        prof = cv2.remap(
-            img, pts[..., 0].astype(np.float32), pts[..., 1].astype(np.float32),
-            cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE,
-        )
-        dark = prof[:, :3].mean(axis=1)
-        bright = prof[:, -3:].mean(axis=1)
-        contrast = bright - dark
-        level = (dark + bright) / 2.0
-        # first sample at or above the mid level, linear interpolation with the one before
-        above = prof >= level[:, None]
-        j = np.argmax(above, axis=1)
-        ok = (contrast >= 10.0) & above.any(axis=1) & (j > 0)
-        jj = np.maximum(j, 1)
-        rows = np.arange(m)
-        p0, p1 = prof[rows, jj - 1], prof[rows, jj]
-        frac = (level - p0) / np.where(p1 > p0, p1 - p0, 1.0)
-        s_edge = offsets[jj - 1] + frac * (offsets[1] - offsets[0])
-        edge_pts = (base + s_edge[:, None] * n[None, :])[ok]
-        if len(edge_pts) < max(4, m // 2):
-            return corners
-        fit = _fit_line(_undistort_px(np.asarray(edge_pts), camera))
-        if fit is None:
-            return corners
-        lines.append(fit)
-    ideal = []
-    for i in range(4):
-        (n0, c0), (n1, c1) = lines[(i - 1) % 4], lines[i]  # corner i joins sides i-1 and i
-        A = np.vstack([n0, n1])
-        if abs(np.linalg.det(A)) < 1e-6:
-            return corners
-        ideal.append(np.linalg.solve(A, [c0, c1]))
-    refined = _distort_px(np.asarray(ideal), camera)
+    d = vec / length[:, None]
+    n = np.stack([d[:, 1], -d[:, 0]], axis=1)
+    mid = (corners + ends) / 2.0 - corners.mean(axis=0)
+    n *= np.where(np.einsum("ki,ki->k", n, mid) < 0, -1.0, 1.0)[:, None]  # outward
+    m = max(6, int(length.min() / 1.5))
+    ts = np.linspace(0.12, 0.88, m)
+    base = corners[:, None, :] + ts[None, :, None] * vec[:, None, :]  # (4, m, 2)
+    pts = base[:, :, None, :] + offsets[None, None, :, None] * n[:, None, None, :]
+    prof = cv2.remap(
+        img, (pts[..., 0] - origin[0]).reshape(4 * m, -1).astype(np.float32),
+        (pts[..., 1] - origin[1]).reshape(4 * m, -1).astype(np.float32),
+        cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE,
+    )
+    dark = prof[:, :3].mean(axis=1)
+    bright = prof[:, -3:].mean(axis=1)
+    contrast = bright - dark
+    level = (dark + bright) / 2.0
+    # first sample at or above the mid level, linear interpolation with the one before
+    above = prof >= level[:, None]
+    j = np.argmax(above, axis=1)
+    ok = (contrast >= 10.0) & above.any(axis=1) & (j > 0)
+    jj = np.maximum(j, 1)
+    rows = np.arange(4 * m)
+    p0, p1 = prof[rows, jj - 1], prof[rows, jj]
+    frac = (level - p0) / np.where(p1 > p0, p1 - p0, 1.0)
+    s_edge = offsets[jj - 1] + frac * (offsets[1] - offsets[0])
+    ok = ok.reshape(4, m)
+    if ok.sum(axis=1).min() < max(4, m // 2):
+        return corners  # an edge without enough contrast (occluded, out of the image)
+    edge_pts = base + s_edge.reshape(4, m)[..., None] * n[:, None, :]
+    edge_pts = _undistort_px(edge_pts.reshape(-1, 2), camera).reshape(4, m, 2)
+    normal, offset = _fit_lines(edge_pts, ok)
+    # corner i joins sides i-1 and i
+    A = np.stack([np.roll(normal, 1, axis=0), normal], axis=1)  # (4, 2, 2)
+    if np.abs(np.linalg.det(A)).min() < 1e-6:
+        return corners
+    rhs = np.stack([np.roll(offset, 1), offset], axis=1)
+    ideal = np.linalg.solve(A, rhs[..., None])[..., 0]
+    refined = _distort_px(ideal, camera)
     if np.max(np.linalg.norm(refined - corners, axis=1)) > max(2.0, 0.5 * cell):
-        return corners  # the fit wandered off: keep OpenCV's corners
+        return corners  # the fit wandered off: keep the input corners
     return refined
 
 
