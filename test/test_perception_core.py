@@ -351,3 +351,18 @@ def test_render_object_frame_round_trip(config):
     assert not result.advice.inside and "towards the robot" not in result.advice.sentence
     assert "away from the robot" in result.advice.sentence
     assert result.to_dict()["q0"]["inside"] is False
+
+
+def test_edge_refinement_keeps_corners_when_a_side_is_hidden(camera, config, frame_T):
+    from certgrasp_ros.perception.detection import refine_corners_by_edges, to_gray
+
+    gray = to_gray(frame_T.image).copy()
+    truth = frame_T.corners_px[0]
+    start = truth + 0.3
+    a, b = truth[0], truth[1]  # hide the top side (TL-TR) under a grey strip
+    lo = np.floor(np.minimum(a, b)).astype(int) - 6
+    hi = np.ceil(np.maximum(a, b)).astype(int) + 6
+    gray[lo[1]:hi[1], lo[0]:hi[0]] = 120
+    np.testing.assert_array_equal(refine_corners_by_edges(gray, start, camera=camera), start)
+    clean = refine_corners_by_edges(to_gray(frame_T.image), start, camera=camera)
+    assert np.abs(clean - truth).max() < 0.05
