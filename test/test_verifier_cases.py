@@ -124,3 +124,12 @@ def test_cli_exit_codes_and_json(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "object.pieces" in err
     assert cli(["verify", str(PLANS / "square_pinwheel_far.json"), "--dtheta", "-1"]) == 2
+
+
+def test_starting_in_contact_certifies_nothing():
+    d = 0.015
+    grasp = [[0.05, d], [d, 0.05], [-0.05, -d], [-d, -0.05]]
+    cert = verify_plan([SQUARE], 0.0, [grasp])
+    assert cert.checks["form_closure"] and cert.checks["converges_to_goal"]
+    assert not cert.checks["q0_nonempty"] and not cert.certified
+    assert "Q0 is empty" in cert.reasons[0]

@@ -9,7 +9,8 @@ The verdict is the conjunction of:
   unique_throughout    the reachable poses form one linked group in every time interval;
   monotone_shrinking   the width of the limit orientations does not grow (± one Δθ);
   converges_to_goal    at the end every reachable pose is within eps of q*;
-  form_closure         the final contacts are in first-order form closure (LP).
+  form_closure         the final contacts are in first-order form closure (LP);
+  q0_nonempty          the certified initial set Q0 has poses (not only q* itself).
 Time t in messages counts waypoints from 1, as in the paper.
 """
 
@@ -109,7 +110,7 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
     dtheta = math.radians(opt["dtheta_deg"])
     checks = dict.fromkeys(
         ("goal_free", "caged_at_start", "compact_throughout", "unique_throughout",
-         "monotone_shrinking", "converges_to_goal", "form_closure"), False)
+         "monotone_shrinking", "converges_to_goal", "form_closure", "q0_nonempty"), False)
     reasons: list[str] = []
 
     obj = shapely.union_all([Polygon(p) for p in pieces])
@@ -168,6 +169,10 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
     if res.start is not None:
         q0 = certified_initial_set(ps, wp[0], dtheta, res.start.k_range)
     q0_dict = _q0_dict(q0)
+    checks["q0_nonempty"] = not q0.empty
+    if res.start is not None and q0.empty:
+        reasons.append("the certified initial set Q0 is empty: no pose with any slack around "
+                       "the goal is guaranteed (the fingers start in contact)")
 
     certified = all(checks.values())
     if certified and reasons:  # defensive: a reason always means not certified
