@@ -85,17 +85,30 @@ def joint_state_msg(
 
 
 def _flatten(prefix: str, value: object, out: list[KeyValue]) -> None:
+    if hasattr(value, "item") and not isinstance(value, str | bytes):  # numpy scalars
+        try:
+            value = value.item()
+        except (TypeError, ValueError):
+            pass
     if isinstance(value, Mapping):
         for key, sub in value.items():
             _flatten(f"{prefix}.{key}" if prefix else str(key), sub, out)
+    elif isinstance(value, bool) or value is None:
+        out.append(KeyValue(key=prefix, value=json.dumps(value)))
     elif isinstance(value, float):
-        out.append(KeyValue(key=prefix, value=repr(value)))
-    elif isinstance(value, bool | int | str) or value is None:
-        out.append(
-            KeyValue(key=prefix, value=json.dumps(value) if not isinstance(value, str) else value)
-        )
+        out.append(KeyValue(key=prefix, value=repr(float(value))))
+    elif isinstance(value, int):
+        out.append(KeyValue(key=prefix, value=str(int(value))))
+    elif isinstance(value, str):
+        out.append(KeyValue(key=prefix, value=value))
     else:  # lists: one JSON value, readable in rqt and parseable back
-        out.append(KeyValue(key=prefix, value=json.dumps(value, default=float)))
+        out.append(KeyValue(key=prefix, value=json.dumps(value, default=_json_default)))
+
+
+def _json_default(value: object) -> object:
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return float(value)
 
 
 def status_msg(

@@ -43,7 +43,7 @@ class BagRecorder:
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
         self._connections: dict[str, object] = {}
-        self._subscriptions = []
+        self._subscriptions: dict[str, object] = {}
         self._closed = False
         self._timer = node.create_timer(0.05, self._discover)
         self._discover()
@@ -83,15 +83,19 @@ class BagRecorder:
                 if latched
                 else DurabilityPolicy.VOLATILE,
             )
-            self._subscriptions.append(
-                self.node.create_subscription(
-                    message_class(msgtype),
-                    topic,
-                    lambda raw, t=topic: self._write(t, raw),
-                    qos,
-                    raw=True,
-                )
+            self._subscriptions[topic] = self.node.create_subscription(
+                message_class(msgtype),
+                topic,
+                lambda raw, t=topic: self._write(t, raw),
+                qos,
+                raw=True,
             )
+
+    def matched(self, topics: Sequence[str]) -> bool:
+        """True once these topics are subscribed and connected to a publisher (DDS matching
+        takes a moment after discovery: messages published before it are not recorded)."""
+        subs = [self._subscriptions.get(t if t.startswith("/") else "/" + t) for t in topics]
+        return all(s is not None and s.get_publisher_count() > 0 for s in subs)
 
     def _write(self, topic: str, raw: bytes) -> None:
         t_ns = self.node.get_clock().now().nanoseconds
@@ -109,6 +113,6 @@ class BagRecorder:
             self._closed = True
             self._writer.close()
         self.node.destroy_timer(self._timer)
-        for sub in self._subscriptions:
+        for sub in self._subscriptions.values():
             self.node.destroy_subscription(sub)
         return dict(self.counts)

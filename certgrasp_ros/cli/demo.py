@@ -176,7 +176,7 @@ def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: P
         lambda m: latest.__setitem__("divergence", status_values(m)),
         10,
     )
-    node.create_subscription(
+    commands_sub = node.create_subscription(
         JointState,
         "/yumi/joint_command",
         lambda m: commands.append((int(m.header.frame_id or -1), to_seconds(m.header.stamp))),
@@ -228,6 +228,11 @@ def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: P
                 and int(latest["executor"].get("joint_state_messages", "0")) > 0
             ),
             "the executor to hold the trajectory and joint states",
+        )
+        streams = [t for t in ("/yumi/joint_command", "/joint_states") if t in args.record_topics]
+        wait(
+            lambda: recorder.matched(streams) and commands_sub.get_publisher_count() > 0,
+            "the recorder to connect to the command stream",
         )
         executed = call("/execute_grasp")
         print(

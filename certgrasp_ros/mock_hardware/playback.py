@@ -59,9 +59,17 @@ class Recording:
                     if len(m.velocity) == len(m.name):
                         vel[k, index[n]] = m.velocity[j]
         pos = _fill_forward(pos)
-        t_ns = np.array([t for t, _ in states], dtype=np.int64)
+        # Time axis: the publishers' header stamps when every message has one (a recorder
+        # that falls behind timestamps late, and unevenly across topics), else bag time.
+        stamped = [m for _, m in states] + [m for _, _, m in commands[:1]]
+        use_stamps = all(_stamp_ns(m) > 0 for m in stamped)
+        t_ns = np.array([_stamp_ns(m) if use_stamps else t for t, m in states], dtype=np.int64)
+        t_ns, order = np.sort(t_ns), np.argsort(t_ns, kind="stable")
+        pos, vel = pos[order], vel[order]
         if commands:
-            t_align, aligned_to = commands[0][1], "first command"
+            first = commands[0]
+            t_align = _stamp_ns(first[2]) if use_stamps else first[1]
+            aligned_to = "first command"
         else:
             t_align, aligned_to = int(t_ns[0]), "first state"
         return cls(names, (t_ns - t_align) * 1e-9, pos, vel, aligned_to, str(path))
@@ -73,6 +81,10 @@ class Recording:
     def index_at(self, t: float) -> int:
         """The last recorded state at or before aligned time t (the first one if none)."""
         return max(int(np.searchsorted(self.times, t, side="right")) - 1, 0)
+
+
+def _stamp_ns(msg) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
 def _fill_forward(pos: np.ndarray) -> np.ndarray:
@@ -121,7 +133,7 @@ class PlaybackHardware:
                     continue
                 if not math.isfinite(v):
                     continue
-                d = abs(float(v) - recorded[j])
+                d = abs(float(v) - float(recorded[j]))
                 self._sum_sq += d * d
                 self._count += 1
                 if d > worst:
@@ -150,8 +162,8 @@ class PlaybackHardware:
             return {
                 "commands": self.commands,
                 "started": self.start_time is not None,
-                "last_divergence_rad": self.last_divergence,
-                "max_divergence_rad": self.max_divergence,
+                "last_divergence_rad": float(self.last_divergence),
+                "max_divergence_rad": float(self.max_divergence),
                 "rms_divergence_rad": rms,
                 "worst_joint": self.worst_joint,
                 "worst_time_s": self.worst_time,

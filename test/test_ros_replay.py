@@ -1,0 +1,121 @@
+"""rosbag replay: the shipped recording of a mirror run drives the mock hardware (playback)
+and the executor; assertions on what the nodes publish. Also the main job end to end."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+from conftest import REPO, fixture_plan, wait_for
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from certgrasp_ros.bags import read_messages
+from certgrasp_ros.bags.player import BagPlayer
+from certgrasp_ros.ros_messages import status_values
+
+BAG = REPO / "test" / "data" / "bags" / "fixture_square_joint_states"
+PLAN_TOPICS = ["/certified_grasp/joint_trajectory", "/certified_grasp/certificate"]
+
+
+def recorded_states() -> tuple[list[str], np.ndarray]:
+    msgs = read_messages(BAG, ["/joint_states"])
+    names = list(msgs[0][2].name)
+    return names, np.array([m.position for _, _, m in msgs])
+
+
+def test_recording_drives_mock_hardware_and_executor(probe, node_procs, fixture_urdf):
+    probe.subscribe(JointState, "/joint_states", 5000)
+    probe.subscribe(DiagnosticArray, "/executor/status", 50)
+    probe.subscribe(DiagnosticArray, "/mock_hardware/divergence", 50)
+    node_procs("mock_hardware_node", {"mode": "playback", "bag": str(BAG)})
+    node_procs("executor_node", {"robot_description": str(fixture_urdf)})
+    player = BagPlayer(probe.node, BAG, topics=PLAN_TOPICS)  # the recorded, latched plan
+    player.play()
+
+    def executor():
+        msg = probe.latest("/executor/status")
+        return status_values(msg) if msg else {}
+
+    wait_for(
+        lambda: (
+            executor().get("trajectory_loaded") == "true"
+            and int(executor().get("joint_state_messages", 0)) > 0
+        ),
+        60,
+        "executor ready",
+    )
+    waiting = status_values(
+        wait_for(lambda: probe.latest("/mock_hardware/divergence"), 30, "divergence report")
+    )
+    assert waiting["started"] == "false" and waiting["aligned_to"] == "first command"
+    answer = probe.call(Trigger, "/execute_grasp")
+    assert answer.success, answer.message
+    wait_for(lambda: executor().get("state") == "succeeded", 60, "the stream to finish")
+    final = executor()
+    assert final["points_streamed"] == final["points_total"] == "501"
+    # the recording was made from this very trajectory: playback follows it (the bound is
+    # loose: the error includes message latency, which a loaded CI machine stretches)
+    assert float(final["max_tracking_error_rad"]) < 0.1
+    divergence = wait_for(
+        lambda: (
+            (d := status_values(probe.latest("/mock_hardware/divergence")))
+            and int(d["commands"]) >= 501
+            and d
+        ),
+        30,
+        "divergence after the stream",
+    )
+    assert float(divergence["max_divergence_rad"]) < 0.1
+    assert divergence["unknown_joints"] == "[]"
+
+    # every state the mock published is a recorded state (playback, not mirroring)
+    names, recorded = recorded_states()
+    published = [m for m in probe.received("/joint_states")]
+    assert published and all(list(m.name) == names for m in published)
+    got = np.array([m.position for m in published])
+    nearest = np.min(np.abs(got[:, None, :] - recorded[None, :, :]).max(axis=2), axis=1)
+    assert np.all(nearest < 1e-12)
+    assert len({tuple(row) for row in got}) > 100  # and it moved through the recording
+
+
+def test_main_job_runs_on_the_recording(tmp_path):
+    """`certgrasp demo` on the playback of the shipped bag with the plan it was recorded from."""
+    import json
+
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(fixture_plan(True, duration=2.0)))
+    bag = tmp_path / "run_bag"
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.cli.main",
+            "demo",
+            "--bag",
+            str(BAG),
+            "--plan-file",
+            str(plan),
+            "--out",
+            str(tmp_path),
+            "--record-to",
+            str(bag),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=240,
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "/plan_grasp:    OK - certified grasp of square" in run.stdout
+    assert "execution:      succeeded" in run.stdout
+    assert "streamed:       501/501 points" in run.stdout
+    assert f"bag:            {bag}" in run.stdout
+    counts: dict[str, int] = {}
+    for topic, _, _ in read_messages(bag):
+        counts[topic] = counts.get(topic, 0) + 1
+    assert counts["/yumi/joint_command"] >= 501 and counts["/joint_states"] > 0
+    assert counts["/certified_grasp/joint_trajectory"] == 1
+    assert counts["/mock_hardware/divergence"] >= 1
