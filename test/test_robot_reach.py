@@ -124,6 +124,26 @@ def test_gripper_constraint_data():
         np.testing.assert_allclose(np.linalg.norm(g["reach_A"], axis=1), 1.0)
 
 
+def test_constraints_move_into_the_goal_frame():
+    """A grasp-frame centre c satisfies the grasp-frame region iff its goal-frame coordinates
+    R^T (c - t) satisfy the region handed to the planner for goal (t, yaw)."""
+    cfg = load_robot_config("yumi")
+    goal = (0.05, -0.03, 0.7)
+    plain = gripper_constraint_data(cfg, compute=False)
+    moved = gripper_constraint_data(cfg, goal=goal, compute=False)
+    c, s = np.cos(goal[2]), np.sin(goal[2])
+    rot = np.array([[c, -s], [s, c]])
+    rng = np.random.default_rng(0)
+    for g0, g1 in zip(plain["grippers"], moved["grippers"], strict=True):
+        for centre in rng.uniform([-0.3, -0.5], [0.3, 0.5], size=(200, 2)):
+            local = rot.T @ (centre - np.array(goal[:2]))
+            inside0 = np.all(g0["reach_A"] @ centre <= g0["reach_b"])
+            inside1 = np.all(g1["reach_A"] @ local <= g1["reach_b"])
+            assert inside0 == inside1
+        for psi0, psi1 in zip(g0["yaw_candidates"], g1["yaw_candidates"], strict=True):
+            assert np.isclose(np.exp(1j * (psi0 - goal[2])), np.exp(1j * psi1))
+
+
 def test_gripper_constraints_dataclasses():
     module = pytest.importorskip("certgrasp_ros.planner.gripper_constraints")
     gc = gripper_constraints("yumi", compute=False)

@@ -172,3 +172,21 @@ def test_move_from_the_ready_posture(result, cfg):
         assert a["time_from_start"] == pytest.approx(b["time_from_start"] + shift)
     with pytest.raises(InputError, match="lacks joints"):
         prepend_move_from(jt, {"yumi_joint_1_r": 0.0}, cfg)
+
+
+def test_goal_pose_moves_the_waypoints(result, cfg):
+    """Waypoints are in the goal frame: the same grasp-frame fingers written relative to a
+    goal (x, y, yaw) give the same joint trajectory."""
+    goal = np.array([0.03, -0.02, 0.4])
+    c, s = np.cos(goal[2]), np.sin(goal[2])
+    rot = np.array([[c, -s], [s, c]])
+    plan = squeeze_plan(finger_radius=cfg.finger_radius)
+    plan["waypoints"] = ((np.asarray(plan["waypoints"]) - goal[:2]) @ rot).tolist()
+    plan["goal"] = goal.tolist()
+    moved = plan_joint_trajectory(plan, cfg)
+    a = np.array([p["positions"] for p in moved["joint_trajectory"]["points"]])
+    b = np.array([p["positions"] for p in result["joint_trajectory"]["points"]])
+    np.testing.assert_allclose(a, b, atol=1e-6)
+    check_joint_trajectory(moved, cfg)
+    with pytest.raises(InputError, match="goal"):
+        plan_joint_trajectory({**plan, "goal": [0.0, 0.0]}, cfg)

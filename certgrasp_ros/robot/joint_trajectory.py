@@ -1,13 +1,14 @@
 """From a certified finger plan to a timed joint trajectory for both arms, or a reason why not.
 
-The plan's fingers move on straight segments between waypoints (grasp frame = the plan's goal
-frame). Each gripper holds two of them: per sample along a segment, its centre is their
-midpoint, its yaw the direction from its first finger to its second and its opening their
-distance (which fixes the gripper joint). The motion is: start `approach_height` above the
-first waypoint, descend vertically, follow the waypoints, retreat vertically. Segments are
-sampled finely (`cartesian_step`) so that the executor's linear interpolation in joint space
-stays on the straight finger segments, and every sample is solved by IK seeded with the
-previous one (a fresh multi-seed solve only if that fails).
+The plan's fingers move on straight segments between waypoints, given in the goal frame (the
+object's goal pose `plan["goal"]` = (x, y, yaw) in the grasp frame, zero by default). Each
+gripper holds two of them: per sample along a segment, its centre is their midpoint, its yaw
+the direction from its first finger to its second and its opening their distance (which
+fixes the gripper joint). The motion is: start `approach_height` above the first waypoint,
+descend vertically, follow the waypoints, retreat vertically. Segments are sampled finely
+(`cartesian_step`) so that the executor's linear interpolation in joint space stays on the
+straight finger segments, and every sample is solved by IK seeded with the previous one (a
+fresh multi-seed solve only if that fails).
 
 Nothing is returned unchecked: an independent forward-kinematics pass asserts that every
 point puts every finger within `position_tolerance` of its planned position with the finger
@@ -38,7 +39,19 @@ class _Sample:
     label: str  # where on the plan this sample is, for messages
 
 
+def plan_goal(plan: dict) -> np.ndarray:
+    """The plan's goal pose (x, y, yaw) of the object in the grasp frame; default zero."""
+    try:
+        goal = np.asarray(plan.get("goal", (0.0, 0.0, 0.0)), dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("plan goal must be three numbers [x, y, yaw]") from None
+    if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+        raise InputError("plan goal must be three finite numbers [x, y, yaw]")
+    return goal
+
+
 def _waypoints(plan: dict, n_fingers: int) -> np.ndarray:
+    """Plan waypoints (goal frame) expressed in the grasp frame, (N_T, N, 2)."""
     try:
         wp = np.asarray(plan["waypoints"], dtype=float)
     except KeyError:
@@ -52,7 +65,9 @@ def _waypoints(plan: dict, n_fingers: int) -> np.ndarray:
                          f"{n_fingers}")
     if not np.all(np.isfinite(wp)):
         raise InputError("plan waypoints must be finite")
-    return wp
+    x, y, yaw = plan_goal(plan)
+    c, s = np.cos(yaw), np.sin(yaw)
+    return wp @ np.array([[c, -s], [s, c]]).T + np.array([x, y])
 
 
 def _segments(wp: np.ndarray, cfg: RobotConfig) -> list[list[_Sample]]:
