@@ -21,7 +21,8 @@ TRUTH = json.loads(IMAGE.with_suffix(".json").read_text())
 
 
 def run(capsys, *argv) -> tuple[int, str, str]:
-    code = main(["detect", *map(str, argv)])
+    # the grasp frame the shipped image was rendered with, whatever config/yumi.yaml says now
+    code = main(["detect", *map(str, argv), "--robot-config", "none"])
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -121,8 +122,21 @@ def test_not_an_image_and_bad_camera_file(capsys, tmp_path):
 
 def test_real_command_line():
     proc = subprocess.run(
-        [sys.executable, "-m", "certgrasp_ros.cli.main", "detect", str(IMAGE), "--json"],
+        [sys.executable, "-m", "certgrasp_ros.cli.main", "detect", str(IMAGE), "--json",
+         "--robot-config", "none"],
         capture_output=True, text=True, timeout=60,
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["object"]["name"] == "T"
+
+
+def test_grasp_frame_from_robot_config(capsys, tmp_path):
+    robot = tmp_path / "robot.yaml"
+    robot.write_text("grasp_frame: {xyz: [0.41, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}\n")
+    _, out, _ = run(capsys, IMAGE, "--json")
+    code = main(["detect", str(IMAGE), "--json", "--robot-config", str(robot)])
+    shifted = json.loads(capsys.readouterr().out)["object"]
+    assert code == 0
+    assert shifted["x"] == pytest.approx(json.loads(out)["object"]["x"] - 0.01, abs=1e-9)
+    assert main(["detect", str(IMAGE), "--robot-config", str(tmp_path / "no.yaml")]) == 2
+    assert "robot config not found" in capsys.readouterr().err

@@ -52,7 +52,8 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
                             (Image, "/apriltag/debug_image")):
         probe.subscribe(msg_type, topic)
     node = node_procs("apriltag_pose_node", {"object": "T", "image_qos": "reliable",
-                                             "publish_debug_image": True})
+                                             "publish_debug_image": True,
+                                             "robot_config": "none"})
     player = BagPlayer(probe.node, BAG)
     wait_for(lambda: not node.alive() or (
         all(p.get_subscription_count() > 0 for p in player.publishers.values())
@@ -86,7 +87,8 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
     assert "T_tag" in by_label["other_object"][0].message
 
     # /object_pose: base frame, at the recorded stamp, where the object really was
-    config = load_perception_config()
+    config = load_perception_config(robot_config="none")  # as when the bag was recorded
+    np.testing.assert_allclose(config.base_T_grasp, TRUTH[0]["base_T_grasp"])
     poses = {_stamp_ns(m.header): m for m in probe.received("/object_pose")}
     inside = next(t for t in TRUTH if t["label"] == "inside")
     pose = poses[inside["stamp_ns"]]

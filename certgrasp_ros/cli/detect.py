@@ -31,6 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", metavar="NAME", help="object whose tag to look for")
     parser.add_argument("--config", metavar="APRILTAG.yaml",
                         help="perception config (default: config/apriltag.yaml)")
+    parser.add_argument("--robot-config", metavar="ROBOT.yaml",
+                        help="robot config whose grasp_frame is the grasp plane (default "
+                        "config/yumi.yaml; 'none': the AprilTag config's grasp_frame)")
     parser.add_argument("--plan", metavar="PLAN.json",
                         help="certified plan: also say whether the object lies in its Q0")
     parser.add_argument("--rectified", action="store_true",
@@ -56,7 +59,7 @@ def _read_plan(path: str) -> tuple[Q0Box, tuple[float, float, float]]:
 
 
 def main(args: argparse.Namespace) -> int:
-    config = load_perception_config(args.config)
+    config = load_perception_config(args.config, robot_config=args.robot_config)
     if args.tag_size is not None:
         if not args.tag_size > 0:
             raise InputError(f"--tag-size must be positive (metres), got {args.tag_size}")

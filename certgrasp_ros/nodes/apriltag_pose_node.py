@@ -77,7 +77,10 @@ class AprilTagPoseNode(Node):
         super().__init__("apriltag_pose")
         config_file = declare(self, "config_file", "",
                               "perception YAML (empty: the package's config/apriltag.yaml)")
-        config = load_perception_config(config_file or None)
+        robot_config = declare(self, "robot_config", "",
+                               "robot config whose grasp_frame is the grasp plane (empty: "
+                               "config/yumi.yaml; 'none': the perception config's grasp_frame)")
+        config = load_perception_config(config_file or None, robot_config=robot_config or None)
         # apriltag_ros parameter names; defaults come from the config file.
         family = declare(self, "family", config.detector.family, "tag family, e.g. 36h11")
         size = declare(self, "size", config.tags.default_size,

@@ -83,7 +83,8 @@ def write_camera_bag(
 ) -> list[dict]:
     """Write the bag (refuses an existing path, like rosbag2); returns per-frame truth."""
     camera = camera or load_camera_info(config_path("camera_d415.yaml"))
-    config = config or load_perception_config()
+    # The recording must not depend on the robot's current grasp-frame calibration.
+    config = config or load_perception_config(robot_config="none")
     by_tag = {o.tag_id: o for o in config.objects.values()}
     store = get_typestore(Stores.ROS2_JAZZY)
     Image = store.types["sensor_msgs/msg/Image"]
@@ -131,6 +132,7 @@ def write_camera_bag(
             writer.write(info_conn, t_ns, store.serialize_cdr(info, CameraInfo.__msgtype__))
             truth.append({
                 "label": shot.label, "stamp_ns": t_ns,
+                "base_T_grasp": config.base_T_grasp.tolist(),
                 "tags": [{"id": i, "object": by_tag[i].object_name if i in by_tag else None,
                           "planar": list(p)} for i, p in shot.tags],
             })
@@ -140,7 +142,7 @@ def write_camera_bag(
 def write_test_image(path: str | Path, shot: Shot, *, seed: int = 5) -> dict:
     """One synthetic frame as an image file (JPEG/PNG by suffix) and its truth."""
     camera = load_camera_info(config_path("camera_d415.yaml"))
-    config = load_perception_config()
+    config = load_perception_config(robot_config="none")
     by_tag = {o.tag_id: o for o in config.objects.values()}
     placed = [
         object_tag(i, config.tags.size_of(i), config.base_T_grasp, p,
@@ -153,6 +155,7 @@ def write_test_image(path: str | Path, shot: Shot, *, seed: int = 5) -> dict:
         raise OSError(f"cannot write {path}")
     return {
         "label": shot.label,
+        "base_T_grasp": config.base_T_grasp.tolist(),
         "tags": [{"id": i, "planar": list(p),
                   "camera_T_tag": frame.camera_T_tags[i].tolist(),
                   "corners_px": frame.corners_px[i].tolist()} for i, p in shot.tags],

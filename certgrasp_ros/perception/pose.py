@@ -185,7 +185,12 @@ def grasp_frame_from_robot_config(path: Path | None = None) -> np.ndarray | None
 def load_perception_config(
     path: str | Path | None = None, *, robot_config: str | Path | None = None
 ) -> PerceptionConfig:
-    """Read config/apriltag.yaml (or `path`); the grasp frame prefers the robot config's."""
+    """Read config/apriltag.yaml (or `path`); the grasp frame prefers the robot config's.
+
+    `robot_config`: the robot config whose `grasp_frame` wins (default config/yumi.yaml);
+    "none" uses this file's `grasp_frame` (tests and recordings that must not depend on
+    the robot's current calibration).
+    """
     path = Path(path) if path is not None else config_path("apriltag.yaml")
     doc = _read_yaml(path)
     source = str(path)
@@ -211,8 +216,11 @@ def load_perception_config(
         raise InputError(f"{source}: camera.pose_in_base (camera extrinsics) is required")
     base_T_camera = _pose_entry(camera_doc, "pose_in_base", source)
 
-    robot_path = Path(robot_config) if robot_config is not None else None
-    base_T_grasp = grasp_frame_from_robot_config(robot_path)
+    skip_robot = robot_config is not None and str(robot_config).lower() in ("none", "")
+    robot_path = Path(robot_config) if robot_config is not None and not skip_robot else None
+    if robot_path is not None and not robot_path.is_file():
+        raise InputError(f"robot config not found: {robot_path}")
+    base_T_grasp = None if skip_robot else grasp_frame_from_robot_config(robot_path)
     grasp_source = str(robot_path or config_path("yumi.yaml"))
     if base_T_grasp is None:
         if "grasp_frame" not in doc:
