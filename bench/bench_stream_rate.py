@@ -7,7 +7,8 @@ publisher's header stamps and from the subscriber's receive times:
 mean period (target: within 1% of 4 ms), 99th percentile |period - 4 ms| (target <= 2 ms),
 dropped and repeated sequence numbers (target: none).
 
-    .venv/bin/python bench/bench_stream_rate.py [--duration 30] [--rate 250] [--json]
+    .venv/bin/python bench/bench_stream_rate.py [--duration 30] [--rate 250]
+        [--realtime-priority 50|0] [--json]
 """
 
 from __future__ import annotations

@@ -161,7 +161,7 @@ def certificate_is_certified(array: DiagnosticArray) -> bool:
 # --- markers ------------------------------------------------------------------------------
 
 
-def _rotation_rpy(rpy: Sequence[float]) -> np.ndarray:
+def rotation_rpy(rpy: Sequence[float]) -> np.ndarray:
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = (
         math.cos(r),
@@ -186,7 +186,7 @@ def _plane_to_frame(plan: Mapping) -> tuple[str, np.ndarray, np.ndarray]:
     if isinstance(grasp, Mapping) and "xyz" in grasp:
         return (
             "yumi_base_link",
-            _rotation_rpy(grasp.get("rpy", [0, 0, 0])),
+            rotation_rpy(grasp.get("rpy", [0, 0, 0])),
             np.asarray(grasp["xyz"], float),
         )
     return GOAL_FRAME, np.eye(3), np.zeros(3)

@@ -9,6 +9,6 @@ certgrasp_executor:
     require_certificate: true      # execute only with a certified certificate of the same stamp
     hold_stream: true              # keep streaming the held reference after end/abort/cancel
     busy_wait_s: 0.0002            # spin this long before each deadline (jitter vs CPU)
-    realtime_priority: 0           # SCHED_FIFO 1-99 for the stream (needs rtprio); 0 = normal
+    realtime_priority: 50          # SCHED_FIFO for the stream, as ros2_control tries (warns if not permitted); 0 = off
     status_rate_hz: 10.0
     robot_description: ""          # URDF with joint limits ("" = shipped urdf/yumi.urdf)

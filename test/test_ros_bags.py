@@ -102,14 +102,17 @@ def test_bag_cli_info_and_errors(tmp_path):
     )
     assert missing.returncode == 2
     assert missing.stderr.strip() == f"certgrasp bag: error: bag {tmp_path / 'nope'} does not exist"
-    shipped = REPO / "test" / "data" / "bags"
-    bags = sorted(p for p in shipped.iterdir() if (p / "metadata.yaml").is_file())
-    if bags:
-        info = subprocess.run(
-            [sys.executable, "-m", "certgrasp_ros.cli.main", "bag", "info", str(bags[0])],
-            capture_output=True,
-            text=True,
-            cwd=REPO,
-            timeout=60,
-        )
-        assert info.returncode == 0 and "/joint_states  sensor_msgs/msg/JointState" in info.stdout
+    shipped = REPO / "test" / "data" / "bags" / "fixture_square_joint_states"
+    info = subprocess.run(
+        [sys.executable, "-m", "certgrasp_ros.cli.main", "bag", "info", str(shipped)],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
+    )
+    assert info.returncode == 0, info.stderr
+    assert "/joint_states  sensor_msgs/msg/JointState" in info.stdout
+    assert (
+        "/certified_grasp/joint_trajectory  trajectory_msgs/msg/JointTrajectory  1  "
+        "(transient local)" in info.stdout
+    )

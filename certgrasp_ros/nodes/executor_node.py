@@ -114,9 +114,9 @@ class ExecutorNode(Node):
         self.priority = declare(
             self,
             "realtime_priority",
-            0,
-            "SCHED_FIFO priority of the stream thread (1-99; 0 = normal scheduling). "
-            "Needs CAP_SYS_NICE / rtprio limits; refused quietly otherwise",
+            50,
+            "SCHED_FIFO priority of the stream thread (1-99; 0 = normal scheduling); like "
+            "ros2_control's controller manager it is tried and a warning logged if not permitted",
             low=0,
             high=99,
             read_only=True,
