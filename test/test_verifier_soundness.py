@@ -19,7 +19,7 @@ from scipy import ndimage
 from shapely.geometry import Polygon
 
 from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
-from certgrasp_ros.verifier import verify_plan_file
+from certgrasp_ros.verifier import verify_plan, verify_plan_file
 from certgrasp_ros.verifier.cspace_cells import (
     dilated_obstacles,
     prepare_pieces,
@@ -220,3 +220,45 @@ def test_q0_samples_and_inner_box_are_free_and_caged(name):
     on = comp[ix, iy, it]
     # Nearest voxels of free poses can fall on an obstacle voxel at the very edge only.
     assert on.mean() > 0.97
+
+
+def _random_case(seed):
+    rng = np.random.default_rng(seed)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, 6))
+    radii = rng.uniform(0.03, 0.05, 6)
+    pts = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
+    hull = shapely.MultiPoint(pts).convex_hull
+    piece = np.asarray(hull.exterior.coords)[:-1]
+    if Polygon(piece).exterior.is_ccw is False:
+        piece = piece[::-1]
+    ring = Polygon(piece).exterior
+    fingers = []
+    for s in (np.arange(4) + rng.uniform(-0.2, 0.2, 4)) / 4 + rng.uniform(0, 0.25):
+        a = ring.interpolate(s % 1.0, normalized=True)
+        b = ring.interpolate((s + 1e-4) % 1.0, normalized=True)
+        t = np.array([b.x - a.x, b.y - a.y])
+        n = np.array([t[1], -t[0]]) / np.linalg.norm(t)  # outward for a CCW ring
+        fingers.append(np.array([a.x, a.y]) + n * rng.uniform(0.002, 0.012))
+    return [piece], np.array(fingers)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_cages_agree_with_a_voxel_flood_fill(seed):
+    """Voxels under-estimate the component (they miss necks thinner than a voxel, seen in
+    seed 3, where exact slices confirm the verifier's wider range), so only the sound
+    direction is asserted in general: a verifier cage must be a voxel cage, with a wider θ
+    range. For these seeds every verifier escape is also a voxel escape."""
+    pieces, fingers = _random_case(seed)
+    cert = verify_plan(pieces, 0.0, [fingers, fingers], dtheta_deg=1.0, theta_max_deg=60,
+                       eps_theta_deg=3)
+    grid = voxel_grid(0.07, 0.0015, 60.0, 1.5)
+    comp = component_of_goal(free_voxels(pieces, 0.0, fingers, grid))
+    escapes = touches_border(comp)
+    if cert.checks["caged_at_start"]:
+        assert not escapes  # sound: a certified cage has no voxel escape
+        lo, hi = theta_range(comp, grid)
+        vlo, vhi = cert.limit_orientations[0]
+        assert vlo <= lo and hi <= vhi
+    else:
+        assert any("escape" in r or "rotate" in r for r in cert.reasons)
+        assert escapes  # and not uselessly conservative: the voxels escape too
