@@ -56,13 +56,17 @@ def _angle_about(axis: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     return abs(math.atan2(np.cross(a, b) @ axis, a @ b))
 
 
-def run(frames: int, refine: str, seed: int = 7, blur: float = 0.7, noise: float = 2.0) -> dict:
+def run(
+    frames: int, refine: str, seed: int = 7, blur: float = 0.7, noise: float = 2.0,
+    gamma: float = 2.2, detector_gamma: float | None = None,
+) -> dict:
     camera = load_camera_info(config_path("camera_d415.yaml"))
     config = load_perception_config()
-    detector = TagDetector(DetectorSettings(refine=refine))
+    detector_gamma = gamma if detector_gamma is None else detector_gamma
+    detector = TagDetector(DetectorSettings(refine=refine, gamma=detector_gamma))
     spec = config.objects["T"]
     rng = np.random.default_rng(seed)
-    settings = RenderSettings(blur_sigma_px=blur, noise_sigma=noise)
+    settings = RenderSettings(blur_sigma_px=blur, noise_sigma=noise, gamma=gamma)
     pos_err, axis_err, normal_err, obj_pos_err, yaw_err, times, dist = [], [], [], [], [], [], []
     detected = 0
     for _ in range(frames):
@@ -101,6 +105,8 @@ def run(frames: int, refine: str, seed: int = 7, blur: float = 0.7, noise: float
         "frames": frames,
         "blur_sigma_px": blur,
         "noise_sigma": noise,
+        "gamma": gamma,
+        "detector_gamma": detector_gamma,
         "distance_m": [float(min(dist)), float(max(dist))],
         "detection_rate": detected / frames,
         "tag_position_error_mm": stats(pos_err, 1e3),
@@ -120,9 +126,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--blur", type=float, default=0.7, help="optical blur sigma (px)")
     parser.add_argument("--noise", type=float, default=2.0, help="sensor noise sigma (grey levels)")
+    parser.add_argument("--gamma", type=float, default=2.2,
+                        help="camera output encoding (2.2 sRGB-like, 1 linear)")
+    parser.add_argument("--detector-gamma", type=float,
+                        help="gamma the detector assumes (default: the true one)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    results = [run(args.frames, refine, args.seed, args.blur, args.noise) for refine in args.refine]
+    results = [run(args.frames, refine, args.seed, args.blur, args.noise, args.gamma,
+                   args.detector_gamma) for refine in args.refine]
     if args.json:
         print(json.dumps(results, indent=2))
         return
@@ -130,7 +141,8 @@ def main() -> None:
                "object_position_error_mm": 2.0, "object_yaw_error_deg": 0.5,
                "time_per_frame_ms": 30.0}
     for r in results:
-        print(f"refine={r['refine']} (blur {r['blur_sigma_px']} px, noise {r['noise_sigma']}): "
+        print(f"refine={r['refine']} (blur {r['blur_sigma_px']} px, noise {r['noise_sigma']}, "
+              f"gamma {r['gamma']}, detector gamma {r['detector_gamma']}): "
               f"{r['frames']} frames, tag at "
               f"{r['distance_m'][0]:.2f}-{r['distance_m'][1]:.2f} m, "
               f"detection rate {100 * r['detection_rate']:.1f}% (target >= 99%)")

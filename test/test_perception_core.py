@@ -366,3 +366,18 @@ def test_edge_refinement_keeps_corners_when_a_side_is_hidden(camera, config, fra
     np.testing.assert_array_equal(refine_corners_by_edges(gray, start, camera=camera), start)
     clean = refine_corners_by_edges(to_gray(frame_T.image), start, camera=camera)
     assert np.abs(clean - truth).max() < 0.05
+
+
+def test_edges_are_found_in_linear_light(camera, config, frame_T):
+    """Gamma-encoded images: a mid-level crossing in encoded values is off by ~0.4 px
+    (the black square looks larger, the tag nearer); decoding the gamma removes that."""
+    from certgrasp_ros.perception.detection import refine_corners_by_edges, to_gray
+
+    gray = to_gray(frame_T.image)
+    truth = frame_T.corners_px[0]
+    right = refine_corners_by_edges(gray, truth + 0.2, camera=camera, gamma=2.2)
+    wrong = refine_corners_by_edges(gray, truth + 0.2, camera=camera, gamma=1.0)
+    assert np.abs(right - truth).max() < 0.05
+    assert np.abs(wrong - truth).max() > 0.15
+    with pytest.raises(InputError, match="gamma"):
+        DetectorSettings(gamma=0.0)

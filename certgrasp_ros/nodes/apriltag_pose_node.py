@@ -100,6 +100,9 @@ class AprilTagPoseNode(Node):
                            high=8.0)
         blur = declare(self, "blur", config.detector.blur,
                        "Gaussian sigma (px) before quad detection", low=0.0, high=10.0)
+        gamma = declare(self, "gamma", config.detector.gamma,
+                        "image intensity encoding (2.2 sRGB-like, 1.0 linear): the edge "
+                        "refinement works in linear light", low=0.2, high=5.0)
         object_name = declare(self, "object", "",
                               "object to locate (empty: whichever configured tag is in view)")
         self.rectified = declare(self, "rectified", config.rectified,
@@ -125,7 +128,7 @@ class AprilTagPoseNode(Node):
                                    "publish an annotated image on /apriltag/debug_image")
 
         config.detector = DetectorSettings(family=family, max_hamming=max_hamming, refine=refine,
-                                           decimate=decimate, blur=blur)
+                                           decimate=decimate, blur=blur, gamma=gamma)
         config.tags = TagTable.from_lists(
             default_size=size, ids=list(tag_ids),
             frames=[f for f in tag_frames if f] if any(tag_frames) else [],

@@ -64,6 +64,10 @@ class DetectorSettings:
     refine: str = "edge"  # corner refinement: edge | apriltag | subpix | contour | none
     decimate: float = 1.0  # quad detection on an image decimated by this factor
     blur: float = 0.0  # Gaussian sigma (px) applied before quad detection
+    # Encoding of the image intensities: the edge refinement works in linear light, where a
+    # blurred edge crosses the middle level at the true edge. Colour cameras (the D415
+    # too) deliver gamma-encoded images (about 2.2); 1.0 for linear/raw sensor data.
+    gamma: float = 2.2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "family", family_name(self.family))
@@ -77,6 +81,8 @@ class DetectorSettings:
             raise InputError(f"decimate must be >= 1, got {self.decimate}")
         if self.blur < 0.0:
             raise InputError(f"blur must be >= 0, got {self.blur}")
+        if not 0.2 <= self.gamma <= 5.0:
+            raise InputError(f"gamma must be in [0.2, 5], got {self.gamma}")
 
 
 class TagDetector:
@@ -124,7 +130,8 @@ class TagDetector:
             if self.settings.refine == "apriltag":
                 c = c - 0.5
             elif self.settings.refine == "edge":
-                c = refine_corners_by_edges(gray, c, camera=None if rectified else camera)
+                c = refine_corners_by_edges(gray, c, camera=None if rectified else camera,
+                                            gamma=self.settings.gamma)
             out.append((int(tag_id), c))
         return out
 
@@ -172,8 +179,11 @@ def refine_corners_by_edges(
     camera: CameraModel | None = None,
     passes: int = 4,
     tolerance_px: float = 0.01,
+    gamma: float = 2.2,
 ) -> np.ndarray:
     """Repeat `refine_corners_by_edges_once` until corners move less than `tolerance_px`.
+
+    `gamma` decodes 8-bit intensities to linear light first (see DetectorSettings.gamma).
 
     One pass only partly corrects a poor start (OpenCV's unrefined corners are off by
     1-1.5 px on blurred images: the profiles are then sampled off-centre and slightly
@@ -188,7 +198,10 @@ def refine_corners_by_edges(
     y0 = max(0, int(np.floor(current[:, 1].min())) - pad)
     x1 = min(gray.shape[1], int(np.ceil(current[:, 0].max())) + pad + 1)
     y1 = min(gray.shape[0], int(np.ceil(current[:, 1].max())) + pad + 1)
-    roi = gray[y0:y1, x0:x1].astype(np.float32)
+    # Linear light, 0-255 scale: a lookup table decodes the gamma of 8-bit images.
+    lut = (255.0 * (np.arange(256) / 255.0) ** gamma).astype(np.float32)
+    roi = lut[gray[y0:y1, x0:x1]] if gray.dtype == np.uint8 else gray[y0:y1, x0:x1].astype(
+        np.float32)
     origin = np.array([x0, y0], dtype=float)
     for _ in range(passes):
         refined = refine_corners_by_edges_once(roi, current, camera=camera, origin=origin)
@@ -246,7 +259,7 @@ def refine_corners_by_edges_once(
     # first sample at or above the mid level, linear interpolation with the one before
     above = prof >= level[:, None]
     j = np.argmax(above, axis=1)
-    ok = (contrast >= 10.0) & above.any(axis=1) & (j > 0)
+    ok = (contrast >= 5.0) & above.any(axis=1) & (j > 0)
     jj = np.maximum(j, 1)
     rows = np.arange(4 * m)
     p0, p1 = prof[rows, jj - 1], prof[rows, jj]

@@ -200,6 +200,7 @@ def load_perception_config(
         refine=str(doc.get("refine", "apriltag")),
         decimate=float(doc.get("decimate", 1.0)),
         blur=float(doc.get("blur", 0.0)),
+        gamma=float(doc.get("gamma", 2.2)),
     )
     if "size" not in doc:
         raise InputError(f"{source}: 'size' (tag edge, outer black square, metres) is required")

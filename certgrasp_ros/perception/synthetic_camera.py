@@ -45,6 +45,7 @@ class RenderSettings:
     white_level: float = 215.0
     table_level: float = 120.0
     vignetting: float = 0.15  # relative darkening at the image corners
+    gamma: float = 2.2  # output encoding of the camera: 2.2 sRGB-like (D415 colour), 1 linear
     family: str = "36h11"
 
 
@@ -191,15 +192,14 @@ def render_tags(
             tag.tag_id, project(camera, camera_T_tag, tag_object_points(tag.size))
         )
     # Covered fraction c of a pixel shows ink/paper, the rest the table.
-    grey = (
-        coverage * settings.black_level / 255.0
-        + shade * (settings.white_level - settings.black_level) / 255.0
-        + (1.0 - coverage) * background
-    )
+    # Light mixes linearly (pixel area, optics); the levels are given gamma-encoded.
+    g = settings.gamma
+    black, white = (settings.black_level / 255.0) ** g, (settings.white_level / 255.0) ** g
+    grey = coverage * black + shade * (white - black) + (1.0 - coverage) * background**g
     grey *= _vignetting(camera, settings.vignetting)
     if settings.blur_sigma_px > 0:
         grey = cv2.GaussianBlur(grey, (0, 0), settings.blur_sigma_px)
-    grey = grey * 255.0
+    grey = np.power(np.maximum(grey, 0.0), 1.0 / g) * 255.0 if g != 1.0 else grey * 255.0
     # Colour: a slightly warm light, independent noise per channel (Bayer-like).
     tint = np.array([1.03, 1.0, 0.95], np.float32)
     rgb = grey[:, :, None] * tint[None, None, :]
