@@ -45,6 +45,8 @@ def extreme_rays(forces: np.ndarray, tol: float = 1e-9) -> list[np.ndarray]:
     n = forces.shape[1]
     _, s, vt = np.linalg.svd(forces)
     rank = int(np.sum(s > tol))
+    if rank < 2:  # all normals parallel: translations along the facets are free
+        return []
     basis = vt[rank:].T  # (N, d) null space
     d = basis.shape[1]
     if d == 0:

@@ -42,10 +42,12 @@ from certgrasp_ros.planner.program import Affine, LinearProgram, VariableMatrix,
 from certgrasp_ros.planner.schedule import Schedule
 
 SECTOR_GAP = math.radians(3.0)  # between neighbouring witness sectors
-SECTOR_OFFSETS = 7  # sector rotations to choose from, per loop (spanning +-45°)
-WITNESS_STEP = 2.0  # cm, max witness motion between neighbouring slices (sets a margin)
+SECTOR_OFFSETS = 6  # N >= 5: rotations of the equal sectors to choose from, per loop
+SECTOR_CLEARANCE = 0.05  # cm, witnesses at least this far from the sector lines
+WITNESS_STEP = 1.0  # cm, max witness motion between neighbouring slices (sets a margin)
 BASE_MARGIN = 0.01  # cm, numerical room on every membership
 CAP_MARGIN = 0.01  # cm, depth of the fingers inside the object at a cap
+CONTACT_CLEARANCE = 1e-4  # cm: final contacts 1 µm outside O_r (verifier: touch, no overlap)
 ACCEL_MAX = 4.0  # cm per step^2 (|p''|_inf)
 
 
@@ -55,10 +57,11 @@ class ModelOptions:
     form_closure_fraction: float = 0.5  # of the candidate's best LP margin
     caps: tuple[bool, ...] | None = None  # per segment; default all
     accel_max: float = ACCEL_MAX
-    # Each finger may only use free regions that hold its final contact (the candidate LP's):
-    # fingers approach their final facets from outside. Much faster; False searches all.
+    # Each finger may only use free regions near its final contact (the candidate LP's):
+    # fingers approach their final facets from nearby. Much faster; False searches all.
     regions_near_contact: bool = True
-    sector_offsets: int = 3
+    loop_segments: tuple[int, ...] | None = None  # segments with loops (default: all but last)
+    region_radius: float = 2.5  # cm: "near" = within this distance of the final contact
 
 
 @dataclass
@@ -70,6 +73,7 @@ class Miqp1:
     schedule: Schedule
     om: ObjectModel
     candidate: GraspCandidate
+    loop: tuple[int, ...] = ()  # cyclic order of the fingers' C-obstacles in the loop
     pieces: list = field(default_factory=list)  # piece choice blocks per segment (or None)
 
     def waypoints_cm(self, x: np.ndarray) -> np.ndarray:
@@ -108,14 +112,15 @@ def interpolation_margin(slices, object_radius: float) -> float:
 
 
 def build_miqp1(om: ObjectModel, schedule: Schedule, candidate: GraspCandidate,
-                options: ModelOptions) -> Miqp1:
+                options: ModelOptions, loop: tuple[int, ...] | None = None) -> Miqp1:
     """Variables, then each certificate's constraint groups, then the cost (paper order)."""
     prog = LinearProgram()
     n, steps = options.fingers, schedule.steps
     x0, y0, x1, y1 = om.box
     p = [prog.variable(f"p[{t}]", (2, n), lb=np.tile([x0, y0], n), ub=np.tile([x1, y1], n))
          for t in range(steps)]
-    model = Miqp1(prog, p, schedule, om, candidate)
+    model = Miqp1(prog, p, schedule, om, candidate,
+                  tuple(loop) if loop is not None else tuple(range(n)))
     add_observability(model, options)
     model.pieces = add_invariance(model, options)
     add_convergence(model, options)
@@ -142,7 +147,7 @@ def add_observability(model: Miqp1, options: ModelOptions) -> None:
     for i, j in enumerate(cand.facets):
         f = om.facets[j]
         prog.add_eq("observability.contact", final.col(i),
-                    scaled(f.end - f.start, rho[i, 0]) + f.start)
+                    scaled(f.end - f.start, rho[i, 0]) + f.start + CONTACT_CLEARANCE * f.normal)
         force = -f.normal
         tau.append(final[0, i] * force[1] - final[1, i] * force[0])
     gap = 2.0 * om.finger_radius * CM + 0.2
@@ -162,12 +167,21 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
     """Loops of C-obstacles enclosing the goal; returns the piece choices per segment."""
     prog, om, sch = model.program, model.om, model.schedule
     n = options.fingers
+    loop = model.loop
     pieces = om.obstacle_pieces
     multi = len(pieces) > 1
     radius = om.box_radius + om.object_radius
-    base_angle = _sector_base(final_contacts_guess(om, model.candidate))
+    layouts = sector_layouts_for(model, n)
     choices = []
     for k, slices in enumerate(sch.loop_slices):
+        if k == sch.steps - 2 or (options.loop_segments is not None
+                                   and k not in options.loop_segments):
+            # The last segment ends in the final grasp, where the component is the single
+            # goal pose and neighbouring C-obstacles of opposed contacts only touch there:
+            # loops with margins do not exist. Its cage comes from form closure (the verifier
+            # checks the segment); the cage at its start is the previous segment's.
+            choices.append(None)
+            continue
         y = None
         if multi:
             y = prog.binary(f"invariance.piece[{k}]", (len(pieces), n))
@@ -183,7 +197,7 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
                 w = prog.variable(f"invariance.witness[{k},{e},{s}]", (2, n), lb=-radius,
                                   ub=radius)
                 for i in range(n):
-                    for finger in (i, (i + 1) % n):
+                    for finger in (loop[i], loop[(i + 1) % n]):
                         for a, piece in enumerate(pieces):
                             member(prog, "invariance.loop_overlap", piece, theta,
                                    pt.col(finger) - w.col(i), margin,
@@ -193,68 +207,128 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
                              lb=-WITNESS_STEP, ub=WITNESS_STEP)
                 prev = w
                 if abs(theta) < 1e-12:
-                    add_enclosure(prog, f"[{k},{e}]", w, n, radius, base_angle,
-                                  options.sector_offsets)
+                    add_enclosure(prog, f"[{k},{e}]", w, n, radius, layouts)
     return choices
 
 
-def _sector_base(contacts: np.ndarray) -> float:
-    """Rotation of sector 0 so witness i (between fingers i, i+1) sits mid-sector."""
-    n = len(contacts)
+def equal_sector_layouts(n: int, variants: int) -> list[np.ndarray]:
+    """Equal sectors of 360°/N (N >= 5: consecutive witnesses then differ by < 180°)."""
     width = 2.0 * math.pi / n
-    angles = []
-    for i in range(n):
-        mid = contacts[i] + contacts[(i + 1) % n]
-        a = math.atan2(mid[1], mid[0]) - (i + 0.5) * width
-        angles.append([math.cos(a), math.sin(a)])
-    m = np.mean(angles, axis=0)
-    return math.atan2(m[1], m[0])
+    return [o * width / variants + np.arange(n) * width for o in range(variants)]
+
+
+def two_line_layouts(angles: np.ndarray, variants: int = 3) -> list[np.ndarray] | None:
+    """Sector boundaries (beta_0..beta_3) from estimated witness angles (CCW, N = 4).
+
+    Two lines through the goal: beta_2 = beta_0 + 180°, beta_3 = beta_1 + 180°. beta_0 must
+    lie between witnesses 3 and 0 and its opposite between 1 and 2; beta_1 between 0 and 1
+    and its opposite between 2 and 3. Returns `variants` layouts spread over the feasible
+    intervals (None when the estimates admit no such lines).
+    """
+    a = np.unwrap(np.asarray(angles, dtype=float))
+    if not np.all(np.diff(a) > 0) or a[3] - a[0] >= 2 * math.pi:
+        return None
+    lo0, hi0 = max(a[3] - 2 * math.pi, a[1] - math.pi), min(a[0], a[2] - math.pi)
+    lo1, hi1 = max(a[0], a[2] - math.pi), min(a[1], a[3] - math.pi)
+    if hi0 <= lo0 or hi1 <= lo1:
+        return None
+    fr = [0.5] if variants == 1 else np.linspace(0.25, 0.75, variants)
+    out = []
+    for f0 in fr:
+        for f1 in fr:
+            b0 = lo0 + f0 * (hi0 - lo0)
+            b1 = lo1 + f1 * (hi1 - lo1)
+            out.append(np.array([b0, b1, b0 + math.pi, b1 + math.pi]))
+    return out
 
 
 def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radius: float,
-                  base_angle: float, offsets: int = SECTOR_OFFSETS) -> None:
-    """Witness i in angular sector i around the goal (one binary per sector rotation).
+                  layouts: list[np.ndarray]) -> None:
+    """The loop polygon w_1..w_N winds exactly once around the goal.
 
-    Sectors of 360°/N minus a gap: consecutive witnesses differ by less than 180°, so the
-    loop polygon w_1..w_N winds exactly once around the goal.
+    Witness i lies strictly inside sector [beta_i, beta_{i+1}] of one of the `layouts`
+    (binary per layout). With N = 4 the layouts are two lines through the goal (each sector
+    < 180°, adjacent ones sum to 180°), for N >= 5 equal sectors: every step
+    w_i -> w_{i+1} turns by less than 180°, and the steps add up to exactly 360°.
     """
-    sigma = prog.binary(f"invariance.sector_rotation{tag}", offsets)
-    prog.add_eq("invariance.one_rotation", total([sigma[o, 0] for o in range(offsets)]), 1.0)
-    width = 2.0 * math.pi / n
+    sigma = prog.binary(f"invariance.sector_layout{tag}", len(layouts))
+    prog.add_eq("invariance.one_layout", total([sigma[o, 0] for o in range(len(layouts))]), 1.0)
     big = 2.0 * radius
-    for o in range(offsets):
-        phi0 = base_angle + ((o / (offsets - 1) - 0.5) * (math.pi / 2.0) if offsets > 1 else 0.0)
+    for o, beta in enumerate(layouts):
         for i in range(n):
-            lo = phi0 + i * width + SECTOR_GAP / 2
-            hi = phi0 + (i + 1) * width - SECTOR_GAP / 2
-            # u_lo x w >= 0 and w x u_hi >= 0
+            lo = beta[i]
+            hi = beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0)
+            # u_lo x w >= c and w x u_hi >= c (c: clearance from the lines)
             rows = np.array([[-math.sin(lo), math.cos(lo)], [math.sin(hi), -math.cos(hi)]])
-            expr = rows @ w.col(i) - scaled([big, big], sigma[o, 0]) + big
-            prog.add("invariance.sector", expr, lb=0.0)
+            prog.add("invariance.sector", rows @ w.col(i) - scaled([big, big], sigma[o, 0]) + big,
+                     lb=SECTOR_CLEARANCE)
+
+
+def sector_layouts_for(model: Miqp1, n: int) -> list[np.ndarray]:
+    """Layouts from the witness estimates of the loop near the final grasp (N = 4), else
+    equal sectors with rotations."""
+    from certgrasp_ros.planner.loop_orders import deepest_common_point
+
+    if n == 4:
+        contacts = final_contacts_guess(model.om, model.candidate)
+        normals = np.array([model.om.facets[j].normal for j in model.candidate.facets])
+        pts = contacts + 0.3 * normals
+        loop = model.loop
+        angles = []
+        for j in range(n):
+            _, wpt = deepest_common_point(model.om, pts[loop[j]], pts[loop[(j + 1) % n]])
+            angles.append(math.atan2(wpt[1], wpt[0]))
+        layouts = two_line_layouts(np.array(angles))
+        if layouts:
+            return layouts
+    return equal_sector_layouts(n, SECTOR_OFFSETS)
 
 
 # -- convergence (caps at the limit orientations) ----------------------------------------------
+def cap_fans(n: int) -> list[list[tuple[int, int, int]]]:
+    """Fan triangulations of the finger cycle: for hub h, triangles (h, j, j+1)."""
+    hubs = range(2) if n == 4 else range(n)  # for N = 4 two hubs give both diagonals
+    return [[(h, (h + j) % n, (h + j + 1) % n) for j in range(1, n - 1)] for h in hubs]
+
+
 def add_convergence(model: Miqp1, options: ModelOptions) -> None:
-    """At +-cap[k], at both ends of segment k, one object pose swallows every finger."""
+    """At +-cap[k], at both ends of segment k, the loop's interior is covered (a cap).
+
+    Cover proof: with a hub finger h and points T_j ∈ CO_h ∩ CO_j ∩ CO_{j+1} (all in the
+    loop's chosen pieces), the loop w shrinks to the loop T through quadrilaterals
+    (w_{i-1}, w_i, T_., T_.) each inside one convex piece of CO_i, and the polygon of the T's
+    lies inside CO_h's piece: every point the loop winds around is inside a C-obstacle.
+    Physically: for each fan triangle one pose of the object at theta = cap holds three
+    fingers. One binary per cap picks the hub.
+    """
     prog, om, sch = model.program, model.om, model.schedule
     n = options.fingers
     radius = om.box_radius + om.object_radius
-    # Default: every segment but the last (at the final grasp the fingers are in first-order
-    # form closure, so no pose of the object swallows all of them: a cap there is infeasible).
-    caps = options.caps if options.caps is not None else (True,) * (len(sch.cap) - 1) + (False,)
+    caps = options.caps if options.caps is not None else (True,) * len(sch.cap)
+    fans = cap_fans(n)
     for k, cap in enumerate(sch.cap):
-        if not caps[k]:
+        if not caps[k] or model.pieces[k] is None and len(om.obstacle_pieces) > 1 \
+                or k == sch.steps - 2 or (options.loop_segments is not None
+                                          and k not in options.loop_segments):
             continue
         y = model.pieces[k]
         for sign in (-1, 1):
             for e in (0, 1):
-                c = prog.variable(f"convergence.cap[{k},{sign},{e}]", 2, lb=-radius, ub=radius)
+                tag = f"[{k},{sign},{e}]"
+                hub = prog.binary(f"convergence.cap_hub{tag}", len(fans))
+                prog.add_eq("convergence.one_hub", total([hub[h, 0] for h in range(len(fans))]),
+                            1.0)
                 pt = model.p[k + e]
-                for i in range(n):
-                    for a, piece in enumerate(om.obstacle_pieces):
-                        member(prog, "convergence.cap_cover", piece, sign * cap,
-                               pt.col(i) - c.col(0), CAP_MARGIN,
-                               None if y is None else y[a, i], 2 * radius)
+                for h, fan in enumerate(fans):
+                    for j, tri_pos in enumerate(fan):
+                        tri = [model.loop[q] for q in tri_pos]
+                        c = prog.variable(f"convergence.cap_point{tag}[{h},{j}]", 2, lb=-radius,
+                                          ub=radius)
+                        for i in tri:
+                            for a, piece in enumerate(om.obstacle_pieces):
+                                act = hub[h, 0] if y is None else hub[h, 0] + y[a, i] - 1.0
+                                member(prog, "convergence.cap_cover", piece, sign * cap,
+                                       pt.col(i) - c.col(0), CAP_MARGIN, act, 2 * radius)
 
 
 # -- non-penetration ---------------------------------------------------------------------------
@@ -264,9 +338,13 @@ def allowed_regions(model: Miqp1, options: ModelOptions) -> list[list[int]]:
     everything = list(range(len(om.regions)))
     if not options.regions_near_contact:
         return [everything] * options.fingers
+    from shapely.geometry import Point, Polygon
+
+    polys = [Polygon(reg.vertices) for reg in om.regions]
     out = []
     for q in final_contacts_guess(om, model.candidate):
-        near = [r for r, reg in enumerate(om.regions) if np.all(reg.A @ q <= reg.b + 1e-6)]
+        near = [r for r, poly in enumerate(polys)
+                if poly.distance(Point(q)) <= options.region_radius]
         out.append(near or everything)
     return out
 
@@ -295,7 +373,7 @@ def add_non_penetration(model: Miqp1, options: ModelOptions) -> None:
                         default=0.0)
             for theta in slices:
                 is_contact = t == sch.steps - 1 and abs(theta) < 1e-12
-                margin = -1e-4 if is_contact else (
+                margin = 0.0 if is_contact else (
                     BASE_MARGIN + radius * (1.0 - math.cos(delta / 2.0)))
                 for i in range(n):
                     for r in allowed[i]:

@@ -20,13 +20,15 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.planner.candidates import GraspCandidate, grasp_candidates
-from certgrasp_ros.planner.model import ModelOptions, build_miqp1
+from certgrasp_ros.planner.loop_orders import loop_orders
+from certgrasp_ros.planner.model import ModelOptions, build_miqp1, final_contacts_guess
 from certgrasp_ros.planner.object_model import CM, ObjectModel, build_object_model
 from certgrasp_ros.planner.program import SOLVERS, solve
 from certgrasp_ros.planner.schedule import Schedule, make_schedule
 
 DEFAULT_FINGER_RADIUS = 0.004  # m: YuMi's thin cylindrical fingers (8 mm diameter)
 MIN_FINGERS = 4
+MAX_LOOPS_PER_GRASP = 2
 
 
 @dataclass
@@ -51,6 +53,7 @@ class Attempt:
     reason: str
     solve_time_s: float
     certified: bool = False
+    loop: tuple[int, ...] = ()
 
 
 @dataclass
@@ -121,11 +124,12 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     schedule = make_schedule(options.theta, options.steps)
     attempts: list[Attempt] = []
     last_solver: dict = {}
-    for cand in candidates[: options.max_candidates]:
+    for cand, loop in _candidate_loops(om, candidates, options, t_start):
         remaining = options.time_limit - (time.perf_counter() - t_start)
         if remaining <= 0.5:
             break
-        attempt, result = _try_candidate(obj, om, schedule, cand, options, remaining, radius)
+        attempt, result = _try_candidate(obj, om, schedule, cand, loop, options, remaining,
+                                         radius)
         attempts.append(attempt)
         if result is None:
             continue
@@ -143,10 +147,28 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     return res
 
 
+def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions,
+                     t_start: float):
+    """(final grasp, loop order) pairs to try, best form-closure margin first; a grasp whose
+    C-obstacles form no enclosing loop near it is skipped (it cannot be caged)."""
+    tried = 0
+    for cand in candidates:
+        if tried >= options.max_candidates:
+            return
+        if time.perf_counter() - t_start > options.time_limit:
+            return
+        contacts = final_contacts_guess(om, cand)
+        normals = np.array([om.facets[j].normal for j in cand.facets])
+        for loop in loop_orders(om, contacts, normals)[:MAX_LOOPS_PER_GRASP]:
+            tried += 1
+            yield cand, loop
+
+
 def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate,
-                   options: PlanOptions, time_limit: float, radius: float):
+                   loop: tuple[int, ...], options: PlanOptions, time_limit: float,
+                   radius: float):
     t0 = time.perf_counter()
-    model = build_miqp1(om, schedule, cand, ModelOptions(fingers=options.fingers))
+    model = build_miqp1(om, schedule, cand, ModelOptions(fingers=options.fingers), loop)
     if options.gripper_constraints is not None:
         from certgrasp_ros.planner.gripper_constraints import add_gripper_constraints
 
@@ -155,7 +177,7 @@ def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidat
     milp = solve(prog, solver=options.solver, time_limit=max(time_limit - 0.3, 0.5))
     if not milp.success:
         return Attempt(cand.facets, milp.status, f"MILP {milp.status}",
-                       time.perf_counter() - t0), None
+                       time.perf_counter() - t0, False, loop), None
     fixed = {int(i): float(milp.x[i]) for b in prog.blocks.values() if b.binary
              for i in b.indices}
     qp_solver = "highs" if options.solver == "bonmin" else options.solver
@@ -170,7 +192,8 @@ def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidat
         "milp_time_s": round(milp.solve_time_s, 4), "qp_time_s": round(qp.solve_time_s, 4),
         "binaries": prog.num_binaries, "constraints": prog.num_constraints,
         "variables": prog.num_variables, "cost": cost,
-        "final_facets": list(cand.facets), "form_closure_lp_margin_cm": cand.margin,
+        "final_facets": list(cand.facets), "loop_order": list(loop),
+        "form_closure_lp_margin_cm": cand.margin,
     }
     certificate = None
     certified = False
@@ -182,7 +205,7 @@ def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidat
             reason = "verifier rejected the plan: " + "; ".join(
                 certificate.get("reasons") or ["no reason given"])
     elapsed = time.perf_counter() - t0
-    return (Attempt(cand.facets, milp.status, reason, elapsed, certified),
+    return (Attempt(cand.facets, milp.status, reason, elapsed, certified, loop),
             (waypoints, certificate, stats))
 
 
