@@ -79,7 +79,7 @@ def add_gripper_constraints(model, gc: GripperConstraints) -> None:
         reach_a = np.asarray(g.reach_A, float)
         reach_b = np.asarray(g.reach_b, float) * CM
         centre_t = []
-        for t, pt in enumerate(model.p):
+        for pt in model.p:
             d = pt.col(b) - pt.col(a)
             for k, psi in enumerate(g.yaw_candidates):
                 u = np.array([[math.cos(psi), math.sin(psi)]])
