@@ -190,3 +190,44 @@ def test_goal_pose_moves_the_waypoints(result, cfg):
     check_joint_trajectory(moved, cfg)
     with pytest.raises(InputError, match="goal"):
         plan_joint_trajectory({**plan, "goal": [0.0, 0.0]}, cfg)
+
+
+def test_random_plans_inside_the_planner_constraints_pass(cfg):
+    """Plans that satisfy what gripper_constraints tells the planner (centres in the reach
+    regions, yaw candidates, openings, hand distance) get valid trajectories."""
+    from certgrasp_ros.robot.planning_constraints import gripper_constraint_data
+
+    data = gripper_constraint_data(cfg, compute=False)
+    rng = np.random.default_rng(11)
+
+    def centre_in(g):
+        while True:
+            c = rng.uniform([-0.3, -0.5], [0.35, 0.5])
+            if np.all(g["reach_A"] @ c <= g["reach_b"]):
+                return c
+
+    done = 0
+    while done < 3:
+        gs = data["grippers"]
+        c0 = [centre_in(g) for g in gs]
+        c1 = [c + rng.uniform(-0.04, 0.04, 2) for c in c0]
+        if not all(np.all(g["reach_A"] @ c <= g["reach_b"]) for g, c in zip(gs, c1, strict=True)):
+            continue
+        if min(np.linalg.norm((1 - s) * (c0[0] - c0[1]) + s * (c1[0] - c1[1]))
+               for s in np.linspace(0, 1, 11)) < data["min_hand_distance"]:
+            continue
+        yaws = [rng.choice(g["yaw_candidates"]) for g in gs]
+        widths = [rng.uniform(*g["opening"], size=2) for g in gs]
+        waypoints = []
+        for s in np.linspace(0.0, 1.0, 5):
+            fingers = [None] * 4
+            for g, yaw, a, b, w in zip(gs, yaws, c0, c1, widths, strict=True):
+                c = (1 - s) * a + s * b
+                half = 0.5 * ((1 - s) * w[0] + s * w[1]) * np.array([np.cos(yaw), np.sin(yaw)])
+                i, j = g["fingers"]
+                fingers[i], fingers[j] = (c - half).tolist(), (c + half).tolist()
+            waypoints.append(fingers)
+        out = plan_joint_trajectory({"finger_radius": cfg.finger_radius,
+                                     "waypoints": waypoints}, cfg)
+        assert out["kinematics"]["max_finger_error_m"] < 1e-3
+        done += 1

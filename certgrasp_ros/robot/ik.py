@@ -21,6 +21,9 @@ from certgrasp_ros.robot.model import ArmKinematics, RobotModel
 
 _STALL_ITERATIONS = 25  # iterations without a 2 % error decrease: give up
 _POSTURE_OFF_ERROR = 1e-3  # |log6 error| below which the posture term is switched off
+_POSTURE_MAX_STEP = 0.02  # rad: cap of the null-space pull per iteration
+_LIMIT_ZONE = 0.5  # rad: joint-limit avoidance acts this close to a limit (inside the margin)
+_LIMIT_GAIN = 0.2  # per iteration, times the depth into the zone
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,17 @@ def solve_arm_ik(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3, q_see
         gain = s.posture_gain if size > _POSTURE_OFF_ERROR**2 else 0.0
         posture = gain * (q_pref - q[arm.q_idx])
         posture[-1] = 0.0  # the last joint sets the yaw; it has no preferred value
+        # Joint-limit avoidance (all joints, the last one too): inside a zone near a limit,
+        # push back in proportion to the depth. Without it a long motion can wind the wrist
+        # into its limit, and the only way on is a 2 pi branch switch.
+        q_now = q[arm.q_idx]
+        depth_lo = np.maximum(0.0, (lo + _LIMIT_ZONE) - q_now)
+        depth_hi = np.maximum(0.0, q_now - (hi - _LIMIT_ZONE))
+        posture += _LIMIT_GAIN * (depth_lo - depth_hi)
+        # a gentle drift: the null-space motion per iteration is capped
+        biggest_pull = float(np.max(np.abs(posture)))
+        if biggest_pull > _POSTURE_MAX_STEP:
+            posture *= _POSTURE_MAX_STEP / biggest_pull
         # Active set: a joint at a limit whose step would push it further out is frozen and
         # the step recomputed without it (plain clipping would fight the task forever).
         free = np.ones(len(arm.q_idx), bool)
@@ -114,15 +128,27 @@ def _failure(arm: ArmKinematics, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, 
 
 
 def solve_arm_ik_seeds(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3,
-                       seeds: Iterable[np.ndarray], **kwargs) -> IKResult:
-    """Try seeds in order; the first converged result, else the closest failure."""
+                       seeds: Iterable[np.ndarray], *, best_margin: bool = False,
+                       **kwargs) -> IKResult:
+    """Try seeds in order; the first converged result (or, with best_margin, the converged one
+    farthest from its joint limits, relative to each range), else the closest failure."""
     best: IKResult | None = None
+    chosen: IKResult | None = None
+    chosen_margin = -np.inf
     for seed in seeds:
         result = solve_arm_ik(robot, arm, oMtarget, seed, **kwargs)
         if result.converged:
-            return result
-        if best is None or result.position_error < best.position_error:
+            if not best_margin:
+                return result
+            q_arm = result.q[arm.q_idx]
+            margin = float(np.min(np.minimum(q_arm - arm.lower, arm.upper - q_arm)
+                                  / (arm.upper - arm.lower)))
+            if margin > chosen_margin:
+                chosen, chosen_margin = result, margin
+        elif best is None or result.position_error < best.position_error:
             best = result
+    if chosen is not None:
+        return chosen
     if best is None:
         raise ValueError("solve_arm_ik_seeds needs at least one seed")
     return best

@@ -32,6 +32,8 @@ from certgrasp_ros.robot.ik import arm_seeds, solve_arm_ik, solve_arm_ik_seeds
 from certgrasp_ros.robot.model import RobotModel
 from certgrasp_ros.robot.time_parametrization import segment_times
 
+_MAX_BRANCH_JUMP = 0.5  # rad: a fresh IK solution this far from the previous point is a jump
+
 
 @dataclass(frozen=True)
 class _Sample:
@@ -115,11 +117,21 @@ def _solve_sample(robot: RobotModel, sample: _Sample, q_prev: np.ndarray, fresh:
         q[arm.gripper_q_idx] = np.clip(arm.gripper_value(opening), arm.gripper_lower,
                                        arm.gripper_upper)
         target = robot.tool_target(centre[:2], yaw, float(centre[2]))
-        result = None
-        if not fresh:
+        if fresh:  # the first point: of all seeds, the solution farthest from the limits
+            result = solve_arm_ik_seeds(robot, arm, target, arm_seeds(robot, arm, q, yaw),
+                                        best_margin=True)
+        else:
             result = solve_arm_ik(robot, arm, target, q)
-        if result is None or not result.converged:
-            result = solve_arm_ik_seeds(robot, arm, target, arm_seeds(robot, arm, q, yaw))
+            if not result.converged:
+                retry = solve_arm_ik_seeds(robot, arm, target, arm_seeds(robot, arm, q, yaw))
+                if retry.converged:
+                    jump = np.abs(retry.q[arm.q_idx] - q[arm.q_idx])
+                    if np.max(jump) > _MAX_BRANCH_JUMP:
+                        name = arm.config.joints[int(np.argmax(jump))]
+                        raise KinematicsError(
+                            f"{sample.label}: {arm.name} arm must switch IK branch ({name} "
+                            f"would jump {np.max(jump):.2f} rad): {result.message}")
+                result = retry
         if not result.converged:
             raise KinematicsError(f"{sample.label}: {arm.name} arm cannot reach gripper centre "
                                   f"({centre[0]:.3f}, {centre[1]:.3f}) m, yaw "

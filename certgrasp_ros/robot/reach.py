@@ -33,7 +33,7 @@ from certgrasp_ros.robot.model import ArmKinematics, RobotModel
 
 CACHE_FORMAT = "certgrasp-reach/1"
 # Bump when sampling, fitting or IK code changes what a region means: old caches are refused.
-ALGORITHM_VERSION = 2
+ALGORITHM_VERSION = 3
 _CUT_DIRECTIONS = 32
 _START_TRIES = 10  # flood-fill starts tried before declaring an arm unable to reach the plane
 
