@@ -175,7 +175,9 @@ def main() -> int:
             and int(status.get("joint_state_messages", 0)) > 0
         ):
             rclpy.spin_once(node, timeout_sec=0.1)
-        time.sleep(2.0)  # let discovery with the subscriber process settle
+        while time.monotonic() < deadline and int(status.get("command_subscribers", 0)) < 2:
+            rclpy.spin_once(node, timeout_sec=0.1)  # the executor's publisher must see both
+        time.sleep(0.5)
         client = node.create_client(Trigger, "/execute_grasp")
         client.wait_for_service(timeout_sec=30)
         future = client.call_async(Trigger.Request())

@@ -35,9 +35,10 @@ def start_graph(probe, node_procs, fixture_urdf, initial=START, executor_params=
     )
     wait_for(lambda: probe.latest("/joint_states"), 60, "joint states from the mock hardware")
     wait_for(
-        lambda: int(executor_state(probe).get("joint_state_messages", 0)) > 0,
+        lambda: int(executor_state(probe).get("joint_state_messages", 0)) > 0
+        and int(executor_state(probe).get("command_subscribers", 0)) >= 2,
         60,
-        "joint states reaching the executor",
+        "joint states reaching the executor, its commands reaching mock and probe",
     )
     return mock, executor
 

@@ -98,6 +98,8 @@ def test_main_job_runs_on_the_recording(tmp_path):
             str(BAG),
             "--plan-file",
             str(plan),
+            "--camera",
+            "none",
             "--out",
             str(tmp_path),
             "--record-to",

@@ -55,26 +55,39 @@ class BagPlayer:
             (self.messages[-1][1] - self.messages[0][1]) * 1e-9 if self.messages else 0.0
         )
 
-    def play(self) -> int:
-        """Publish everything with the recorded timing (blocking); returns messages published."""
+    def play(self, window_s: float | None = None, loop: bool = False) -> int:
+        """Publish with the recorded timing (blocking); returns messages published.
+
+        `window_s`: only the messages of the first window_s seconds of the bag (like
+        `ros2 bag play --playback-duration`); `loop`: repeat (one cycle = the window, or the
+        bag's duration) until `stop()`.
+        """
         if not self.messages:
             return 0
         t0_bag = self.messages[0][1]
+        span = self.duration_s if window_s is None else window_s
+        chosen = [m for m in self.messages if window_s is None or (m[1] - t0_bag) * 1e-9 < window_s]
         t0 = time.monotonic()
-        for topic, t_ns, raw in self.messages:
-            due = t0 + (t_ns - t0_bag) * 1e-9 / self.rate
-            while (wait := due - time.monotonic()) > 0:
-                if self._stop.wait(min(wait, 0.1)):
+        cycle = 0
+        while True:
+            for topic, t_ns, raw in chosen:
+                due = t0 + (cycle * span + (t_ns - t0_bag) * 1e-9) / self.rate
+                while (wait := due - time.monotonic()) > 0:
+                    if self._stop.wait(min(wait, 0.1)):
+                        return self.published
+                if self._stop.is_set():
                     return self.published
-            if self._stop.is_set():
-                break
-            self.publishers[topic].publish(raw)
-            self.published += 1
-        return self.published
+                self.publishers[topic].publish(raw)
+                self.published += 1
+            cycle += 1
+            if not loop or span <= 0:
+                return self.published
 
-    def start(self) -> None:
+    def start(self, window_s: float | None = None, loop: bool = False) -> None:
         """Play in a background thread."""
-        self._thread = threading.Thread(target=self.play, daemon=True, name="bag_player")
+        self._thread = threading.Thread(
+            target=self.play, args=(window_s, loop), daemon=True, name="bag_player"
+        )
         self._thread.start()
 
     def stop(self) -> None:

@@ -75,7 +75,7 @@ class BagRecorder:
                 )
             qos = QoSProfile(
                 history=HistoryPolicy.KEEP_LAST,
-                depth=1 if latched else 200,
+                depth=1 if latched else 10000,  # deep: a recorder lagging for a while loses nothing
                 reliability=ReliabilityPolicy.RELIABLE
                 if reliable
                 else ReliabilityPolicy.BEST_EFFORT,

@@ -1,10 +1,12 @@
 """Run the whole graph once: plan a certified grasp, execute it on mock hardware, record a bag.
 
 Starts the nodes as their own processes, as `ros2 run` would (mock hardware in playback
-mode on the shipped recording of the default plan, planner, executor), calls `/plan_grasp`
-and `/execute_grasp` through real service clients, records the run to an MCAP rosbag2 and
-prints a short summary: certified or not, solve time, streamed points, rate, tracking error,
-bag path. Exit code 0 when a certified grasp was executed to the end, 1 otherwise.
+mode on the shipped recording of the default plan, planner, executor, apriltag_pose), calls
+`/plan_grasp`, checks with apriltag_pose on the shipped camera frame that the object lies in
+the certified Q0, calls `/execute_grasp` (real service clients), records the run to an MCAP
+rosbag2 and prints a short summary: certified or not, solve time, object placement,
+streamed points, rate, tracking error, bag path. Exit code 0 when a certified grasp was
+executed to the end, 1 otherwise.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from certgrasp_ros.errors import InputError, NotCertifiedError
 from certgrasp_ros.paths import config_path, share_dir
 
 DEFAULT_BAG = "default_plan_joint_states"  # test/data/bags/<this>: mirror run of the default plan
+CAMERA_BAG = "camera_poses"  # test/data/bags/<this>: D415 frames of the tagged T (perception)
+CAMERA_WINDOW_S = 0.25  # the camera bag's first frame pair: the T placed inside Q0
 RECORD_TOPICS = [
     "/joint_states",
     "/yumi/joint_command",
@@ -30,6 +34,9 @@ RECORD_TOPICS = [
     "/certified_grasp/markers",
     "/certified_grasp/certificate",
     "/mock_hardware/divergence",
+    "/object_pose",
+    "/object_in_q0",
+    "/object_placement",
 ]
 
 
@@ -51,6 +58,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="load this precomputed plan (re-verified) instead of planning",
     )
     parser.add_argument("--object", default=None, help="object to plan for (default: params file)")
+    parser.add_argument(
+        "--camera",
+        choices=("bag", "none"),
+        default="bag",
+        help="bag: start apriltag_pose on the shipped camera frame and execute "
+        "only if the detected object lies in Q0; none: skip perception",
+    )
+    parser.add_argument(
+        "--camera-bag",
+        default=None,
+        help=f"camera recording (default: test/data/bags/{CAMERA_BAG})",
+    )
     parser.add_argument("--out", default="out", help="directory for the bag, plans and node logs")
     parser.add_argument(
         "--record-to", default=None, help="bag path (default: <out>/demo_bag_<UTC time>)"
@@ -61,13 +80,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=float, default=300.0, help="give up after S seconds")
 
 
-def default_bag() -> Path:
-    """The shipped recording (source tree test/data/bags, or an installed share/.../bags)."""
+def shipped_bag(name: str) -> Path:
+    """A shipped recording (source tree test/data/bags, or an installed share/.../bags)."""
     root = share_dir()
-    for candidate in (root / "test" / "data" / "bags" / DEFAULT_BAG, root / "bags" / DEFAULT_BAG):
+    for candidate in (root / "test" / "data" / "bags" / name, root / "bags" / name):
         if candidate.is_dir():
             return candidate
-    return root / "test" / "data" / "bags" / DEFAULT_BAG
+    return root / "test" / "data" / "bags" / name
 
 
 class _Graph:
@@ -110,16 +129,19 @@ class _Graph:
 
 
 def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.bags.reading import bag_summary
+
     stamp = time.strftime("%Y%m%d_%H%M%S", time.gmtime())
     out = Path(args.out)
     bag_out = Path(args.record_to) if args.record_to else out / f"demo_bag_{stamp}"
     if bag_out.exists():
         raise InputError(f"bag output {bag_out} already exists")
-    playback_bag = Path(args.bag) if args.bag else default_bag()
+    playback_bag = Path(args.bag) if args.bag else shipped_bag(DEFAULT_BAG)
+    camera_bag = Path(args.camera_bag) if args.camera_bag else shipped_bag(CAMERA_BAG)
     if args.hardware == "playback":
-        from certgrasp_ros.bags.reading import bag_summary
-
         bag_summary(playback_bag)  # a missing or broken recording is one clear line, now
+    if args.camera == "bag":
+        bag_summary(camera_bag)
     if args.plan_file and not Path(args.plan_file).is_file():
         raise InputError(f"plan file {args.plan_file} does not exist")
     log_dir = out / f"demo_logs_{stamp}"
@@ -138,18 +160,23 @@ def main(args: argparse.Namespace) -> int:
     graph.start("mock_hardware", config_path("mock_hardware.params.yaml"), mock)
     graph.start("planner", config_path("planner.params.yaml"), planner)
     graph.start("executor", config_path("executor.params.yaml"), {})
+    if args.camera == "bag":
+        graph.start("apriltag_pose", None, {"image_qos": "reliable"})
     try:
-        return _run(args, graph, bag_out, playback_bag)
+        return _run(args, graph, bag_out, playback_bag, camera_bag)
     finally:
         graph.stop()
 
 
-def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: Path) -> int:
+def _run(
+    args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: Path, camera_bag: Path
+) -> int:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import MultiThreadedExecutor
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
     from std_srvs.srv import Trigger
 
     from certgrasp_ros.bags.recorder import BagRecorder
@@ -164,40 +191,39 @@ def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: P
     spinner = threading.Thread(target=executor.spin, daemon=True)
     latest: dict[str, dict] = {}
     commands: list[tuple[int, float]] = []  # (seq, stamp s)
+
+    def keep(key: str):
+        def store(msg: DiagnosticArray) -> None:
+            values = status_values(msg)
+            values["message"] = msg.status[0].message if msg.status else ""
+            latest[key] = values
+
+        return store
+
+    node.create_subscription(DiagnosticArray, "/executor/status", keep("executor"), 10)
+    node.create_subscription(DiagnosticArray, "/mock_hardware/divergence", keep("divergence"), 10)
+    node.create_subscription(DiagnosticArray, "/object_placement", keep("placement"), 10)
     node.create_subscription(
-        DiagnosticArray,
-        "/executor/status",
-        lambda m: latest.__setitem__("executor", status_values(m)),
-        10,
-    )
-    node.create_subscription(
-        DiagnosticArray,
-        "/mock_hardware/divergence",
-        lambda m: latest.__setitem__("divergence", status_values(m)),
-        10,
+        Bool, "/object_in_q0", lambda m: latest.__setitem__("in_q0", {"inside": m.data}), 10
     )
     commands_sub = node.create_subscription(
         JointState,
         "/yumi/joint_command",
         lambda m: commands.append((int(m.header.frame_id or -1), to_seconds(m.header.stamp))),
-        QoSProfile(depth=1000, reliability=STREAM_QOS.reliability),
+        QoSProfile(depth=10000, reliability=STREAM_QOS.reliability),
     )
     node.create_timer(0.05, lambda: None)  # keeps the executor waking for new clients
     recorder = BagRecorder(node, bag_out, args.record_topics)
     spinner.start()
 
-    def remaining() -> float:
-        left = deadline - time.monotonic()
-        if left <= 0:
-            raise NotCertifiedError(f"demo timed out after {args.timeout:g} s")
-        return left
-
     def wait(predicate, what: str) -> None:
         while not predicate():
             if graph.dead():
                 raise NotCertifiedError(f"{graph.dead()} while waiting for {what}")
-            if remaining() <= 0:
-                break
+            if time.monotonic() > deadline:
+                raise NotCertifiedError(
+                    f"demo timed out after {args.timeout:g} s waiting for {what}"
+                )
             time.sleep(0.05)
 
     def call(name: str) -> Trigger.Response:
@@ -209,12 +235,8 @@ def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: P
         return future.result()
 
     try:
-        print(
-            f"certgrasp demo: nodes up (mock hardware: {args.hardware}"
-            + (f" of {playback_bag}" if args.hardware == "playback" else "")
-            + ")",
-            flush=True,
-        )
+        hardware = args.hardware + (f" of {playback_bag}" if args.hardware == "playback" else "")
+        print(f"certgrasp demo: nodes up (mock hardware: {hardware})", flush=True)
         planned = call("/plan_grasp")
         print(
             f"  /plan_grasp:    {'OK' if planned.success else 'FAILED'} - {planned.message}",
@@ -222,6 +244,8 @@ def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: P
         )
         if not planned.success:
             raise NotCertifiedError(planned.message)
+        if args.camera == "bag":
+            _check_object_in_q0(node, camera_bag, latest, wait)
         wait(
             lambda: (
                 latest.get("executor", {}).get("trajectory_loaded") == "true"
@@ -230,8 +254,15 @@ def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: P
             "the executor to hold the trajectory and joint states",
         )
         streams = [t for t in ("/yumi/joint_command", "/joint_states") if t in args.record_topics]
+        # DDS matches both ends separately: wait until the executor's publisher itself sees
+        # the mock hardware, this node and the recorder, or the first references are lost
+        wanted = 2 + ("/yumi/joint_command" in args.record_topics)
         wait(
-            lambda: recorder.matched(streams) and commands_sub.get_publisher_count() > 0,
+            lambda: (
+                recorder.matched(streams)
+                and commands_sub.get_publisher_count() > 0
+                and int(latest["executor"].get("command_subscribers", 0)) >= wanted
+            ),
             "the recorder to connect to the command stream",
         )
         executed = call("/execute_grasp")
@@ -249,14 +280,50 @@ def _run(args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: P
         )
         time.sleep(0.6)  # let the last states and a divergence report reach the bag
         status = latest["executor"]
+        if "/yumi/joint_command" in args.record_topics:
+            # a loaded machine delays this process's callbacks: drain before closing the bag
+            sent = int(status["seq"])
+            drain = time.monotonic() + 10.0
+            while recorder.counts["/yumi/joint_command"] < sent and time.monotonic() < drain:
+                time.sleep(0.05)
         counts = recorder.close()
-        _summary(planned.message, status, latest.get("divergence"), commands, bag_out, counts)
+        _summary(
+            planned.message,
+            status,
+            latest.get("divergence"),
+            commands,
+            bag_out,
+            counts,
+            latest.get("placement") if args.camera == "bag" else None,
+        )
         return 0 if status["state"] == "succeeded" else 1
     finally:
         recorder.close()
         executor.shutdown(timeout_sec=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _check_object_in_q0(node, camera_bag: Path, latest: dict, wait) -> None:
+    """Feed apriltag_pose the camera frame (looped, like a live camera) until it says whether
+    the object lies in the certified Q0: a certified grasp is executed only from inside Q0."""
+    from certgrasp_ros.bags.player import BagPlayer
+
+    latest.pop("in_q0", None)
+    player = BagPlayer(node, camera_bag)
+    player.start(window_s=CAMERA_WINDOW_S, loop=True)
+    try:
+        wait(
+            lambda: "in_q0" in latest and "placement" in latest,
+            "apriltag_pose to place the object against Q0",
+        )
+    finally:
+        player.stop()
+    message = latest["placement"].get("message", "")
+    inside = latest["in_q0"]["inside"]
+    print(f"  apriltag_pose:  {'IN Q0' if inside else 'NOT IN Q0'} - {message}", flush=True)
+    if not inside:
+        raise NotCertifiedError(f"the object is not in the certified Q0: {message}")
 
 
 def _summary(
@@ -266,6 +333,7 @@ def _summary(
     commands: list[tuple[int, float]],
     bag: Path,
     counts: dict[str, int],
+    placement: dict | None = None,
 ) -> None:
     import numpy as np
 
@@ -284,6 +352,12 @@ def _summary(
     else:
         rate = "n/a"
     print(f"  certified:      yes - {plan_message}")
+    if placement and "x" in placement:
+        print(
+            f"  object:         {placement.get('object', '?')} at x {float(placement['x']):+.4f}"
+            f" m, y {float(placement['y']):+.4f} m, theta {float(placement['theta_deg']):+.1f}"
+            " deg (grasp frame): inside Q0"
+        )
     print(
         f"  execution:      {status['state']}"
         + (f" ({status['reason']})" if status.get("reason") else "")

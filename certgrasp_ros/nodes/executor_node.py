@@ -394,6 +394,8 @@ class ExecutorNode(Node):
                 "reason": s.reason if s else "",
                 "trajectory_loaded": self.trajectory is not None,
                 "joint_state_messages": self.monitor.messages,
+                # matched on the publisher's side: these subscribers get every reference
+                "command_subscribers": self.command_pub.get_subscription_count(),
             }
             message = state.value + (f": {s.reason}" if s and s.reason else "")
         try:
