@@ -1,0 +1,140 @@
+"""Plan a certified grasp (MIQP1 with CasADi + HiGHS) and verify it independently.
+
+Exit 0 only when the independent verifier certifies the plan; 1 with a plain reason when no
+certified plan was found (infeasible, time limit, or the verifier rejected every MIP
+answer); 2 for bad input. OBJECT is a name from config/objects.yaml or an object file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from certgrasp_ros.errors import InputError, NotCertifiedError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("object", metavar="OBJECT", help="benchmark name (T, rpg01, ...) or file")
+    parser.add_argument("--fingers", type=int, default=4, help="point fingers (default 4)")
+    parser.add_argument("--steps", type=int, default=5, help="time steps N_T (default 5)")
+    parser.add_argument("--theta", type=float, default=22.5, metavar="DEG",
+                        help="certified rotation range +-DEG (default 22.5)")
+    parser.add_argument("--finger-radius", type=float, default=None, metavar="M",
+                        help="finger radius in metres (default: the object's, else 0.004)")
+    parser.add_argument("--q0", default=None, metavar="x1,x2,y1,y2,th1,th2",
+                        help="required inner box of Q0 (m, m, m, m, deg, deg): checked on "
+                             "the verifier's certified set")
+    parser.add_argument("--solver", default="highs", choices=("highs", "gurobi", "bonmin"))
+    parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+                        help="wall-clock limit for the whole planning call (default 60)")
+    parser.add_argument("--robot", default=None, metavar="NAME",
+                        help="add the robot's gripper constraints (config/NAME.yaml) and "
+                             "compute its joint trajectory")
+    parser.add_argument("--out", default=None, metavar="PLAN.json", help="plan file to write")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def parse_q0(text: str | None) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--q0 '{text}': expected six numbers x1,x2,y1,y2,th1,th2") from None
+    if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
+        raise InputError(f"--q0 '{text}': expected six finite numbers x1,x2,y1,y2,th1,th2")
+    x1, x2, y1, y2, t1, t2 = vals
+    if not (x1 <= 0 <= x2 and y1 <= 0 <= y2 and t1 <= 0 <= t2):
+        raise InputError("--q0 must contain the goal (x1 <= 0 <= x2, y1 <= 0 <= y2, "
+                         "th1 <= 0 <= th2)")
+    return vals
+
+
+def q0_contains(certificate: dict, box: tuple[float, ...]) -> bool:
+    """Whether the verifier's certified Q0 (inner box and θ range) holds the requested box."""
+    q0 = (certificate or {}).get("q0") or {}
+    inner = q0.get("inner_box")
+    if not inner:
+        return False
+    x1, x2, y1, y2, t1, t2 = box
+    return (inner["x"][0] <= x1 and x2 <= inner["x"][1] and inner["y"][0] <= y1
+            and y2 <= inner["y"][1] and inner["theta_deg"][0] <= t1
+            and t2 <= inner["theta_deg"][1])
+
+
+def robot_gripper_constraints(name: str):
+    """The robot's planar gripper constraints (robot package), or InputError."""
+    try:
+        from certgrasp_ros.robot.planning_constraints import gripper_constraints
+    except ImportError as exc:  # the robot package is optional for free-finger plans
+        raise InputError(f"--robot {name}: robot support is not installed ({exc})") from None
+    return gripper_constraints(name)
+
+
+def add_joint_trajectory(plan: dict, name: str) -> str | None:
+    """Add the joint trajectory to a certified plan; returns a reason when it fails."""
+    from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
+
+    try:
+        extra = plan_joint_trajectory(plan, name)
+    except (InputError, NotCertifiedError, RuntimeError, ValueError) as exc:
+        return str(exc)
+    plan.update(extra)
+    plan["robot"] = name
+    return None
+
+
+def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.geometry.objects import load_object
+    from certgrasp_ros.planner import PlanOptions, plan_grasp
+
+    obj = load_object(args.object)
+    q0 = parse_q0(args.q0)
+    if args.fingers < 1:
+        raise InputError(f"--fingers must be a positive integer (got {args.fingers})")
+    gc = robot_gripper_constraints(args.robot) if args.robot else None
+    options = PlanOptions(fingers=args.fingers, steps=args.steps,
+                          theta=math.radians(args.theta), finger_radius=args.finger_radius,
+                          solver=args.solver, time_limit=args.time_limit,
+                          gripper_constraints=gc)
+    result = plan_grasp(obj, options)
+    certified = result.certified
+    reason = result.reason
+    plan = result.plan_dict(obj)
+    if certified and q0 is not None and not q0_contains(result.certificate, q0):
+        certified = False
+        reason = (f"the certified Q0 ({json.dumps(result.certificate.get('q0'))}) does not "
+                  f"contain the requested box {args.q0}")
+    if certified and args.robot:
+        failure = add_joint_trajectory(plan, args.robot)
+        if failure:
+            certified = False
+            reason = f"certified plan, but no executable joint trajectory: {failure}"
+    if args.out and result.waypoints is not None:
+        from certgrasp_ros.plan_file import save_plan
+
+        save_plan(plan, args.out)
+    if args.json:
+        print(json.dumps({"certified": certified, "reason": reason, "solver": result.solver,
+                          "certificate": result.certificate,
+                          "time_to_certified_s": result.time_to_certified_s,
+                          "total_time_s": result.total_time_s, "out": args.out,
+                          "attempts": [{"final_facets": list(a.candidate), "loop": list(a.loop),
+                                        "status": a.status, "reason": a.reason,
+                                        "time_s": round(a.solve_time_s, 3)}
+                                       for a in result.attempts]}, indent=2))
+    elif certified:
+        c = result.certificate
+        lo, hi = c["q0"]["theta_range_deg"]
+        print(f"{obj.name}: CERTIFIED in {result.total_time_s:.2f} s "
+              f"(MIP {result.solver['solve_time_s']:.2f} s, {result.solver['binaries']} "
+              f"binaries, {result.solver['constraints']} constraints; cost "
+              f"{result.solver['cost']:.3e} m^2); Q0 theta in [{lo:.1f}, {hi:.1f}] deg"
+              + (f"; wrote {args.out}" if args.out else ""))
+    if not certified:
+        if not args.json:
+            print(f"certgrasp plan: not certified: {reason}", file=sys.stderr)
+        return 1
+    return 0
