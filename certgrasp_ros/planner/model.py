@@ -62,6 +62,8 @@ class ModelOptions:
     regions_near_contact: bool = True
     loop_segments: tuple[int, ...] | None = None  # segments with loops (default: all but last)
     region_radius: float = 2.5  # cm: "near" = within this distance of the final contact
+    layout_variants: int = 3  # sector layouts per side (N = 4: variants^2 layouts per loop)
+    cap_hubs: int = 2  # hub fingers the caps may use
 
 
 @dataclass
@@ -171,7 +173,7 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
     pieces = om.obstacle_pieces
     multi = len(pieces) > 1
     radius = om.box_radius + om.object_radius
-    layouts = sector_layouts_for(model, n)
+    layouts = sector_layouts_for(model, n, options.layout_variants)
     choices = []
     for k, slices in enumerate(sch.loop_slices):
         if k == sch.steps - 2 or (options.loop_segments is not None
@@ -264,7 +266,7 @@ def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radi
                      lb=SECTOR_CLEARANCE)
 
 
-def sector_layouts_for(model: Miqp1, n: int) -> list[np.ndarray]:
+def sector_layouts_for(model: Miqp1, n: int, variants: int = 3) -> list[np.ndarray]:
     """Layouts from the witness estimates of the loop near the final grasp (N = 4), else
     equal sectors with rotations."""
     from certgrasp_ros.planner.loop_orders import deepest_common_point
@@ -278,7 +280,7 @@ def sector_layouts_for(model: Miqp1, n: int) -> list[np.ndarray]:
         for j in range(n):
             _, wpt = deepest_common_point(model.om, pts[loop[j]], pts[loop[(j + 1) % n]])
             angles.append(math.atan2(wpt[1], wpt[0]))
-        layouts = two_line_layouts(np.array(angles))
+        layouts = two_line_layouts(np.array(angles), variants)
         if layouts:
             return layouts
     return equal_sector_layouts(n, SECTOR_OFFSETS)
@@ -305,7 +307,7 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     n = options.fingers
     radius = om.box_radius + om.object_radius
     caps = options.caps if options.caps is not None else (True,) * len(sch.cap)
-    fans = cap_fans(n)
+    fans = cap_fans(n)[: max(1, options.cap_hubs)]
     for k, cap in enumerate(sch.cap):
         if not caps[k] or model.pieces[k] is None and len(om.obstacle_pieces) > 1 \
                 or k == sch.steps - 2 or (options.loop_segments is not None

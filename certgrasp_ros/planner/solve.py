@@ -29,6 +29,13 @@ from certgrasp_ros.planner.schedule import Schedule, make_schedule
 DEFAULT_FINGER_RADIUS = 0.004  # m: YuMi's thin cylindrical fingers (8 mm diameter)
 MIN_FINGERS = 4
 MAX_LOOPS_PER_GRASP = 2
+# Per final grasp, a cascade of models from the most restricted (few binaries, solved in a
+# fraction of a second) to the most flexible; each level is a sound MIQP1 on its own (the
+# restrictions only remove options), with the share of the remaining time it may use.
+LEVELS = (
+    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1}, 0.25),
+    ({"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2}, 0.5),
+)
 
 
 @dataclass
@@ -124,12 +131,14 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     schedule = make_schedule(options.theta, options.steps)
     attempts: list[Attempt] = []
     last_solver: dict = {}
-    for cand, loop in _candidate_loops(om, candidates, options, t_start):
+    for cand, loop, level in _candidate_loops(om, candidates, options, t_start):
         remaining = options.time_limit - (time.perf_counter() - t_start)
         if remaining <= 0.5:
             break
-        attempt, result = _try_candidate(obj, om, schedule, cand, loop, options, remaining,
-                                         radius)
+        settings, share = LEVELS[level]
+        attempt, result = _try_candidate(obj, om, schedule, cand, loop, options,
+                                         max(min(remaining, 5.0), share * remaining), radius,
+                                         ModelOptions(fingers=options.fingers, **settings))
         attempts.append(attempt)
         if result is None:
             continue
@@ -159,16 +168,17 @@ def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options:
             return
         contacts = final_contacts_guess(om, cand)
         normals = np.array([om.facets[j].normal for j in cand.facets])
-        for loop in loop_orders(om, contacts, normals)[:MAX_LOOPS_PER_GRASP]:
-            tried += 1
-            yield cand, loop
+        for level in range(len(LEVELS)):
+            for loop in loop_orders(om, contacts, normals)[:MAX_LOOPS_PER_GRASP]:
+                tried += 1
+                yield cand, loop, level
 
 
 def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate,
                    loop: tuple[int, ...], options: PlanOptions, time_limit: float,
-                   radius: float):
+                   radius: float, model_options: ModelOptions):
     t0 = time.perf_counter()
-    model = build_miqp1(om, schedule, cand, ModelOptions(fingers=options.fingers), loop)
+    model = build_miqp1(om, schedule, cand, model_options, loop)
     if options.gripper_constraints is not None:
         from certgrasp_ros.planner.gripper_constraints import add_gripper_constraints
 
