@@ -47,40 +47,35 @@ def run_job(request: PlanRequest) -> dict:
 
 
 def _plan(request: PlanRequest) -> dict:
+    """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.cli.plan),
+    with the goal pose in the grasp frame handed to the robot constraints and trajectory."""
+    from certgrasp_ros.cli.plan import add_joint_trajectory
     from certgrasp_ros.geometry.objects import load_object
-    from certgrasp_ros.planner.solve import PlanOptions, plan_grasp
-    from certgrasp_ros.robot.config import load_robot_config
-    from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
+    from certgrasp_ros.planner import PlanOptions, plan_grasp
     from certgrasp_ros.robot.planning_constraints import gripper_constraints
 
     t0 = time.perf_counter()
     obj = load_object(request.object)
-    cfg = load_robot_config(request.robot)
     options = PlanOptions(
         steps=request.steps,
         theta=math.radians(request.theta_range_deg),
         solver=request.solver,
         time_limit=request.time_limit_s,
-        gripper_constraints=gripper_constraints(cfg, goal=request.goal),
+        gripper_constraints=gripper_constraints(request.robot, goal=request.goal),
     )
     result = plan_grasp(obj, options)
     plan = result.plan_dict(obj)
     plan["goal"] = list(request.goal)
     if not result.certified:
-        return {
-            "certified": False,
-            "plan": plan,
-            "plan_path": "",
-            "message": f"not certified: {result.reason}",
-        }
-    plan = plan_joint_trajectory(plan, cfg)
+        return {"certified": False, "plan": plan, "plan_path": "",
+                "message": f"not certified: {result.reason}"}
+    failure = add_joint_trajectory(plan, request.robot)
+    if failure:
+        return {"certified": False, "plan": plan, "plan_path": "",
+                "message": f"certified plan, but no executable joint trajectory: {failure}"}
     path = _save(plan, request, obj.name)
-    return {
-        "certified": True,
-        "plan": plan,
-        "plan_path": str(path),
-        "message": _summary(plan, path, time.perf_counter() - t0),
-    }
+    return {"certified": True, "plan": plan, "plan_path": str(path),
+            "message": _summary(plan, path, time.perf_counter() - t0)}
 
 
 def _load_and_verify(request: PlanRequest) -> dict:
