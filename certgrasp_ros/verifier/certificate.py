@@ -12,6 +12,14 @@ The verdict is the conjunction of:
   form_closure         the final contacts are in first-order form closure (LP);
   q0_nonempty          the certified initial set Q0 has poses (not only q* itself).
 Time t in messages counts waypoints from 1, as in the paper.
+
+Why "certified" can be trusted: every pose the object can reach, from any pose of the caging
+component at t = 1, lies in the reached nodes (reach.py), so escapes, turning past θ_max and
+a final spread beyond eps cannot be missed. Q0 is an under-approximation (initial_set.py).
+Known limits: results are "up to the resolution" (the final set is within final_extent of
+q*); a sub-pocket of the true component that splits off and vanishes (a jam) while staying
+within one cell's slack of the main pocket is not distinguishable from it — finer --dtheta
+and --max-finger-step shrink that slack; friction (wedging) is outside the model.
 """
 
 from __future__ import annotations
