@@ -35,8 +35,10 @@ def start_graph(probe, node_procs, fixture_urdf, initial=START, executor_params=
     )
     wait_for(lambda: probe.latest("/joint_states"), 60, "joint states from the mock hardware")
     wait_for(
-        lambda: int(executor_state(probe).get("joint_state_messages", 0)) > 0
-        and int(executor_state(probe).get("command_subscribers", 0)) >= 2,
+        lambda: (
+            int(executor_state(probe).get("joint_state_messages", 0)) > 0
+            and int(executor_state(probe).get("command_subscribers", 0)) >= 2
+        ),
         60,
         "joint states reaching the executor, its commands reaching mock and probe",
     )
@@ -107,4 +109,47 @@ def test_refuses_when_not_at_start_and_when_states_are_stale(probe, node_procs, 
     )
     assert not stale.success and "within 1 s on /joint_states" in stale.message
     assert executor.alive()
+    del pubs
+
+
+def test_cancel_holds_and_an_uncertified_plan_is_refused(probe, node_procs, fixture_urdf):
+    start_graph(probe, node_procs, fixture_urdf)
+    pubs = publish_plan(probe, fixture_trajectory(duration=4.0), certified=False)
+    wait_for(lambda: executor_state(probe).get("trajectory_loaded") == "true", 30, "trajectory")
+    refused = probe.call(Trigger, "/execute_grasp")
+    assert not refused.success and refused.message == "the latest trajectory is not certified"
+
+    pubs = publish_plan(probe, fixture_trajectory(duration=4.0))
+    wait_for(lambda: probe.call(Trigger, "/execute_grasp").success, 30, "execution to start")
+    wait_for(lambda: len(probe.received("/yumi/joint_command")) > 100, 30, "streaming")
+    cancelled = probe.call(Trigger, "/cancel_grasp")
+    assert cancelled.success and cancelled.message.startswith("cancelled at ")
+    assert cancelled.message.endswith("%: holding the last reference")
+    status = wait_for(
+        lambda: (s := executor_state(probe)).get("state") == "cancelled" and s,
+        30,
+        "cancelled state",
+    )
+    streamed = int(status["points_streamed"])
+    assert 0 < streamed < int(status["points_total"])
+    wait_for(
+        lambda: any(
+            int(m.header.frame_id) > streamed + 20 for m in probe.received("/yumi/joint_command")
+        ),
+        30,
+        "held references",
+    )
+    held = np.array(
+        [
+            m.position
+            for m in probe.received("/yumi/joint_command")
+            if int(m.header.frame_id) >= streamed
+        ]
+    )
+    assert len(held) > 10 and np.all(held == held[0])
+    # the robot now rests mid-trajectory, away from the start: MoveIt-style refusal
+    again = probe.call(Trigger, "/execute_grasp")
+    assert not again.success and again.message.startswith(
+        "start point deviates from current robot state more than 0.01 at joint"
+    )
     del pubs

@@ -111,3 +111,19 @@ def test_bad_startup_parameters_exit_with_one_line(node_procs, tmp_path):
     assert lines == [
         "certgrasp_planner: error: solver must be one of highs, gurobi, bonmin, got 'cplex'"
     ]
+
+
+def test_time_limit_bounds_a_real_planning_call(probe, node_procs):
+    """Real planning of T with a 1 s limit + 1 s grace: the call returns (refused or not
+    certified), the node stays up, and the next call is served again."""
+    planner = node_procs(
+        "planner_node", {"object": "T", "time_limit_s": 1.0, "time_limit_grace_s": 1.0}
+    )
+    answer = probe.call(Trigger, "/plan_grasp", timeout=120)
+    assert not answer.success
+    assert "did not finish within 2 s" in answer.message or answer.message.startswith(
+        "not certified"
+    ), answer.message
+    assert planner.alive()
+    again = probe.call(Trigger, "/plan_grasp", timeout=120)
+    assert not again.success and not again.message.startswith("busy")
