@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 
 import numpy as np
@@ -67,7 +68,8 @@ def run(
     spec = config.objects["T"]
     rng = np.random.default_rng(seed)
     settings = RenderSettings(blur_sigma_px=blur, noise_sigma=noise, gamma=gamma)
-    pos_err, axis_err, normal_err, obj_pos_err, yaw_err, times, dist = [], [], [], [], [], [], []
+    pos_err, axis_err, normal_err, obj_pos_err, yaw_err, dist = [], [], [], [], [], []
+    times, cpu = [], []  # wall clock, and CPU time of this process (all its threads)
     detected = 0
     for _ in range(frames):
         while True:  # a view with the tag fully visible (10 px away from the border)
@@ -80,9 +82,10 @@ def run(
                 break
         truth = frame.camera_T_tags[0]
         dist.append(float(np.linalg.norm(truth[:3, 3])))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         tags = detect_tags(frame.image, camera, config.tags, detector=detector)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         tags = [t for t in tags if t.id == 0]
         if len(tags) != 1:
             continue
@@ -115,6 +118,8 @@ def run(
         "object_position_error_mm": stats(obj_pos_err, 1e3),
         "object_yaw_error_deg": stats(yaw_err, 180 / math.pi),
         "time_per_frame_ms": stats(times, 1e3),
+        "cpu_time_per_frame_ms": stats(cpu, 1e3),
+        "load_average_1min": os.getloadavg()[0],
     }
 
 
@@ -145,9 +150,11 @@ def main() -> None:
               f"gamma {r['gamma']}, detector gamma {r['detector_gamma']}): "
               f"{r['frames']} frames, tag at "
               f"{r['distance_m'][0]:.2f}-{r['distance_m'][1]:.2f} m, "
-              f"detection rate {100 * r['detection_rate']:.1f}% (target >= 99%)")
+              f"detection rate {100 * r['detection_rate']:.1f}% (target >= 99%), "
+              f"load average {r['load_average_1min']:.1f}")
         for key in ("tag_position_error_mm", "tag_in_plane_axis_error_deg", "tag_normal_error_deg",
-                    "object_position_error_mm", "object_yaw_error_deg", "time_per_frame_ms"):
+                    "object_position_error_mm", "object_yaw_error_deg", "time_per_frame_ms",
+                    "cpu_time_per_frame_ms"):
             s = r[key]
             goal = f"  (target median <= {targets[key]})" if key in targets else ""
             print(f"  {key:30s} median {s.get('median', float('nan')):7.3f}   "

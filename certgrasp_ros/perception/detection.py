@@ -103,6 +103,12 @@ class TagDetector:
         params.errorCorrectionRate = (
             (self.settings.max_hamming + 0.5) / max_bits if self.settings.max_hamming else 0.0
         )
+        # Read each bit from the centre of its cell only: with blur, light bleeds into the
+        # black cells of a gamma-encoded image, and OpenCV's default sampling (13 % margin,
+        # 4 px per cell) then misreads bits — with max_hamming 0 the tag is lost (measured:
+        # 0/20 detected at blur 1.5 px, noise 6; 20/20 with these).
+        params.perspectiveRemoveIgnoredMarginPerCell = 0.3
+        params.perspectiveRemovePixelPerCell = 8
         params.aprilTagQuadDecimate = float(self.settings.decimate)
         params.aprilTagQuadSigma = float(self.settings.blur)
         if self.settings.refine == "subpix":
