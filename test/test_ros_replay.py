@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import numpy as np
-from conftest import REPO, fixture_plan, wait_for
+from conftest import REPO, wait_for
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -82,11 +82,8 @@ def test_recording_drives_mock_hardware_and_executor(probe, node_procs, fixture_
 
 
 def test_main_job_runs_on_the_recording(tmp_path):
-    """`certgrasp demo` on the playback of the shipped bag with the plan it was recorded from."""
-    import json
-
-    plan = tmp_path / "plan.json"
-    plan.write_text(json.dumps(fixture_plan(True, duration=2.0)))
+    """`certgrasp demo` as the README runs it: the default certified plan, executed on the
+    playback of its shipped recording, the run recorded to a bag."""
     bag = tmp_path / "run_bag"
     run = subprocess.run(
         [
@@ -94,12 +91,6 @@ def test_main_job_runs_on_the_recording(tmp_path):
             "-m",
             "certgrasp_ros.cli.main",
             "demo",
-            "--bag",
-            str(BAG),
-            "--plan-file",
-            str(plan),
-            "--camera",
-            "none",
             "--out",
             str(tmp_path),
             "--record-to",
@@ -111,13 +102,15 @@ def test_main_job_runs_on_the_recording(tmp_path):
         timeout=240,
     )
     assert run.returncode == 0, run.stdout + run.stderr
-    assert "/plan_grasp:    OK - certified grasp of square" in run.stdout
+    assert "mock hardware: playback of" in run.stdout and "default_plan_joint_states" in run.stdout
+    assert "/plan_grasp:    OK - certified grasp of diamond: loaded and re-verified" in run.stdout
     assert "execution:      succeeded" in run.stdout
-    assert "streamed:       501/501 points" in run.stdout
+    total = int(run.stdout.split("streaming ")[1].split(" points")[0])
+    assert f"streamed:       {total}/{total} points" in run.stdout
     assert f"bag:            {bag}" in run.stdout
     counts: dict[str, int] = {}
     for topic, _, _ in read_messages(bag):
         counts[topic] = counts.get(topic, 0) + 1
-    assert counts["/yumi/joint_command"] >= 501 and counts["/joint_states"] > 0
+    assert counts["/yumi/joint_command"] >= total and counts["/joint_states"] > 0
     assert counts["/certified_grasp/joint_trajectory"] == 1
     assert counts["/mock_hardware/divergence"] >= 1

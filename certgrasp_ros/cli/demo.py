@@ -42,10 +42,25 @@ RECORD_TOPICS = [
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
+        "--plan",
+        choices=("squeeze", "live"),
+        default="squeeze",
+        help="squeeze (default): the hand-made two-gripper squeeze of a diamond, certified by "
+        "the verifier, with its YuMi joint trajectory, loaded by the planner node; live: the "
+        "planner node plans --object with the YuMi constraints",
+    )
+    parser.add_argument(
+        "--plan-file", default=None, help="load this precomputed plan (re-verified) instead"
+    )
+    parser.add_argument(
+        "--object", default=None, help="object for --plan live (default: the params file's, T)"
+    )
+    parser.add_argument(
         "--hardware",
-        choices=("playback", "mirror"),
-        default="playback",
-        help="mock hardware mode (default: playback of the shipped recording)",
+        choices=("auto", "playback", "mirror"),
+        default="auto",
+        help="mock hardware mode; auto: playback of the shipped recording for the default "
+        "squeeze plan, mirror for any other plan (no recording of it exists)",
     )
     parser.add_argument(
         "--bag",
@@ -53,17 +68,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"recording for playback (default: test/data/bags/{DEFAULT_BAG})",
     )
     parser.add_argument(
-        "--plan-file",
-        default=None,
-        help="load this precomputed plan (re-verified) instead of planning",
-    )
-    parser.add_argument("--object", default=None, help="object to plan for (default: params file)")
-    parser.add_argument(
         "--camera",
-        choices=("bag", "none"),
-        default="bag",
-        help="bag: start apriltag_pose on the shipped camera frame and execute "
-        "only if the detected object lies in Q0; none: skip perception",
+        choices=("auto", "bag", "none"),
+        default="auto",
+        help="bag: start apriltag_pose on the shipped camera frame and execute only if the "
+        "detected object lies in Q0; auto: bag when the object is the T (the object in the "
+        "shipped camera recording), none otherwise",
     )
     parser.add_argument(
         "--camera-bag",
@@ -78,6 +88,56 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--record-topics", nargs="+", default=RECORD_TOPICS, help="topics recorded to the bag"
     )
     parser.add_argument("--timeout", type=float, default=300.0, help="give up after S seconds")
+
+
+def squeeze_demo_plan(path: Path) -> Path:
+    """Write the default demo plan: two YuMi grippers squeezing a diamond, then verified.
+
+    Until the MIQP planner produces YuMi plans, this is the demo's certified grasp: a
+    hand-made finger plan (certgrasp_ros.robot.demo_plans.squeeze_plan: each gripper closes
+    its two fingers along x, the grippers approach along y), certified by the independent
+    verifier and turned into a joint trajectory by the robot layer. The diamond (a square
+    turned 45 degrees) is sized so that the final fingers touch its four edges off-centre,
+    which is first-order form closure. Deterministic: the shipped playback recording
+    (test/data/bags/default_plan_joint_states) is a mirror run of exactly this plan.
+    """
+    import math
+
+    import numpy as np
+
+    from certgrasp_ros.plan_file import save_plan
+    from certgrasp_ros.robot.demo_plans import squeeze_plan
+    from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
+    from certgrasp_ros.verifier import verify_plan
+
+    radius, gap, half_opening = 0.004, (0.049, 0.045), (0.023, 0.018)  # m
+    d = half_opening[1] + gap[1] - radius * math.sqrt(2.0)  # half-diagonal: final contact
+    diamond = [[d, 0.0], [0.0, d], [-d, 0.0], [0.0, -d]]
+    plan = squeeze_plan(finger_radius=radius, steps=5, gap=gap, half_opening=half_opening)
+    cert = verify_plan([np.array(diamond)], radius, plan["waypoints"])
+    if not cert.certified:
+        raise NotCertifiedError(
+            "the default squeeze plan is not certified: " + "; ".join(cert.reasons)
+        )
+    plan.update(
+        {
+            "object": {"name": "diamond", "pieces": [diamond]},
+            "certificate": cert.to_dict(),
+            "limit_orientations": [
+                [math.radians(a) for a in lim] if lim else [0.0, 0.0]
+                for lim in cert.to_dict()["limit_orientations_deg"]
+            ],
+            "solver": {
+                "solver": "none",
+                "status": "hand-made squeeze (robot.demo_plans)",
+                "solve_time_s": 0.0,
+            },
+        }
+    )
+    plan.update(plan_joint_trajectory(plan, "yumi"))
+    plan["robot"] = "yumi"
+    save_plan(plan, path)
+    return path
 
 
 def shipped_bag(name: str) -> Path:
@@ -136,32 +196,42 @@ def main(args: argparse.Namespace) -> int:
     bag_out = Path(args.record_to) if args.record_to else out / f"demo_bag_{stamp}"
     if bag_out.exists():
         raise InputError(f"bag output {bag_out} already exists")
-    playback_bag = Path(args.bag) if args.bag else shipped_bag(DEFAULT_BAG)
-    camera_bag = Path(args.camera_bag) if args.camera_bag else shipped_bag(CAMERA_BAG)
-    if args.hardware == "playback":
-        bag_summary(playback_bag)  # a missing or broken recording is one clear line, now
-    if args.camera == "bag":
-        bag_summary(camera_bag)
     if args.plan_file and not Path(args.plan_file).is_file():
         raise InputError(f"plan file {args.plan_file} does not exist")
+    default_plan = args.plan == "squeeze" and not args.plan_file
+    hardware = args.hardware
+    if hardware == "auto":
+        hardware = "playback" if default_plan or args.bag else "mirror"
+    obj = "diamond" if default_plan else (args.object or "T") if not args.plan_file else ""
+    camera = args.camera if args.camera != "auto" else ("bag" if obj == "T" else "none")
+    playback_bag = Path(args.bag) if args.bag else shipped_bag(DEFAULT_BAG)
+    camera_bag = Path(args.camera_bag) if args.camera_bag else shipped_bag(CAMERA_BAG)
+    if hardware == "playback":
+        bag_summary(playback_bag)  # a missing or broken recording is one clear line, now
+    if camera == "bag":
+        bag_summary(camera_bag)
     log_dir = out / f"demo_logs_{stamp}"
     log_dir.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    plan_file = args.plan_file
+    if default_plan:
+        plan_file = str(squeeze_demo_plan(out / "plans" / f"diamond_squeeze_{stamp}.json"))
 
     graph = _Graph(log_dir)
-    mock = {"mode": args.hardware}
-    if args.hardware == "playback":
+    mock = {"mode": hardware}
+    if hardware == "playback":
         mock["bag"] = str(playback_bag)
     planner = {"output_dir": str(out / "plans")}
-    if args.plan_file:
-        planner["plan_file"] = str(Path(args.plan_file).resolve())
+    if plan_file:
+        planner["plan_file"] = str(Path(plan_file).resolve())
     if args.object:
         planner["object"] = args.object
     graph.start("mock_hardware", config_path("mock_hardware.params.yaml"), mock)
     graph.start("planner", config_path("planner.params.yaml"), planner)
     graph.start("executor", config_path("executor.params.yaml"), {})
-    if args.camera == "bag":
+    if camera == "bag":
         graph.start("apriltag_pose", None, {"image_qos": "reliable"})
+    args.hardware, args.camera = hardware, camera
     try:
         return _run(args, graph, bag_out, playback_bag, camera_bag)
     finally:

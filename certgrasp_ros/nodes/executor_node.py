@@ -12,7 +12,6 @@ jitters with the executor's load); all rules live in certgrasp_ros.execution.
 
 from __future__ import annotations
 
-import os
 import sys
 import threading
 import time
@@ -36,7 +35,13 @@ from certgrasp_ros.execution import (
     limits_from_urdf,
     start_state_problem,
 )
-from certgrasp_ros.nodes.node_support import LATCHED_QOS, STREAM_QOS, declare, run_node
+from certgrasp_ros.nodes.node_support import (
+    LATCHED_QOS,
+    STREAM_QOS,
+    declare,
+    make_realtime,
+    run_node,
+)
 from certgrasp_ros.paths import urdf_path
 from certgrasp_ros.ros_messages import (
     certificate_is_certified,
@@ -320,7 +325,7 @@ class ExecutorNode(Node):
     def _stream(self, streamer: TrajectoryStreamer) -> None:
         names = list(streamer.trajectory.joint_names)
         if self.priority > 0:
-            self._make_realtime(self.priority)
+            make_realtime(self.priority, self.get_logger())
         ticker = DeadlineTicker(1.0 / streamer.settings.rate_hz, spin_s=self.spin_s)
         clock = self.get_clock()
         state = streamer.state
@@ -348,18 +353,6 @@ class ExecutorNode(Node):
                 self.publish_status()
             if not streamer.state.active and not self.hold_stream:
                 return
-
-    def _make_realtime(self, priority: int) -> None:
-        """SCHED_FIFO for this process's threads: the stream thread at `priority`, the others
-        (rclpy executor, DDS) one below, so that none of them is preempted by ordinary load
-        while holding the GIL the stream thread needs (priority inversion)."""
-        try:
-            me = threading.get_native_id()
-            for tid in map(int, os.listdir("/proc/self/task")):
-                level = priority if tid == me else max(priority - 1, 1)
-                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(level))
-        except (PermissionError, OSError, AttributeError) as exc:
-            self.get_logger().warning(f"realtime_priority {priority} not granted: {exc}")
 
     def _track(self, names: list[str], reference: np.ndarray) -> None:
         current = self.monitor.positions(names)

@@ -24,7 +24,13 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution import DeadlineTicker
 from certgrasp_ros.mock_hardware import MirrorHardware, PlaybackHardware, Recording
-from certgrasp_ros.nodes.node_support import LATCHED_QOS, STREAM_QOS, declare, run_node
+from certgrasp_ros.nodes.node_support import (
+    LATCHED_QOS,
+    STREAM_QOS,
+    declare,
+    make_realtime,
+    run_node,
+)
 from certgrasp_ros.ros_messages import status_msg
 
 DIVERGENCE_NAME = "certgrasp/mock_hardware/divergence"
@@ -155,6 +161,16 @@ class MockHardwareNode(Node):
                 DiagnosticArray, "/mock_hardware/divergence", 10
             )
             self.create_timer(1.0 / div_rate, self.publish_divergence)
+        self.priority = declare(
+            self,
+            "realtime_priority",
+            50,
+            "SCHED_FIFO priority of the publishing thread (0 = normal); a real controller's "
+            "state stream is hard real-time, so the mock tries to be too",
+            low=0,
+            high=99,
+            read_only=True,
+        )
         self._stop = threading.Event()
         self._thread = threading.Thread(
             target=self._publish_loop, args=(1.0 / rate,), daemon=True, name="joint_state_stream"
@@ -181,6 +197,8 @@ class MockHardwareNode(Node):
             self.mirror.seed(msg.joint_names, msg.points[0].positions)
 
     def _publish_loop(self, period: float) -> None:
+        if self.priority > 0:
+            make_realtime(self.priority, self.get_logger())
         ticker = DeadlineTicker(period)
         clock = self.get_clock()
         while not self._stop.is_set():

@@ -7,7 +7,9 @@ missing file) into one line and exit code 2 instead of a traceback.
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -60,6 +62,22 @@ def declare(
                 FloatingPointRange(from_value=float(low), to_value=float(high))
             ]
     return node.declare_parameter(name, default, desc).value
+
+
+def make_realtime(priority: int, logger) -> bool:
+    """SCHED_FIFO for this process's threads: the calling (stream) thread at `priority`, the
+    others (rclpy executor, DDS) one below, so that none of them is preempted by ordinary
+    load while holding the GIL the stream thread needs (priority inversion). Like
+    ros2_control's controller manager: tried, and a warning if not permitted."""
+    try:
+        me = threading.get_native_id()
+        for tid in map(int, os.listdir("/proc/self/task")):
+            level = priority if tid == me else max(priority - 1, 1)
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(level))
+    except (PermissionError, OSError, AttributeError) as exc:
+        logger.warning(f"realtime_priority {priority} not granted ({exc}): normal scheduling")
+        return False
+    return True
 
 
 def run_node(

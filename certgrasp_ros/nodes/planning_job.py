@@ -67,15 +67,27 @@ def _plan(request: PlanRequest) -> dict:
     plan = result.plan_dict(obj)
     plan["goal"] = list(request.goal)
     if not result.certified:
-        return {"certified": False, "plan": plan, "plan_path": "",
-                "message": f"not certified: {result.reason}"}
+        return {
+            "certified": False,
+            "plan": plan,
+            "plan_path": "",
+            "message": f"not certified: {result.reason}",
+        }
     failure = add_joint_trajectory(plan, request.robot)
     if failure:
-        return {"certified": False, "plan": plan, "plan_path": "",
-                "message": f"certified plan, but no executable joint trajectory: {failure}"}
+        return {
+            "certified": False,
+            "plan": plan,
+            "plan_path": "",
+            "message": f"certified plan, but no executable joint trajectory: {failure}",
+        }
     path = _save(plan, request, obj.name)
-    return {"certified": True, "plan": plan, "plan_path": str(path),
-            "message": _summary(plan, path, time.perf_counter() - t0)}
+    return {
+        "certified": True,
+        "plan": plan,
+        "plan_path": str(path),
+        "message": _summary(plan, path, time.perf_counter() - t0),
+    }
 
 
 def _load_and_verify(request: PlanRequest) -> dict:
