@@ -37,8 +37,12 @@ stream_rate_hz: 250
 min_hand_distance: 0.08
 
 # Gripper yaw psi (grasp frame, rad) = direction from the gripper's first planner finger to its
-# second. The planner chooses one per gripper per plan; the reach regions hold for all.
-yaw_candidates: [0.0, 1.5707963267948966, 3.141592653589793, -1.5707963267948966]
+# second. The planner chooses one per gripper per plan; the reach regions hold for all. Every
+# 45 deg: the diagonals let one gripper hold two fingers on the two facets at a corner
+# (a "pinwheel" form-closure grasp of a box needs that); axis-aligned only would not.
+yaw_candidates: [0.0, 0.7853981633974483, 1.5707963267948966, 2.356194490192345,
+                 3.141592653589793, -2.356194490192345, -1.5707963267948966,
+                 -0.7853981633974483]
 
 # Finger -> jaw map. Planner fingers are numbered in cyclic order around the object. With a
 # 5 cm stroke and objects of about 10 cm, one gripper cannot span the object, so each gripper
