@@ -26,3 +26,23 @@ def squeeze_plan(*, finger_radius: float, steps: int = 5, gap: tuple[float, floa
         waypoints.append(pts.tolist())
     return {"format": "certgrasp-plan/1", "finger_radius": finger_radius, "goal": [0.0, 0.0, 0.0],
             "waypoints": waypoints}
+
+
+def pinwheel_plan(*, half_size: float, finger_radius: float, along: float,
+                  gaps: tuple[float, ...] = (0.004, 0.003, 0.002, 0.001, 0.0)) -> dict:
+    """A square of side 2 * half_size squeezed by a pinwheel of four fingers.
+
+    Finger k touches facet k (bottom, right, top, left: counter-clockwise) `along` from the
+    facet's centre, all offset the same way round, at distance gaps[t] (+ radius) from it at
+    waypoint t. Consecutive fingers (0, 1) and (2, 3) sit on the two facets at one corner, on
+    a 45 deg line whose direction never changes: each pair fits one parallel-jaw gripper. The
+    last waypoint is a first-order form-closure grasp.
+    """
+    waypoints = []
+    for gap in gaps:
+        d = half_size + finger_radius + gap
+        waypoints.append([[along, -d], [d, -along], [-along, d], [-d, along]])
+    h = half_size
+    square = [[-h, -h], [h, -h], [h, h], [-h, h]]
+    return {"format": "certgrasp-plan/1", "object": {"name": "square", "pieces": [square]},
+            "finger_radius": finger_radius, "goal": [0.0, 0.0, 0.0], "waypoints": waypoints}
