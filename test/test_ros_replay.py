@@ -114,3 +114,40 @@ def test_main_job_runs_on_the_recording(tmp_path):
     assert counts["/yumi/joint_command"] >= total and counts["/joint_states"] > 0
     assert counts["/certified_grasp/joint_trajectory"] == 1
     assert counts["/mock_hardware/divergence"] >= 1
+
+
+def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):
+    """Perception in the loop: a certified T plan (the verifier's test plan, with a synthetic
+    joint trajectory), apriltag_pose fed the shipped camera frame, executed only from Q0."""
+    import json
+
+    from conftest import fixture_trajectory
+
+    plan = json.loads((REPO / "test" / "data" / "plans" / "t_grasp.json").read_text())
+    plan["joint_trajectory"] = fixture_trajectory(duration=1.0)
+    plan["grasp_frame"] = {"xyz": [0.4, 0.0, 0.003], "rpy": [0.0, 0.0, 0.0]}
+    path = tmp_path / "t_plan.json"
+    path.write_text(json.dumps(plan))
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.cli.main",
+            "demo",
+            "--plan-file",
+            str(path),
+            "--camera",
+            "bag",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=240,
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "mock hardware: mirror" in run.stdout
+    assert "apriltag_pose:  IN Q0 - The object is inside Q0" in run.stdout
+    assert "object:         T at x +0.0020 m, y -0.0010 m" in run.stdout
+    assert "execution:      succeeded" in run.stdout
