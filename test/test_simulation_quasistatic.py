@@ -169,3 +169,41 @@ def test_infeasible_contact_step_holds_fingers_back_instead_of_penetrating(monke
     assert np.allclose(res.finger_paths[-1], [[-(A + R), 0.0]], atol=1e-9)
     assert res.jammed and res.max_finger_lag == pytest.approx(0.003, abs=1e-9)
     assert any("wedged" in note for note in res.notes)
+
+
+def test_squeezed_wedge_squirts_out_at_the_geometric_rate():
+    """Two fingers closing by d on a wedge of half-angle a push it d / tan(a) away.
+
+    At a = 10 deg one 1 mm sub-step moves the object ~5.7 mm: several trust-region solves
+    must chain exactly, with no jump and no rotation (the squeeze is symmetric).
+    """
+    alpha, height = np.deg2rad(10.0), 0.06
+    base = height * np.tan(alpha)
+    wedge = [[[-base, 0.0], [base, 0.0], [0.0, height]]]
+    length = np.hypot(height, base)
+    y = 0.03
+    x0 = (R * length + height * base - base * y) / height  # finger centre touching at y
+    close = 0.002
+    wp = [[[-x0, y], [x0, y]], [[-(x0 - close), y], [x0 - close, y]]]
+    res = simulate_plan(wedge, R, wp, [0.0, 0.0, 0.0])
+    assert res.final_pose[1] == pytest.approx(-close / np.tan(alpha), rel=1e-3)
+    assert abs(res.final_pose[0]) < 1e-7 and abs(res.final_pose[2]) < 1e-6
+    assert res.max_penetration <= 1e-5 and not res.jammed
+    steps = np.linalg.norm(np.diff(res.poses[:, :2], axis=0), axis=1)
+    assert steps.max() < 1.2 * (close / np.tan(alpha)) / (len(steps) - 1) + 1e-4
+
+
+def test_near_singular_squeeze_moves_the_object_continuously():
+    """Regression: four fingers closing on a diamond's corners from a turned pose once made
+    one least-norm solve turn the object by 0.93 rad in a single 1 mm sub-step."""
+    h = 0.05734314575050762
+    diamond = [[[h, 0.0], [0.0, h], [-h, 0.0], [0.0, -h]]]
+    start = np.array([[-0.01337, 0.06434], [0.01974, 0.05797], [-0.01337, -0.06434],
+                      [0.01974, -0.05797]])
+    end = np.array([[-0.00601, 0.05699], [0.01239, 0.05061], [-0.00601, -0.05699],
+                    [0.01239, -0.05061]])
+    wp = [start + f * (end - start) for f in np.linspace(0.0, 1.0, 5)]
+    res = simulate_plan(diamond, R, wp, [-0.001829, -0.007366, 0.065242])
+    dpose = np.abs(np.diff(res.poses, axis=0))
+    assert dpose[:, 2].max() < 0.1 and dpose[:, :2].max() < 0.005
+    assert res.max_penetration <= 1e-5

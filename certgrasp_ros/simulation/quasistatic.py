@@ -113,10 +113,11 @@ class _Stepper:
 
     def __init__(self, packed: PackedPieces, radius: float, centroid: np.ndarray,
                  char_length: float, lag_stiffness: float, tol: float, activation: float,
-                 max_iter: int) -> None:
+                 max_iter: int, trust: float) -> None:
         self.packed, self.radius, self.centroid = packed, radius, centroid
         self.c, self.sqrt_k = char_length, np.sqrt(lag_stiffness)
         self.tol, self.activation, self.max_iter = tol, activation, max_iter
+        self.trust = trust  # m: largest object move (translation or c * rotation) per solve
 
     def gaps(self, pose: np.ndarray, fingers_w: np.ndarray):
         """Gap (distance - radius) of each finger to each piece, with world normals/points."""
@@ -130,8 +131,11 @@ class _Stepper:
         """Move object (and hold back fingers) until no finger penetrates; returns new state.
 
         previous: finger centres before this sub-step. If the linearised problem is
-        infeasible (a finger wedged deeper than the linearisation can undo), the object stays
-        where it was and the fingers stay at `previous`: the fingers are stuck this sub-step.
+        infeasible, or penetration is not resolved within max_iter solves of at most `trust`
+        object motion each (a finger wedged, or the object squeezed out faster than the
+        linearisation can follow), the object stays where it was and the fingers stay at
+        `previous`: the fingers are stuck this sub-step. The trust region keeps every move
+        local, so a nearly singular squeeze cannot throw the object away in one solve.
         """
         n_f = commanded.shape[0]
         ok = True
@@ -165,6 +169,9 @@ class _Stepper:
                     pose, lag = pose_in, previous - commanded
                 break
             v, omega = z[0:2], z[2] / self.c
+            size = max(float(np.hypot(*v)), abs(float(z[2])))
+            if size > self.trust:  # follow the least-norm direction, re-linearise after
+                v, omega = v * (self.trust / size), omega * (self.trust / size)
             new_lag = (z[3:] / self.sqrt_k).reshape(n_f, 2)
             new_lag[np.linalg.norm(new_lag, axis=1) < 1e-12] = 0.0
             new_theta = pose[2] + omega
@@ -175,7 +182,13 @@ class _Stepper:
                 break
         fingers = commanded + lag
         gap, _, _ = self.gaps(pose, fingers)
-        return pose, lag, max(0.0, -float(gap.min())), ok
+        pen = max(0.0, -float(gap.min()))
+        if ok and pen > 10.0 * self.tol and previous is not None:
+            ok = False
+            pose, lag = pose_in, previous - commanded
+            gap, _, _ = self.gaps(pose, previous)
+            pen = max(0.0, -float(gap.min()))
+        return pose, lag, pen, ok
 
 
 def _check_waypoints(waypoints: object) -> np.ndarray:
@@ -225,7 +238,8 @@ def simulate_plan(
     if step <= 0:
         raise InputError("max_step must be positive")
     stepper = _Stepper(packed, float(finger_radius), props.centroid, c, lag_stiffness, tol,
-                       activation=2.0 * step + 10.0 * tol, max_iter=max_iter)
+                       activation=2.0 * step + 10.0 * tol, max_iter=max_iter,
+                       trust=2.0 * step)
 
     lag = np.zeros_like(wp[0])
     gap0, _, _ = stepper.gaps(pose, wp[0])
@@ -249,8 +263,8 @@ def simulate_plan(
             paths.append(commanded + lag)
         wp_steps.append(len(poses) - 1)
     if not ok:
-        notes.append("contact resolution was infeasible at some sub-step: fingers held "
-                     "where they were (wedged)")
+        notes.append("contact resolution failed at some sub-step (infeasible or unresolved "
+                     "within the trust region): fingers held where they were (wedged)")
     return SimulationResult(
         final_pose=pose.copy(), poses=np.array(poses), finger_paths=np.array(paths),
         waypoint_steps=wp_steps, max_penetration=max_pen, initial_penetration=initial_pen,
