@@ -61,6 +61,8 @@ class ModelOptions:
     # fingers approach their final facets from nearby. Much faster; False searches all.
     regions_near_contact: bool = True
     loop_segments: tuple[int, ...] | None = None  # segments with loops (default: all but last)
+    last_segment_cage: bool = True  # loop and cap at the start of the last segment
+    final_approach: float = 1.0  # cm: |p(N_T-1) - p(N_T)|_inf, the last (uncapped) squeeze
     region_radius: float = 2.5  # cm: "near" = within this distance of the final contact
     layout_variants: int = 3  # sector layouts per side (N = 4: variants^2 layouts per loop)
     cap_hubs: int = 2  # hub fingers the caps may use
@@ -104,6 +106,19 @@ def member(prog: LinearProgram, name: str, piece: Piece, theta: float, x: Affine
     prog.add_le(name, lhs, rhs)
 
 
+def segment_ends(k: int, schedule: Schedule, last_start: bool = True) -> tuple[int, ...]:
+    """Ends of segment k with loops and caps: both, except the last segment's final grasp.
+
+    At the final grasp the component is the single goal pose: neighbouring C-obstacles of
+    opposed contacts only touch at the goal, so loops with margins do not exist there, and
+    first-order form closure forbids a cap. The last segment gets a tight loop and cap at its
+    start (bounding what enters it); its convergence is the verifier's to check.
+    """
+    if k == schedule.steps - 2:
+        return (0,) if last_start else ()
+    return (0, 1)
+
+
 def interpolation_margin(slices, object_radius: float) -> float:
     """Membership margin that keeps bilinearly interpolated witnesses inside their pieces."""
     if len(slices) < 2:
@@ -126,6 +141,7 @@ def build_miqp1(om: ObjectModel, schedule: Schedule, candidate: GraspCandidate,
     add_observability(model, options)
     model.pieces = add_invariance(model, options)
     add_convergence(model, options)
+    add_final_approach(model, options)
     add_non_penetration(model, options)
     add_smoothness(model, options)
     return model
@@ -176,12 +192,7 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
     layouts = sector_layouts_for(model, n, options.layout_variants)
     choices = []
     for k, slices in enumerate(sch.loop_slices):
-        if k == sch.steps - 2 or (options.loop_segments is not None
-                                   and k not in options.loop_segments):
-            # The last segment ends in the final grasp, where the component is the single
-            # goal pose and neighbouring C-obstacles of opposed contacts only touch there:
-            # loops with margins do not exist. Its cage comes from form closure (the verifier
-            # checks the segment); the cage at its start is the previous segment's.
+        if options.loop_segments is not None and k not in options.loop_segments:
             choices.append(None)
             continue
         y = None
@@ -192,7 +203,7 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
                             1.0)
         choices.append(y)
         margin = interpolation_margin(slices, om.object_radius)
-        for e in (0, 1):
+        for e in segment_ends(k, sch, options.last_segment_cage):
             pt = model.p[k + e]
             prev = None
             for s, theta in enumerate(slices):
@@ -310,12 +321,11 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     fans = cap_fans(n)[: max(1, options.cap_hubs)]
     for k, cap in enumerate(sch.cap):
         if not caps[k] or model.pieces[k] is None and len(om.obstacle_pieces) > 1 \
-                or k == sch.steps - 2 or (options.loop_segments is not None
-                                          and k not in options.loop_segments):
+                or (options.loop_segments is not None and k not in options.loop_segments):
             continue
         y = model.pieces[k]
         for sign in (-1, 1):
-            for e in (0, 1):
+            for e in segment_ends(k, sch, options.last_segment_cage):
                 tag = f"[{k},{sign},{e}]"
                 hub = prog.binary(f"convergence.cap_hub{tag}", len(fans))
                 prog.add_eq("convergence.one_hub", total([hub[h, 0] for h in range(len(fans))]),
@@ -331,6 +341,20 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
                                 act = hub[h, 0] if y is None else hub[h, 0] + y[a, i] - 1.0
                                 member(prog, "convergence.cap_cover", piece, sign * cap,
                                        pt.col(i) - c.col(0), CAP_MARGIN, act, 2 * radius)
+
+
+def add_final_approach(model: Miqp1, options: ModelOptions) -> None:
+    """The last segment is a short squeeze onto the final contacts: each finger starts it
+    within `final_approach` (cm, per axis) of its contact, on the free side of the contact
+    facet's line. Its loops and caps exist only at its start (see `segment_ends`), so a short,
+    inward last motion is what keeps the verifier's sub-steps close to the modelled cage."""
+    prog, om = model.program, model.om
+    before, final = model.p[-2], model.p[-1]
+    d = options.final_approach
+    for i, j in enumerate(model.candidate.facets):
+        step = before.col(i) - final.col(i)
+        prog.add("convergence.final_approach", step, lb=-d, ub=d)
+        prog.add("convergence.final_approach", om.facets[j].normal @ step, lb=0.0)
 
 
 # -- non-penetration ---------------------------------------------------------------------------

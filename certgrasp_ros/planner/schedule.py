@@ -55,8 +55,8 @@ def _grid(limit: float, max_step: float, minimum: int = 3) -> tuple[float, ...]:
 
 
 def make_schedule(theta: float, steps: int, *, loop_slices: int = 5,
-                  free_step: float = math.radians(8.0), cap_factor: float = 1.25,
-                  cap_extra: float = math.radians(3.0),
+                  free_step: float = math.radians(8.0), cap_factor: float = 1.0,
+                  cap_extra: float = math.radians(12.0),
                   last_cap: float | None = None) -> Schedule:
     """The schedule for a requested range +-theta (rad) and N_T = steps waypoints."""
     if steps == len(REFERENCE_RATIOS):
@@ -65,8 +65,8 @@ def make_schedule(theta: float, steps: int, *, loop_slices: int = 5,
         ratios = tuple(1.0 - t / (steps - 1) for t in range(steps))
     free = tuple(theta * r for r in ratios)
     cap = [cap_factor * free[k] + cap_extra for k in range(steps - 1)]
-    if last_cap is not None:
-        cap[-1] = max(cap[-1], last_cap)
+    if last_cap is not None:  # the last segment's cap sits at its start only
+        cap[-1] = last_cap
     loops = []
     for c in cap:
         n = loop_slices if loop_slices % 2 else loop_slices + 1

@@ -32,9 +32,19 @@ MAX_LOOPS_PER_GRASP = 2
 # Per final grasp, a cascade of models from the most restricted (few binaries, solved in a
 # fraction of a second) to the most flexible; each level is a sound MIQP1 on its own (the
 # restrictions only remove options), with the share of the remaining time it may use.
+# Each level: (model options, schedule options, share of the remaining time).
+# 1. tight caps (limit orientations hug the schedule: monotone shrinking), restricted;
+# 2. loose caps (easier to cover, kinder near the final grasp) with a short final squeeze;
+# 3. loose caps, every nearby free region, more sector layouts and cap hubs.
+_TIGHT = {"cap_factor": 1.25, "cap_extra": math.radians(3.0)}
+_LOOSE = {"cap_factor": 1.0, "cap_extra": math.radians(12.0)}
 LEVELS = (
-    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1}, 0.25),
-    ({"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2}, 0.5),
+    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 50.0,
+      "last_segment_cage": False}, _TIGHT, 0.1),
+    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 1.0},
+     _LOOSE, 0.1),
+    ({"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2, "final_approach": 1.0},
+     _LOOSE, 0.4),
 )
 
 
@@ -128,25 +138,27 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         return _failed("no final grasp in first-order form closure exists on this object's "
                        "facets for the finger radius (contacts do not fit)", [], t_start,
                        options, radius)
-    schedule = make_schedule(options.theta, options.steps)
     attempts: list[Attempt] = []
     last_solver: dict = {}
     for cand, loop, level in _candidate_loops(om, candidates, options, t_start):
         remaining = options.time_limit - (time.perf_counter() - t_start)
         if remaining <= 0.5:
             break
-        settings, share = LEVELS[level]
+        settings, schedule_settings, share = LEVELS[level]
+        schedule = make_schedule(options.theta, options.steps, **schedule_settings)
         attempt, result = _try_candidate(obj, om, schedule, cand, loop, options,
-                                         max(min(remaining, 5.0), share * remaining), radius,
+                                         min(remaining, max(share * remaining, 5.0)), radius,
                                          ModelOptions(fingers=options.fingers, **settings))
         attempts.append(attempt)
         if result is None:
             continue
         waypoints, certificate, solver_stats = result
+        limits = schedule.limit_orientations()
+        solver_stats["level"] = level + 1
         last_solver = solver_stats
         if attempt.certified or not options.verify:
             now = time.perf_counter() - t_start
-            return PlanResult(attempt.certified, waypoints, schedule.limit_orientations(),
+            return PlanResult(attempt.certified, waypoints, limits,
                               certificate, solver_stats, attempts,
                               "" if attempt.certified else attempt.reason,
                               now if attempt.certified else None, now, radius)
@@ -160,18 +172,18 @@ def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options:
                      t_start: float):
     """(final grasp, loop order) pairs to try, best form-closure margin first; a grasp whose
     C-obstacles form no enclosing loop near it is skipped (it cannot be caged)."""
-    tried = 0
+    pairs = []
     for cand in candidates:
-        if tried >= options.max_candidates:
-            return
+        if len(pairs) >= options.max_candidates:
+            break
         if time.perf_counter() - t_start > options.time_limit:
             return
         contacts = final_contacts_guess(om, cand)
         normals = np.array([om.facets[j].normal for j in cand.facets])
-        for level in range(len(LEVELS)):
-            for loop in loop_orders(om, contacts, normals)[:MAX_LOOPS_PER_GRASP]:
-                tried += 1
-                yield cand, loop, level
+        pairs += [(cand, loop) for loop in loop_orders(om, contacts, normals)[:MAX_LOOPS_PER_GRASP]]
+    for level in range(len(LEVELS)):  # every pair at the cheap level first
+        for cand, loop in pairs[: options.max_candidates]:
+            yield cand, loop, level
 
 
 def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate,

@@ -1,0 +1,144 @@
+"""Benchmark the planner: plan and verify every benchmark object, print times, write a plot.
+
+Per object: certified (by the independent verifier), time to the first certified plan,
+total time, cost, the certified Q0 orientation range and inner box, binaries. Then median
+and worst times to a certified plan (an uncertified object counts as its total time, and
+the worst is reported as such). `--json` prints exactly one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from certgrasp_ros.errors import InputError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--theta", type=float, default=22.5, metavar="DEG",
+                        help="rotation range +-DEG (default 22.5)")
+    parser.add_argument("--objects", default=None, metavar="NAME,...",
+                        help="objects to plan (default: the benchmark set T, rpg01..rpg12)")
+    parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+                        help="per-object planning limit (default 60)")
+    parser.add_argument("--plot", default="bench/results/bench.png", metavar="FILE",
+                        help="plot file (default bench/results/bench.png; 'none' to skip)")
+
+
+def machine() -> dict:
+    import casadi
+
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "casadi": casadi.__version__, "platform": platform.platform()}
+
+
+def run_object(name: str, theta_deg: float, time_limit: float) -> dict:
+    from certgrasp_ros.geometry.objects import load_object
+    from certgrasp_ros.planner import PlanOptions, plan_grasp
+
+    obj = load_object(name)
+    t0 = time.perf_counter()
+    res = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit))
+    total = time.perf_counter() - t0
+    q0 = (res.certificate or {}).get("q0") or {}
+    inner = q0.get("inner_box") or None
+    return {
+        "object": name,
+        "certified": bool(res.certified),
+        "time_to_certified_s": round(res.time_to_certified_s, 3) if res.certified else None,
+        "total_time_s": round(total, 3),
+        "cost": res.solver.get("cost") if res.certified else None,
+        "theta_range_deg": q0.get("theta_range_deg") if res.certified else None,
+        "inner_box": inner if res.certified else None,
+        "binaries": res.solver.get("binaries"),
+        "mip_time_s": res.solver.get("solve_time_s"),
+        "candidates_tried": len(res.attempts),
+        "reason": "" if res.certified else res.reason,
+    }
+
+
+def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.geometry.objects import benchmark_names
+
+    if not (0 < args.theta < 60):
+        raise InputError("--theta must be in (0, 60) degrees")
+    names = benchmark_names() if not args.objects else [
+        n.strip() for n in args.objects.split(",") if n.strip()]
+    if not names:
+        raise InputError("--objects: no object names given")
+    results = []
+    for name in names:
+        row = run_object(name, args.theta, args.time_limit)
+        results.append(row)
+        if not args.json:
+            print(_row_text(row), flush=True)
+    times = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
+    median = statistics.median(times)
+    worst = max(times)
+    out = {"machine": machine(), "theta_deg": args.theta, "results": results,
+           "median_time_to_certified_s": round(median, 3),
+           "worst_time_to_certified_s": round(worst, 3),
+           "certified": sum(r["certified"] for r in results), "objects": len(results)}
+    if args.plot and args.plot.lower() != "none":
+        write_plot(results, args.plot, args.theta)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        n_ok = out["certified"]
+        print(f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg; time to certified: "
+              f"median {median:.2f} s, worst {worst:.2f} s"
+              + ("" if n_ok == len(results) else " (uncertified objects count their total)"))
+        m = out["machine"]
+        print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, "
+              f"CasADi {m['casadi']}", file=sys.stdout)
+    return 0
+
+
+def _row_text(r: dict) -> str:
+    if not r["certified"]:
+        return (f"{r['object']:>10}  NOT certified  total {r['total_time_s']:6.2f} s  "
+                f"({r['reason']})")
+    lo, hi = r["theta_range_deg"]
+    box = r["inner_box"]
+    size = (f"{1e3 * (box['x'][1] - box['x'][0]):.1f} x {1e3 * (box['y'][1] - box['y'][0]):.1f}"
+            f" mm x {box['theta_deg'][1] - box['theta_deg'][0]:.0f} deg" if box else "-")
+    return (f"{r['object']:>10}  certified  {r['time_to_certified_s']:6.2f} s  total "
+            f"{r['total_time_s']:6.2f} s  cost {r['cost']:.2e}  Q0 theta [{lo:.1f}, {hi:.1f}]  "
+            f"box {size}  binaries {r['binaries']}")
+
+
+def write_plot(results: list[dict], path: str, theta: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    names = [r["object"] for r in results]
+    vals = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
+    colors = ["tab:green" if r["certified"] else "tab:red" for r in results]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.bar(names, vals, color=colors)
+    ax.set_ylabel("time to certified plan [s]")
+    ax.set_title(f"certgrasp bench, +-{theta:g} deg (green: certified by the verifier)")
+    ax.tick_params(axis="x", rotation=45)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
