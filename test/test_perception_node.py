@@ -177,3 +177,23 @@ def test_bad_parameters_stop_the_node_with_one_line(node_procs, tmp_path, params
     out = node.output()
     assert words in out
     assert "Traceback" not in out
+
+
+def test_image_messages_to_grey():
+    from sensor_msgs.msg import Image
+
+    from certgrasp_ros.errors import InputError
+    from certgrasp_ros.nodes.apriltag_pose_node import image_to_gray
+
+    padded_row = bytes([255, 0, 0] * 3 + [0])  # step 10 > width * 3
+    red_rgb = Image(height=2, width=3, encoding="rgb8", step=10, data=padded_row * 2)
+    red_bgr = Image(height=2, width=3, encoding="bgr8", step=9, data=bytes([0, 0, 255] * 6))
+    for msg in (red_rgb, red_bgr):
+        grey = image_to_gray(msg)
+        assert grey.shape == (2, 3) and np.all(grey == 76)  # 0.299 * 255
+    mono = Image(height=2, width=2, encoding="mono8", step=2, data=bytes([1, 2, 3, 4]))
+    assert image_to_gray(mono).tolist() == [[1, 2], [3, 4]]
+    with pytest.raises(InputError, match="not supported"):
+        image_to_gray(Image(height=1, width=1, encoding="16UC1", step=2, data=bytes(2)))
+    with pytest.raises(InputError, match="do not hold"):
+        image_to_gray(Image(height=2, width=2, encoding="mono8", step=2, data=bytes(3)))

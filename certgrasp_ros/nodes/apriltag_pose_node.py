@@ -57,7 +57,12 @@ def image_to_gray(msg: Image) -> np.ndarray:
     channels = _CHANNELS.get(msg.encoding)
     if channels is None:
         raise InputError(f"image encoding {msg.encoding!r} not supported ({', '.join(_CHANNELS)})")
-    row = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.step)
+    if msg.step < msg.width * channels or len(msg.data) < msg.height * msg.step:
+        raise InputError(
+            f"image {msg.width}x{msg.height} {msg.encoding}: step {msg.step} and "
+            f"{len(msg.data)} data bytes do not hold the pixels"
+        )
+    row = np.frombuffer(msg.data, np.uint8)[: msg.height * msg.step].reshape(msg.height, msg.step)
     pixels = row[:, : msg.width * channels].reshape(msg.height, msg.width, channels)
     if channels == 1:
         return np.ascontiguousarray(pixels[:, :, 0])
@@ -204,8 +209,15 @@ class AprilTagPoseNode(Node):
             self.q0, self.q0_note = None, str(exc)
             self.get_logger().warning(f"certificate without a usable Q0: {exc}")
             return
-        goal = values.get("goal")
-        self.goal = tuple(json.loads(goal)) if goal else (0.0, 0.0, 0.0)
+        try:
+            goal = tuple(float(v) for v in json.loads(values.get("goal", "[0, 0, 0]")))
+            if len(goal) != 3:
+                raise ValueError
+        except (ValueError, TypeError):
+            self.get_logger().warning(f"certificate goal {values.get('goal')!r} is not [x, y, θ]")
+            self.q0, self.q0_note = None, "certificate goal is not [x, y, theta]"
+            return
+        self.goal = goal
         self.q0, self.q0_note = q0, "Q0 from /certified_grasp/certificate"
         self.get_logger().info(f"Q0: {q0.describe()}")
 
