@@ -1,19 +1,45 @@
 """Session set-up shared by the test suite, and helpers for tests on a real ROS graph.
 
 The ROS environment is fixed here, before anything imports rclpy: a private
-ROS_DOMAIN_ID per test run (derived from the pid, in the ranges Fast DDS can use on Linux:
-1-101 and 215-232) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, so parallel runs on one
-machine do not see each other's nodes and no traffic leaves the host. Node processes started
-by tests inherit this environment (and the ROS wheels' LD_LIBRARY_PATH bootstrap, which
-re-execs Python once per interpreter and is a no-op for children that inherit it).
+ROS_DOMAIN_ID per test run (in the ranges Fast DDS can use on Linux: 1-101 and 215-232;
+claimed with a lock file so that concurrent sessions on one machine never share one) and
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, so parallel runs do not see each other's nodes and
+no traffic leaves the host (CERTGRASP_KEEP_DOMAIN=1 keeps a ROS_DOMAIN_ID you set). Node
+processes started by tests inherit this environment (and the ROS wheels' LD_LIBRARY_PATH
+bootstrap, which re-execs Python once per interpreter and is a no-op for children that
+inherit it).
 """
 
 from __future__ import annotations
 
+import fcntl
 import os
+import tempfile
 
 _DOMAINS = list(range(1, 102)) + list(range(215, 233))
-os.environ["ROS_DOMAIN_ID"] = str(_DOMAINS[os.getpid() % len(_DOMAINS)])
+
+
+def _claim_domain() -> tuple[int, object]:
+    """A domain id no other test session on this machine holds (a lock file per id, kept
+    for the whole session), starting from one derived from the pid."""
+    start = os.getpid() % len(_DOMAINS)
+    for k in range(len(_DOMAINS)):
+        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
+        handle = open(
+            os.path.join(tempfile.gettempdir(), f"certgrasp_ros_domain_{domain}.lock"), "w"
+        )
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        return domain, handle
+    return _DOMAINS[start], None
+
+
+if not (os.environ.get("CERTGRASP_KEEP_DOMAIN") and "ROS_DOMAIN_ID" in os.environ):
+    _DOMAIN, _DOMAIN_LOCK = _claim_domain()
+    os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
 
