@@ -56,19 +56,27 @@ def cyclic_orders(n: int):
 
 
 def loop_orders(om: ObjectModel, contacts: np.ndarray, normals: np.ndarray,
-                min_depth: float = 0.05) -> list[tuple[int, ...]]:
+                min_depth: float = 0.05, with_depth: bool = False) -> list:
     """Cyclic finger orders whose C-obstacle loop encloses the goal near the final grasp,
     deepest first (the finger order 0..N-1 first among equals)."""
     n = len(contacts)
     scored = []
+    cache: dict = {}
+
+    def pair(i: int, j: int, d: float):
+        key = (min(i, j), max(i, j), d)
+        if key not in cache:
+            pts = contacts + d * normals
+            cache[key] = deepest_common_point(om, pts[key[0]], pts[key[1]])
+        return cache[key]
+
     for order in cyclic_orders(n):
         worst_depth = np.inf
         ok = True
         for d in BACKOFFS:
-            pts = contacts + d * normals
             wit = []
             for j in range(n):
-                depth, w = deepest_common_point(om, pts[order[j]], pts[order[(j + 1) % n]])
+                depth, w = pair(order[j], order[(j + 1) % n], d)
                 worst_depth = min(worst_depth, depth)
                 wit.append(w)
             if worst_depth < min_depth or abs(winding_number(np.array(wit)) - 1.0) > 1e-6:
@@ -78,4 +86,6 @@ def loop_orders(om: ObjectModel, contacts: np.ndarray, normals: np.ndarray,
             natural = order == tuple(range(n))
             scored.append((not natural, -worst_depth, order))
     scored.sort()
+    if with_depth:
+        return [(s[2], -s[1]) for s in scored]
     return [s[2] for s in scored]

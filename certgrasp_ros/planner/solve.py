@@ -180,7 +180,10 @@ def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options:
             return
         contacts = final_contacts_guess(om, cand)
         normals = np.array([om.facets[j].normal for j in cand.facets])
-        pairs += [(cand, loop) for loop in loop_orders(om, contacts, normals)[:MAX_LOOPS_PER_GRASP]]
+        orders = loop_orders(om, contacts, normals, with_depth=True)[:MAX_LOOPS_PER_GRASP]
+        pairs += [(depth, -cand.margin, k, cand, loop) for k, (loop, depth) in enumerate(orders)]
+    # deepest loop near the final grasp first: the cage there has the most room to open up
+    pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
     for level in range(len(LEVELS)):  # every pair at the cheap level first
         for cand, loop in pairs[: options.max_candidates]:
             yield cand, loop, level
