@@ -370,7 +370,7 @@ def test_edge_refinement_keeps_corners_when_a_side_is_hidden(camera, config, fra
 
 def test_edges_are_found_in_linear_light(camera, config, frame_T):
     """Gamma-encoded images: a mid-level crossing in encoded values is off by ~0.4 px
-    (the black square looks larger, the tag nearer); decoding the gamma removes that."""
+    (the black square looks smaller, the tag farther); decoding the gamma removes that."""
     from certgrasp_ros.perception.detection import refine_corners_by_edges, to_gray
 
     gray = to_gray(frame_T.image)
