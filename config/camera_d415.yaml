@@ -1,6 +1,6 @@
 # Intel RealSense D415 colour camera, 1280x720: standard ROS camera-info YAML
 # (the layout camera_calibration writes and camera drivers load).
-# Intrinsics are typical of a D415 colour sensor (69 deg x 42 deg field of view).
+# Intrinsics are typical of a D415 colour sensor (70 deg x 43 deg field of view).
 # The distortion is a mild plumb_bob (k1, k2, p1, p2, k3) used by the synthetic camera;
 # replace this file with your own calibration (or rely on the driver's camera_info topic).
 image_width: 1280
