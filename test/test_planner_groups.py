@@ -47,7 +47,7 @@ def test_member_accepts_inside_and_rejects_outside():
 def test_member_with_choice_is_relaxed_when_off():
     piece = M.Piece(np.zeros((0, 2)), np.array([[1.0, 0.0]]), np.array([1.0]))
     prog = LinearProgram()
-    x = prog.variable("x", 1)
+    prog.variable("x", 1)
     z = prog.binary("z", 1)
     xx = Affine([0], [[1.0], [0.0]], [0.0, 0.0])
     M.member(prog, "g", piece, 0.0, xx, 0.0, z[0, 0], radius=5.0)
@@ -109,7 +109,7 @@ def test_cap_cover_requires_three_fingers_inside_one_pose(square_model):
     M.add_convergence(model, M.ModelOptions(cap_hubs=1, caps=(True, False)))
     fingers = np.array([[0, -5.6], [5.6, 0], [0, 5.6], [-5.6, 0]]).T
     values = {"p[0]": fingers, "p[1]": fingers}
-    for name, block in prog.blocks.items():
+    for name in prog.blocks:
         if name.startswith("convergence.cap_hub"):
             values[name] = [1.0]
     assert prog.violations(values) == {}

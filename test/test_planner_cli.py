@@ -1,0 +1,93 @@
+"""`certgrasp plan` end to end: certified plans (verified independently), plain failures."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from certgrasp_ros.plan_file import load_plan
+from certgrasp_ros.planner import trajectory_cost
+from certgrasp_ros.verifier import verify_plan
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "certgrasp_ros.cli.main", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def square_plan(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan") / "square.json"
+    proc = run("plan", "square", "--theta", "15", "--out", str(out), "--json")
+    return proc, out
+
+
+def test_square_is_certified_and_the_file_follows_the_contract(square_plan):
+    proc, out = square_plan
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    assert report["certified"] is True
+    plan = load_plan(out)
+    assert plan["certificate"]["certified"] is True
+    lo, hi = plan["certificate"]["q0"]["theta_range_deg"]
+    assert lo <= -15.0 + 1e-6 and hi >= 15.0 - 1e-6
+    for key in ("solver", "status", "solve_time_s", "binaries", "constraints", "cost"):
+        assert key in plan["solver"]
+    assert len(plan["waypoints"]) == 5 and len(plan["waypoints"][0]) == 4
+    assert len(plan["limit_orientations"]) == 5
+
+
+def test_reported_cost_is_the_papers_cost_of_the_returned_waypoints(square_plan):
+    _, out = square_plan
+    plan = load_plan(out)
+    w = np.asarray(plan["waypoints"])
+    acc = w[2:] - 2 * w[1:-1] + w[:-2]
+    assert plan["solver"]["cost"] == pytest.approx(float(np.sum(acc**2)), rel=1e-12)
+    assert plan["solver"]["cost"] == pytest.approx(trajectory_cost(w), rel=1e-12)
+    assert plan["solver"]["qp_status"] == "Optimal"
+
+
+def test_the_certificate_is_the_verifiers_own(square_plan):
+    _, out = square_plan
+    plan = load_plan(out)
+    cert = verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"])
+    assert cert.certified
+
+
+def test_t_shape_is_certified(tmp_path):
+    out = tmp_path / "T.json"
+    proc = run("plan", "T", "--theta", "10", "--time-limit", "120", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "CERTIFIED" in proc.stdout
+    assert load_plan(out)["certificate"]["certified"] is True
+
+
+def test_two_fingers_cannot_give_form_closure():
+    proc = run("plan", "square", "--fingers", "2")
+    assert proc.returncode == 1
+    assert "at least 4 fingers" in proc.stderr
+
+
+def test_fingers_too_fat_to_fit_fail_with_a_reason():
+    # 4.5 cm fingers: two of them never fit on one 10 cm side of the triangle, and a
+    # triangle needs two fingers on one side for form closure
+    proc = run("plan", "triangle", "--finger-radius", "0.045")
+    assert proc.returncode == 1
+    assert "contacts do not fit" in proc.stderr
+
+
+@pytest.mark.parametrize("args", [
+    ("plan", "no_such_object"),
+    ("plan", "square", "--theta", "-5"),
+    ("plan", "square", "--finger-radius", "-0.01"),
+    ("plan", "square", "--q0", "1,2,3"),
+    ("plan", "square", "--solver", "cplex"),
+])
+def test_bad_input_exits_2_with_one_line(args):
+    proc = run(*args)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1
