@@ -53,6 +53,15 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
     _draw_poses(ax0, pieces, [np.zeros(3)], "purple", 1.0)
     ax0.set_title(f"{len(initial_poses)} initial poses sampled in Q0")
     colors = ["tab:blue", "tab:red", "tab:green"]  # plan first, then the baseline(s)
+    # view: the sampled object poses and every finger path, so a lost object cannot zoom out
+    pts = [np.vstack(_outline(pieces, q)) for q in initial_poses]
+    pts += [np.asarray(o.waypoints).reshape(-1, 2) for o in outcomes]
+    pts = np.vstack(pts) * 100
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.08 * float(np.max(hi - lo))
+    lo, hi = lo - pad, hi + pad
+    ax0.set_xlim(lo[0], hi[0])
+    ax0.set_ylim(lo[1], hi[1])
     for k, outcome in enumerate(outcomes):
         ax = fig.add_subplot(grid[k, 1], sharex=ax0, sharey=ax0)
         color = colors[k % len(colors)]
@@ -60,7 +69,11 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
         _draw_poses(ax, pieces, [np.zeros(3)], "purple", 0.8)
         _draw_fingers(ax, outcome.waypoints, finger_radius, color)
         rate = outcome.success.mean() * 100
-        ax.set_title(f"{outcome.name}: final poses\n{rate:.0f}% within 1 mm / 1°", fontsize=9)
+        centres = np.array([r.final_pose[:2] for r in outcome.results]) * 100
+        off = int(np.sum(np.any((centres < lo) | (centres > hi), axis=1)))
+        lost = f", {off} off the plot" if off else ""
+        ax.set_title(f"{outcome.name}: final poses\n{rate:.0f}% within 1 mm / 1°{lost}",
+                     fontsize=9)
     for ax in fig.axes:
         ax.set_aspect("equal")
         ax.set_xlabel("x [cm]")
