@@ -172,7 +172,11 @@ class GraphProbe:
             self.node.destroy_client(client)
 
     def close(self) -> None:
-        self.executor.shutdown(timeout_sec=2.0)
+        # stop spinning first (and wait for it), so that the node is really destroyed now and
+        # not left half-alive, still subscribed, for the rest of the session
+        self.executor.shutdown(timeout_sec=5.0)
+        self._thread.join(timeout=5.0)
+        self.executor.remove_node(self.node)
         self.node.destroy_node()
 
 

@@ -114,14 +114,15 @@ def test_refuses_when_not_at_start_and_when_states_are_stale(probe, node_procs, 
 
 def test_cancel_holds_and_an_uncertified_plan_is_refused(probe, node_procs, fixture_urdf):
     start_graph(probe, node_procs, fixture_urdf)
-    pubs = publish_plan(probe, fixture_trajectory(duration=4.0), certified=False)
+    pubs = publish_plan(probe, fixture_trajectory(duration=6.0), certified=False)
     wait_for(lambda: executor_state(probe).get("trajectory_loaded") == "true", 30, "trajectory")
     refused = probe.call(Trigger, "/execute_grasp")
     assert not refused.success and refused.message == "the latest trajectory is not certified"
 
-    pubs = publish_plan(probe, fixture_trajectory(duration=4.0))
+    pubs = publish_plan(probe, fixture_trajectory(duration=6.0))
     wait_for(lambda: probe.call(Trigger, "/execute_grasp").success, 30, "execution to start")
-    wait_for(lambda: len(probe.received("/yumi/joint_command")) > 100, 30, "streaming")
+    # cancel past half-way (1501 points): the robot then rests well away from the start
+    wait_for(lambda: len(probe.received("/yumi/joint_command")) > 800, 30, "half the stream")
     cancelled = probe.call(Trigger, "/cancel_grasp")
     assert cancelled.success and cancelled.message.startswith("cancelled at ")
     assert cancelled.message.endswith("%: holding the last reference")
