@@ -144,3 +144,67 @@ def test_missing_or_corrupted_bag_is_one_clear_line(tmp_path):
     )
     assert demo.returncode == 2
     assert demo.stderr.strip() == f"certgrasp demo: error: bag {tmp_path / 'none'} does not exist"
+
+
+def test_limit_violation_and_malformed_trajectories(probe, node_procs, fixture_urdf):
+    """A reference beyond a joint limit stops the stream (holding) with the reason; a
+    malformed trajectory message is rejected on arrival and execution refused with why."""
+    from diagnostic_msgs.msg import DiagnosticArray as Diag
+    from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
+    from trajectory_msgs.msg import JointTrajectoryPoint
+
+    from certgrasp_ros.nodes.node_support import LATCHED_QOS
+    from certgrasp_ros.ros_messages import certificate_msg, duration_msg
+
+    probe.subscribe(Diag, "/executor/status", 100)
+    probe.subscribe(JointState, "/yumi/joint_command", 5000)
+    node_procs(
+        "mock_hardware_node",
+        {"mode": "mirror", "joint_names": YUMI_JOINTS, "initial_positions": START},
+    )
+    node_procs("executor_node", {"robot_description": str(fixture_urdf)})
+
+    def status():
+        msg = probe.latest("/executor/status")
+        return status_values(msg) if msg else {}
+
+    wait_for(lambda: int(status().get("joint_state_messages", 0)) > 0, 60, "executor ready")
+    traj_pub = probe.node.create_publisher(
+        JointTrajectoryMsg, "/certified_grasp/joint_trajectory", LATCHED_QOS
+    )
+    cert_pub = probe.node.create_publisher(Diag, "/certified_grasp/certificate", LATCHED_QOS)
+
+    def send(names, times, positions):
+        stamp = probe.node.get_clock().now().to_msg()
+        msg = JointTrajectoryMsg(joint_names=names)
+        msg.header.stamp = stamp
+        msg.points = [
+            JointTrajectoryPoint(positions=q, time_from_start=duration_msg(t))
+            for t, q in zip(times, positions, strict=True)
+        ]
+        cert_pub.publish(certificate_msg({"certificate": {"certified": True}}, stamp))
+        traj_pub.publish(msg)
+
+    twice = [YUMI_JOINTS[0]] + YUMI_JOINTS[:-1]
+    send(twice, [0.0, 1.0], [START, START])
+    refused = wait_for(
+        lambda: (a := probe.call(Trigger, "/execute_grasp")) and "rejected" in a.message and a,
+        30,
+        "the rejection",
+    )
+    assert not refused.success
+    assert refused.message == (
+        f"the latest trajectory was rejected: joint '{YUMI_JOINTS[0]}' "
+        "appears twice in the trajectory"
+    )
+
+    # yumi_joint_2_r (upper limit 0.759 rad) is asked to go to 1.0 rad half-way
+    over = list(START)
+    over[1] = 1.0
+    send(YUMI_JOINTS, [0.0, 2.0, 4.0], [START, over, START])
+    wait_for(lambda: probe.call(Trigger, "/execute_grasp").success, 30, "execution to start")
+    final = wait_for(lambda: (s := status()).get("state") == "aborted" and s, 60, "the abort")
+    assert "reference for joint 'yumi_joint_2_r'" in final["reason"]
+    assert "above its upper limit 0.7592" in final["reason"]
+    commands = [m for m in probe.received("/yumi/joint_command")]
+    assert max(m.position[1] for m in commands) <= 0.759218224618
