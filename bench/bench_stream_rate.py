@@ -127,6 +127,7 @@ def main() -> int:
                 "joint_names": names,
                 "initial_positions": values,
                 "publish_rate_hz": args.rate,
+                "realtime_priority": args.realtime_priority,
             },
             tmp / "mock.log",
         ),

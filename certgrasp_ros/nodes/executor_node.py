@@ -341,7 +341,7 @@ class ExecutorNode(Node):
                 msg = joint_state_msg(names, ref.positions, clock.now().to_msg(), str(ref.seq))
                 try:
                     self.command_pub.publish(msg)
-                except Exception:  # context shut down under us: the node is closing
+                except RuntimeError:  # RCLError/InvalidHandle: the context is shutting down
                     return
                 self._track(names, ref.positions)
             if streamer.state is not state:
@@ -397,7 +397,7 @@ class ExecutorNode(Node):
                     STATUS_NAME, _LEVEL[state], message, values, self.get_clock().now().to_msg()
                 )
             )
-        except Exception:  # publishing after shutdown started
+        except RuntimeError:  # RCLError/InvalidHandle: publishing after shutdown started
             pass
 
     def close(self) -> None:

@@ -213,7 +213,7 @@ class MockHardwareNode(Node):
             msg.header.stamp = clock.now().to_msg()
             try:
                 self.state_pub.publish(msg)
-            except Exception:  # the context was shut down while closing
+            except RuntimeError:  # RCLError/InvalidHandle: the context is shutting down
                 return
 
     def publish_divergence(self) -> None:
