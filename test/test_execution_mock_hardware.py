@@ -107,3 +107,14 @@ def test_messages_round_trip_and_carry_the_certificate():
     first = markers.markers[1]  # object outline, closed, lifted into the base frame
     assert first.header.frame_id == "yumi_base_link" and len(first.points) == 5
     assert first.points[0].x == pytest.approx(0.4 - 0.02) and first.points[0].z == 0.0
+
+
+def test_shipped_recording_matches_the_default_demo_plan(tmp_path):
+    """The demo plays test/data/bags/default_plan_joint_states back for its default plan; if
+    the robot layer changes that plan's trajectory, this fails: re-record the bag (docs/ros.md)."""
+    from certgrasp_ros.cli.demo import DEFAULT_BAG, recording_mismatch, squeeze_demo_plan
+
+    plan = squeeze_demo_plan(tmp_path / "plan.json")
+    bag = REPO / "test" / "data" / "bags" / DEFAULT_BAG
+    assert recording_mismatch(plan, bag) == ""
+    assert "starts" in recording_mismatch(plan, BAG)  # the square fixture's recording differs

@@ -24,6 +24,12 @@ from certgrasp_ros.errors import InputError, NotCertifiedError
 from certgrasp_ros.paths import config_path, share_dir
 
 DEFAULT_BAG = "default_plan_joint_states"  # test/data/bags/<this>: mirror run of the default plan
+SHIPPED_TOPICS = [
+    "/joint_states",
+    "/yumi/joint_command",
+    "/certified_grasp/joint_trajectory",
+    "/certified_grasp/certificate",
+]  # what the shipped playback recordings hold
 CAMERA_BAG = "camera_poses"  # test/data/bags/<this>: D415 frames of the tagged T (perception)
 CAMERA_WINDOW_S = 0.25  # the camera bag's first frame pair: the T placed inside Q0
 RECORD_TOPICS = [
@@ -140,6 +146,32 @@ def squeeze_demo_plan(path: Path) -> Path:
     return path
 
 
+def recording_mismatch(plan_file: str | Path, bag: Path, tolerance: float = 0.01) -> str:
+    """Why a playback recording cannot serve this plan ('' if it can): the recorded state at
+    the start of the command stream must be the trajectory's first point (the executor's
+    start check would refuse otherwise)."""
+    import numpy as np
+
+    from certgrasp_ros.execution import trajectory_from_plan
+    from certgrasp_ros.mock_hardware import Recording
+    from certgrasp_ros.plan_file import load_plan
+
+    traj = trajectory_from_plan(load_plan(plan_file))
+    rec = Recording.from_bag(bag)
+    at_start = dict(zip(rec.names, rec.positions[rec.index_at(0.0)], strict=True))
+    missing = [n for n in traj.joint_names if n not in at_start]
+    if missing:
+        return f"the recording {bag} has no joint '{missing[0]}'"
+    deviation = np.abs(np.array([at_start[n] for n in traj.joint_names]) - traj.start)
+    j = int(np.argmax(deviation))
+    if deviation[j] > tolerance:
+        return (
+            f"the recording {bag} starts {deviation[j]:.4f} rad away from the plan's first "
+            f"point at joint '{traj.joint_names[j]}'"
+        )
+    return ""
+
+
 def shipped_bag(name: str) -> Path:
     """A shipped recording (source tree test/data/bags, or an installed share/.../bags)."""
     root = share_dir()
@@ -216,6 +248,16 @@ def main(args: argparse.Namespace) -> int:
     plan_file = args.plan_file
     if default_plan:
         plan_file = str(squeeze_demo_plan(out / "plans" / f"diamond_squeeze_{stamp}.json"))
+    if hardware == "playback" and plan_file:
+        mismatch = recording_mismatch(plan_file, playback_bag)
+        if mismatch:  # the robot layer changed since the recording was made
+            print(
+                f"certgrasp demo: note: {mismatch}; using mirror mode. Re-record with: "
+                f"certgrasp demo --hardware mirror --record-to {playback_bag} --record-topics "
+                + " ".join(SHIPPED_TOPICS),
+                flush=True,
+            )
+            hardware = "mirror"
 
     graph = _Graph(log_dir)
     mock = {"mode": hardware}
