@@ -94,8 +94,10 @@ def main() -> int:
     parser.add_argument(
         "--realtime-priority",
         type=int,
-        default=0,
-        help="executor realtime_priority (SCHED_FIFO, needs permission)",
+        default=50,
+        help="executor realtime_priority (SCHED_FIFO; 50 = the node's default, 0 = normal "
+        "scheduling); the subscriber (standing for the robot controller) gets the same, the "
+        "mock hardware 10 less",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
@@ -127,7 +129,7 @@ def main() -> int:
                 "joint_names": names,
                 "initial_positions": values,
                 "publish_rate_hz": args.rate,
-                "realtime_priority": args.realtime_priority,
+                "realtime_priority": max(args.realtime_priority - 10, 0),
             },
             tmp / "mock.log",
         ),

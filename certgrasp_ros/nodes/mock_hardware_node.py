@@ -164,9 +164,10 @@ class MockHardwareNode(Node):
         self.priority = declare(
             self,
             "realtime_priority",
-            50,
+            40,
             "SCHED_FIFO priority of the publishing thread (0 = normal); a real controller's "
-            "state stream is hard real-time, so the mock tries to be too",
+            "state stream is hard real-time, so the mock tries to be too; below the "
+            "executor's 50 so that on one machine the command stream wins",
             low=0,
             high=99,
             read_only=True,
