@@ -355,7 +355,7 @@ def _run(
             flush=True,
         )
         if not planned.success:
-            raise NotCertifiedError(planned.message)
+            raise NotCertifiedError(planned.message.removeprefix("not certified: "))
         if args.camera == "bag":
             _check_object_in_q0(node, camera_bag, latest, wait)
         wait(
