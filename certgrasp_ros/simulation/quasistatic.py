@@ -11,11 +11,12 @@ to a non-negative combination of the contact normal wrenches, with complementari
 Time stepping: the fingers follow the plan's straight segments in sub-steps no longer than
 ``max_step``; after each sub-step the non-penetration constraints are linearised at the
 current contacts and the least-norm twist is found by least-distance programming (LDP,
-solved exactly via NNLS, Lawson & Hanson ch. 23); this is repeated until penetration is
-below ``tol``. Fingers are position-controlled but very stiff springs (``lag_stiffness``):
-when no object motion can make room for them (the object is squeezed, jammed, or already
-immobilised), they stop short of their commanded position instead of penetrating. A
-finger lag above ``jam_tol`` is reported as a jam.
+solved exactly via NNLS, Lawson & Hanson ch. 23); this is repeated, each solve moving the
+object at most two sub-steps (a trust region, so a near-singular squeeze is followed rather
+than jumped), until penetration is below ``tol``. Fingers are position-controlled but very
+stiff springs (``lag_stiffness``): when no object motion can make room for them (the
+object is squeezed, jammed, or already immobilised), they stop short of their commanded
+position instead of penetrating. A finger lag above ``jam_tol`` is reported as a jam.
 """
 
 from __future__ import annotations
