@@ -231,10 +231,10 @@ class PlannerNode(Node):
         except InputError as exc:
             return False, str(exc)
         limit = req.time_limit_s + float(self.get_parameter("time_limit_grace_s").value)
-        self.get_logger().info(
-            f"planning {req.object} goal {req.goal} "
-            + (f"from {req.plan_file}" if req.plan_file else f"({req.solver})")
-        )
+        if req.plan_file:
+            self.get_logger().info(f"loading {req.plan_file} (its certificate is recomputed)")
+        else:
+            self.get_logger().info(f"planning {req.object}, goal {req.goal} ({req.solver})")
         try:
             answer = self.worker.run(req, limit)
         except TimeoutError as exc:
