@@ -118,3 +118,29 @@ def test_shipped_recording_matches_the_default_demo_plan(tmp_path):
     bag = REPO / "test" / "data" / "bags" / DEFAULT_BAG
     assert recording_mismatch(plan, bag) == ""
     assert "starts" in recording_mismatch(plan, BAG)  # the square fixture's recording differs
+
+
+def test_detected_pose_goes_into_the_grasp_frame():
+    from certgrasp_ros.errors import InputError
+    from certgrasp_ros.nodes.planning_job import planar_pose_in_grasp_frame
+
+    yaw = 0.3
+    q = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+    # grasp frame 0.4 m ahead of the base, turned by 0.1 rad about z
+    x, y, th = planar_pose_in_grasp_frame(
+        "yumi_base_link",
+        (0.4, 0.05, 0.003),
+        q,
+        "yumi_base_link",
+        (0.4, 0.0, 0.003),
+        (0.0, 0.0, 0.1),
+    )
+    assert (x, y) == pytest.approx((0.05 * math.sin(0.1), 0.05 * math.cos(0.1)))
+    assert th == pytest.approx(0.2)
+    assert planar_pose_in_grasp_frame(
+        "", (0.01, 0.02, 0.0), q, "b", (0, 0, 0), (0, 0, 0)
+    ) == pytest.approx((0.01, 0.02, 0.3))
+    with pytest.raises(InputError, match="frame 'camera_link'"):
+        planar_pose_in_grasp_frame(
+            "camera_link", (0, 0, 0), q, "yumi_base_link", (0, 0, 0), (0, 0, 0)
+        )

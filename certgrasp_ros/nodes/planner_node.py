@@ -30,7 +30,7 @@ from visualization_msgs.msg import MarkerArray
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution import TrajectoryError, trajectory_from_plan
 from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare, run_node
-from certgrasp_ros.nodes.planning_job import PlanRequest, PlanWorker
+from certgrasp_ros.nodes.planning_job import PlanRequest, PlanWorker, planar_pose_in_grasp_frame
 from certgrasp_ros.ros_messages import certificate_msg, joint_trajectory_msg, markers_msg
 
 SOLVERS = ("highs", "gurobi", "bonmin")  # certgrasp_ros.planner.program.SOLVERS
@@ -168,27 +168,18 @@ class PlannerNode(Node):
     def _pose_in_grasp_frame(self, msg: PoseStamped) -> tuple[float, float, float]:
         """(x, y, yaw) of a detected pose in the grasp frame (no tf2: the grasp frame's pose in
         the base frame comes from the robot configuration)."""
-        import numpy as np
-
         from certgrasp_ros.robot.config import load_robot_config
-        from certgrasp_ros.ros_messages import rotation_rpy
 
         cfg = load_robot_config(self.get_parameter("robot").value)
-        frame = msg.header.frame_id
         p, q = msg.pose.position, msg.pose.orientation
-        position = np.array([p.x, p.y, p.z])
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        if frame in ("", "grasp_frame"):
-            return (float(position[0]), float(position[1]), yaw)
-        if frame != cfg.base_frame:
-            raise InputError(
-                f"/object_pose is in frame '{frame}'; without tf2 only "
-                f"'{cfg.base_frame}' (or the grasp frame) can be used"
-            )
-        R = rotation_rpy(cfg.grasp_rpy)
-        local = R.T @ (position - np.asarray(cfg.grasp_xyz))
-        grasp_yaw = math.atan2(R[1, 0], R[0, 0])
-        return (float(local[0]), float(local[1]), math.remainder(yaw - grasp_yaw, 2 * math.pi))
+        return planar_pose_in_grasp_frame(
+            msg.header.frame_id,
+            (p.x, p.y, p.z),
+            (q.x, q.y, q.z, q.w),
+            cfg.base_frame,
+            cfg.grasp_xyz,
+            cfg.grasp_rpy,
+        )
 
     def _request(self) -> PlanRequest:
         value = lambda name: self.get_parameter(name).value  # noqa: E731

@@ -36,6 +36,37 @@ class PlanRequest:
     robot: str = "yumi"
 
 
+def planar_pose_in_grasp_frame(
+    frame_id: str, position, quaternion_xyzw, base_frame: str, grasp_xyz, grasp_rpy
+) -> tuple[float, float, float]:
+    """(x, y, yaw) in the grasp frame of a pose given in `base_frame` (or already in the
+    grasp frame: frame '' or 'grasp_frame'). Yaw is the rotation about the plane's normal."""
+    import numpy as np
+
+    from certgrasp_ros.ros_messages import rotation_rpy
+
+    qx, qy, qz, qw = (float(v) for v in quaternion_xyzw)
+    R_obj = np.array(
+        [
+            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
+            [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
+            [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
+        ]
+    )
+    p = np.asarray(position, dtype=float)
+    if frame_id in ("", "grasp_frame"):
+        R_local, local = R_obj, p
+    elif frame_id == base_frame:
+        R_grasp = rotation_rpy(grasp_rpy)
+        R_local, local = R_grasp.T @ R_obj, R_grasp.T @ (p - np.asarray(grasp_xyz, dtype=float))
+    else:
+        raise InputError(
+            f"/object_pose is in frame '{frame_id}'; without tf2 only "
+            f"'{base_frame}' (or the grasp frame) can be used"
+        )
+    return float(local[0]), float(local[1]), math.atan2(R_local[1, 0], R_local[0, 0])
+
+
 def run_job(request: PlanRequest) -> dict:
     """Plan or load+verify; returns {"certified", "plan", "plan_path", "message"}.
 
