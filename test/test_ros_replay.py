@@ -82,8 +82,9 @@ def test_recording_drives_mock_hardware_and_executor(probe, node_procs, fixture_
 
 
 def test_main_job_runs_on_the_recording(tmp_path):
-    """`certgrasp demo` as the README runs it: the default certified plan, executed on the
-    playback of its shipped recording, the run recorded to a bag."""
+    """`certgrasp demo` as the README runs it: live planning of the default (square, YuMi
+    constraints), executed on the playback of its shipped recording, recorded to a bag. If the
+    planner or robot layer changes the plan, the demo says so ('note:'): re-record the bag."""
     bag = tmp_path / "run_bag"
     run = subprocess.run(
         [
@@ -103,7 +104,8 @@ def test_main_job_runs_on_the_recording(tmp_path):
     )
     assert run.returncode == 0, run.stdout + run.stderr
     assert "mock hardware: playback of" in run.stdout and "default_plan_joint_states" in run.stdout
-    assert "/plan_grasp:    OK - certified grasp of diamond: loaded and re-verified" in run.stdout
+    assert "/plan_grasp:    OK - certified grasp of square: solve " in run.stdout
+    assert "note:" not in run.stdout, "the shipped recording no longer matches the default plan"
     assert "execution:      succeeded" in run.stdout
     total = int(run.stdout.split("streaming ")[1].split(" points")[0])
     assert f"streamed:       {total}/{total} points" in run.stdout

@@ -24,6 +24,8 @@ from certgrasp_ros.errors import InputError, NotCertifiedError
 from certgrasp_ros.paths import config_path, share_dir
 
 DEFAULT_BAG = "default_plan_joint_states"  # test/data/bags/<this>: mirror run of the default plan
+# The default plan: `certgrasp plan square --robot yumi --steps 4 --theta 10` (deterministic)
+DEMO_OBJECT, DEMO_STEPS, DEMO_THETA_DEG = "square", 4, 10.0
 SHIPPED_TOPICS = [
     "/joint_states",
     "/yumi/joint_command",
@@ -49,24 +51,36 @@ RECORD_TOPICS = [
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--plan",
-        choices=("squeeze", "live"),
-        default="squeeze",
-        help="squeeze (default): the hand-made two-gripper squeeze of a diamond, certified by "
-        "the verifier, with its YuMi joint trajectory, loaded by the planner node; live: the "
-        "planner node plans --object with the YuMi constraints",
+        choices=("live", "squeeze"),
+        default="live",
+        help="live (default): the planner node plans --object with the YuMi constraints "
+        "(MIQP, verifier, joint trajectory); squeeze: a hand-made two-gripper squeeze of a "
+        "diamond, certified by the verifier, loaded by the planner node",
     )
     parser.add_argument(
         "--plan-file", default=None, help="load this precomputed plan (re-verified) instead"
     )
     parser.add_argument(
-        "--object", default=None, help="object for --plan live (default: the params file's, T)"
+        "--object", default=DEMO_OBJECT, help=f"object for --plan live (default {DEMO_OBJECT})"
+    )
+    parser.add_argument(
+        "--steps",
+        type=int,
+        default=DEMO_STEPS,
+        help=f"time steps for --plan live (default {DEMO_STEPS})",
+    )
+    parser.add_argument(
+        "--theta",
+        type=float,
+        default=DEMO_THETA_DEG,
+        help=f"rotational range +-deg for --plan live (default {DEMO_THETA_DEG:g})",
     )
     parser.add_argument(
         "--hardware",
         choices=("auto", "playback", "mirror"),
         default="auto",
         help="mock hardware mode; auto: playback of the shipped recording for the default "
-        "squeeze plan, mirror for any other plan (no recording of it exists)",
+        "plan (live square), mirror for any other plan (no recording of it exists)",
     )
     parser.add_argument(
         "--bag",
@@ -146,17 +160,17 @@ def squeeze_demo_plan(path: Path) -> Path:
     return path
 
 
-def recording_mismatch(plan_file: str | Path, bag: Path, tolerance: float = 0.01) -> str:
+def recording_mismatch(plan, bag: Path, tolerance: float = 0.01) -> str:
     """Why a playback recording cannot serve this plan ('' if it can): the recorded state at
     the start of the command stream must be the trajectory's first point (the executor's
-    start check would refuse otherwise)."""
+    start check would refuse otherwise). `plan`: a plan file or a validated trajectory."""
     import numpy as np
 
-    from certgrasp_ros.execution import trajectory_from_plan
+    from certgrasp_ros.execution import JointTrajectory, trajectory_from_plan
     from certgrasp_ros.mock_hardware import Recording
     from certgrasp_ros.plan_file import load_plan
 
-    traj = trajectory_from_plan(load_plan(plan_file))
+    traj = plan if isinstance(plan, JointTrajectory) else trajectory_from_plan(load_plan(plan))
     rec = Recording.from_bag(bag)
     at_start = dict(zip(rec.names, rec.positions[rec.index_at(0.0)], strict=True))
     missing = [n for n in traj.joint_names if n not in at_start]
@@ -195,9 +209,19 @@ class _Graph:
             args += ["--params-file", str(params_file)]
         for key, value in params.items():
             args += ["-p", f"{key}:={value}"]
-        log = open(self.log_dir / f"{name}.log", "w")  # noqa: SIM115 (closed in stop)
+        log = open(self.log_dir / f"{name}.log", "a")  # noqa: SIM115 (closed in stop)
         self._logs.append(log)
         self.procs[name] = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)
+
+    def restart(self, name: str, params_file: Path | None, params: dict[str, str]) -> None:
+        proc = self.procs.pop(name)
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+        self.start(name, params_file, params)
 
     def dead(self) -> str:
         """Name and exit code of a node that stopped, '' while all run."""
@@ -230,11 +254,17 @@ def main(args: argparse.Namespace) -> int:
         raise InputError(f"bag output {bag_out} already exists")
     if args.plan_file and not Path(args.plan_file).is_file():
         raise InputError(f"plan file {args.plan_file} does not exist")
-    default_plan = args.plan == "squeeze" and not args.plan_file
+    squeeze = args.plan == "squeeze" and not args.plan_file
+    live = args.plan == "live" and not args.plan_file
+    default_plan = live and (args.object, args.steps, args.theta) == (
+        DEMO_OBJECT,
+        DEMO_STEPS,
+        DEMO_THETA_DEG,
+    )
     hardware = args.hardware
     if hardware == "auto":
         hardware = "playback" if default_plan or args.bag else "mirror"
-    obj = "diamond" if default_plan else (args.object or "T") if not args.plan_file else ""
+    obj = "diamond" if squeeze else args.object if live else ""
     camera = args.camera if args.camera != "auto" else ("bag" if obj == "T" else "none")
     playback_bag = Path(args.bag) if args.bag else shipped_bag(DEFAULT_BAG)
     camera_bag = Path(args.camera_bag) if args.camera_bag else shipped_bag(CAMERA_BAG)
@@ -246,7 +276,7 @@ def main(args: argparse.Namespace) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     plan_file = args.plan_file
-    if default_plan:
+    if squeeze:
         plan_file = str(squeeze_demo_plan(out / "plans" / f"diamond_squeeze_{stamp}.json"))
     if hardware == "playback" and plan_file:
         mismatch = recording_mismatch(plan_file, playback_bag)
@@ -266,8 +296,14 @@ def main(args: argparse.Namespace) -> int:
     planner = {"output_dir": str(out / "plans")}
     if plan_file:
         planner["plan_file"] = str(Path(plan_file).resolve())
-    if args.object:
-        planner["object"] = args.object
+    if live:
+        planner.update(
+            {
+                "object": args.object,
+                "steps": str(args.steps),
+                "theta_range_deg": repr(float(args.theta)),
+            }
+        )
     graph.start("mock_hardware", config_path("mock_hardware.params.yaml"), mock)
     graph.start("planner", config_path("planner.params.yaml"), planner)
     graph.start("executor", config_path("executor.params.yaml"), {})
@@ -290,9 +326,10 @@ def _run(
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
     from std_srvs.srv import Trigger
+    from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
     from certgrasp_ros.bags.recorder import BagRecorder
-    from certgrasp_ros.nodes.node_support import STREAM_QOS
+    from certgrasp_ros.nodes.node_support import LATCHED_QOS, STREAM_QOS
     from certgrasp_ros.ros_messages import status_values, to_seconds
 
     deadline = time.monotonic() + args.timeout
@@ -317,6 +354,10 @@ def _run(
     node.create_subscription(DiagnosticArray, "/object_placement", keep("placement"), 10)
     node.create_subscription(
         Bool, "/object_in_q0", lambda m: latest.__setitem__("in_q0", {"inside": m.data}), 10
+    )
+    trajectories: list = []
+    node.create_subscription(
+        JointTrajectoryMsg, "/certified_grasp/joint_trajectory", trajectories.append, LATCHED_QOS
     )
     commands_sub = node.create_subscription(
         JointState,
@@ -356,6 +397,8 @@ def _run(
         )
         if not planned.success:
             raise NotCertifiedError(planned.message.removeprefix("not certified: "))
+        if args.hardware == "playback":
+            _check_recording(graph, trajectories, playback_bag, latest, wait)
         if args.camera == "bag":
             _check_object_in_q0(node, camera_bag, latest, wait)
         wait(
@@ -411,9 +454,36 @@ def _run(
         return 0 if status["state"] == "succeeded" else 1
     finally:
         recorder.close()
-        executor.shutdown(timeout_sec=2.0)
+        executor.shutdown(timeout_sec=5.0)
+        spinner.join(timeout=5.0)  # destroy only after spinning really stopped
+        executor.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _check_recording(graph: _Graph, trajectories: list, bag: Path, latest: dict, wait) -> None:
+    """Playback serves only the plan it was recorded from: if the plan just made starts
+    elsewhere, say so and swap the mock hardware for a mirroring one."""
+    from certgrasp_ros.ros_messages import trajectory_from_msg
+
+    wait(lambda: trajectories, "the latched trajectory")
+    mismatch = recording_mismatch(trajectory_from_msg(trajectories[-1]), bag)
+    if not mismatch:
+        return
+    print(
+        f"  note:           {mismatch}; switching the mock hardware to mirror mode (re-record "
+        f"with: certgrasp demo --hardware mirror --record-to {bag} --record-topics "
+        + " ".join(SHIPPED_TOPICS)
+        + ")",
+        flush=True,
+    )
+    graph.restart("mock_hardware", config_path("mock_hardware.params.yaml"), {"mode": "mirror"})
+    seen = int(latest.get("executor", {}).get("joint_state_messages", "0"))
+    time.sleep(1.2)  # the recorded states go stale before the mirror's arrive
+    wait(
+        lambda: int(latest.get("executor", {}).get("joint_state_messages", "0")) > seen + 100,
+        "joint states from the mirroring mock hardware",
+    )
 
 
 def _check_object_in_q0(node, camera_bag: Path, latest: dict, wait) -> None:
