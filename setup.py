@@ -1,5 +1,6 @@
 """ament_python package: `colcon build` with a full ROS, or `pip install .` into a venv."""
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
@@ -9,12 +10,17 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={PACKAGE: ["data/*", "data/**/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*")),
         (f"share/{PACKAGE}/urdf", glob("urdf/*")),
+        # The recordings the demo plays (mock hardware playback, camera frames).
+        *[
+            (f"share/{PACKAGE}/bags/{Path(bag).name}", glob(f"{bag}/*"))
+            for bag in sorted(glob("test/data/bags/*"))
+            if Path(bag).is_dir()
+        ],
     ],
     install_requires=["setuptools"],
     zip_safe=True,
