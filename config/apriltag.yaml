@@ -10,10 +10,11 @@ blur: 0.0               # Gaussian sigma (px) before quad detection
 gamma: 2.2              # image intensity encoding; edges are refined in linear light
                         # (2.2 for sRGB-like colour cameras such as the D415, 1.0 linear)
 tag:                    # parallel lists; a length mismatch is a startup error
-  ids:    [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]
+  ids:    [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]
   frames: [T_tag, rpg01_tag, rpg02_tag, rpg03_tag, rpg04_tag, rpg05_tag, rpg06_tag,
-           rpg07_tag, rpg08_tag, rpg09_tag, rpg10_tag, rpg11_tag, rpg12_tag]
-  sizes:  [0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04]
+           rpg07_tag, rpg08_tag, rpg09_tag, rpg10_tag, rpg11_tag, rpg12_tag, square_tag]
+  sizes:  [0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04, 0.04,
+           0.04]
 camera:
   info: camera_d415.yaml            # intrinsics (camera-info YAML) for offline use
   frame: camera_color_optical_frame # optical frame: z forward, x right, y down
@@ -43,3 +44,4 @@ objects:
   rpg10: {tag_id: 10, tag_pose_in_object: {xyz: [0.0, 0.0, 0.015], rpy: [0.0, 0.0, 0.0]}}
   rpg11: {tag_id: 11, tag_pose_in_object: {xyz: [0.0, 0.0, 0.015], rpy: [0.0, 0.0, 0.0]}}
   rpg12: {tag_id: 12, tag_pose_in_object: {xyz: [0.0, 0.0, 0.015], rpy: [0.0, 0.0, 0.0]}}
+  square: {tag_id: 13, tag_pose_in_object: {xyz: [0.0, 0.0, 0.015], rpy: [0.0, 0.0, 0.0]}}  # the demo's object

@@ -3,6 +3,7 @@ and the executor; assertions on what the nodes publish. Also the main job end to
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 
@@ -83,8 +84,10 @@ def test_recording_drives_mock_hardware_and_executor(probe, node_procs, fixture_
 
 def test_main_job_runs_on_the_recording(tmp_path):
     """`certgrasp demo` as the README runs it: live planning of the default (square, YuMi
-    constraints), executed on the playback of its shipped recording, recorded to a bag. If the
-    planner or robot layer changes the plan, the demo says so ('note:'): re-record the bag."""
+    constraints), the camera step (apriltag_pose on the shipped frame of the tagged square,
+    test/data/bags/camera_square, placed inside the plan's Q0), executed on the playback of
+    its shipped recording, recorded to a bag. If the planner or robot layer changes the plan,
+    the demo says so ('note:'): re-record the bag."""
     bag = tmp_path / "run_bag"
     run = subprocess.run(
         [
@@ -106,6 +109,14 @@ def test_main_job_runs_on_the_recording(tmp_path):
     assert "mock hardware: playback of" in run.stdout and "default_plan_joint_states" in run.stdout
     assert "/plan_grasp:    OK - certified grasp of square: solve " in run.stdout
     assert "note:" not in run.stdout, "the shipped recording no longer matches the default plan"
+    # the camera step comes between planning and execution (truth: x 2 mm, y -1 mm, θ 2°)
+    out = run.stdout
+    assert "apriltag_pose:  IN Q0 - The object is inside Q0" in out
+    assert out.index("/plan_grasp:") < out.index("apriltag_pose:") < out.index("/execute_grasp:")
+    placed = re.search(r"object: +square at x (\S+) m, y (\S+) m, theta (\S+) deg", out)
+    assert placed, out
+    x, y, theta = (float(v) for v in placed.groups())
+    assert abs(x - 0.002) < 5e-4 and abs(y + 0.001) < 5e-4 and abs(theta - 2.0) < 0.5
     assert "execution:      succeeded" in run.stdout
     total = int(run.stdout.split("streaming ")[1].split(" points")[0])
     assert f"streamed:       {total}/{total} points" in run.stdout
@@ -116,6 +127,33 @@ def test_main_job_runs_on_the_recording(tmp_path):
     assert counts["/yumi/joint_command"] >= total and counts["/joint_states"] > 0
     assert counts["/certified_grasp/joint_trajectory"] == 1
     assert counts["/mock_hardware/divergence"] >= 1
+    assert counts["/object_in_q0"] >= 1 and counts["/object_placement"] >= 1
+
+
+def test_main_job_does_not_execute_when_the_camera_misses_the_object(tmp_path):
+    """The camera step gates execution: fed the frame of the T (no square tag in view), the
+    demo plans the certified square grasp but never calls /execute_grasp, and exits 1."""
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.cli.main",
+            "demo",
+            "--camera-bag",
+            str(REPO / "test" / "data" / "bags" / "camera_poses"),
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=240,
+    )
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "/plan_grasp:    OK - certified grasp of square" in run.stdout
+    assert "apriltag_pose:  NOT IN Q0" in run.stdout
+    assert "/execute_grasp" not in run.stdout
+    assert "not in the certified Q0" in run.stderr
 
 
 def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):

@@ -1,12 +1,13 @@
 """Run the whole graph once: plan a certified grasp, execute it on mock hardware, record a bag.
 
-Starts the nodes as their own processes, as `ros2 run` would (mock hardware in playback
-mode on the shipped recording of the default plan, planner, executor, apriltag_pose), calls
-`/plan_grasp`, checks with apriltag_pose on the shipped camera frame that the object lies in
-the certified Q0, calls `/execute_grasp` (real service clients), records the run to an MCAP
-rosbag2 and prints a short summary: certified or not, solve time, object placement,
-streamed points, rate, tracking error, bag path. Exit code 0 when a certified grasp was
-executed to the end, 1 otherwise.
+Starts the nodes as their own processes, as `ros2 run` would (mock hardware in playback mode
+on the shipped recording of the default plan, planner, executor, apriltag_pose), calls
+`/plan_grasp`, checks with apriltag_pose on the shipped camera frame of the object (the
+square of the default plan, or the T) that it lies in the certified Q0, calls
+`/execute_grasp` (real service clients), records the run to an MCAP rosbag2 and prints a
+short summary: certified or not, solve time, object placement, streamed points, rate,
+tracking error, bag path. Exit code 0 when a certified grasp was executed to the end, 1
+otherwise.
 """
 
 from __future__ import annotations
@@ -33,7 +34,10 @@ SHIPPED_TOPICS = [
     "/certified_grasp/certificate",
 ]  # what the shipped playback recordings hold
 CAMERA_BAG = "camera_poses"  # test/data/bags/<this>: D415 frames of the tagged T (perception)
-CAMERA_WINDOW_S = 0.25  # the camera bag's first frame pair: the T placed inside Q0
+# Per object, the shipped camera recording whose first frame shows it inside its plan's Q0
+# (made by certgrasp_ros.perception.camera_bag; camera_square: inside the default plan's Q0)
+CAMERA_BAGS = {"T": CAMERA_BAG, DEMO_OBJECT: "camera_square"}
+CAMERA_WINDOW_S = 0.25  # the camera bag's first frame pair: the object placed inside Q0
 RECORD_TOPICS = [
     "/joint_states",
     "/yumi/joint_command",
@@ -92,13 +96,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=("auto", "bag", "none"),
         default="auto",
         help="bag: start apriltag_pose on the shipped camera frame and execute only if the "
-        "detected object lies in Q0; auto: bag when the object is the T (the object in the "
-        "shipped camera recording), none otherwise",
+        "detected object lies in Q0; auto (default): bag when a camera recording of the "
+        f"object is shipped ({', '.join(CAMERA_BAGS)}), none otherwise",
     )
     parser.add_argument(
         "--camera-bag",
         default=None,
-        help=f"camera recording (default: test/data/bags/{CAMERA_BAG})",
+        help="camera recording (default: test/data/bags/ "
+        + ", ".join(f"{b} for {o}" for o, b in CAMERA_BAGS.items())
+        + f", else {CAMERA_BAG})",
     )
     parser.add_argument("--out", default="out", help="directory for the bag, plans and node logs")
     parser.add_argument(
@@ -265,9 +271,11 @@ def main(args: argparse.Namespace) -> int:
     if hardware == "auto":
         hardware = "playback" if default_plan or args.bag else "mirror"
     obj = "diamond" if squeeze else args.object if live else ""
-    camera = args.camera if args.camera != "auto" else ("bag" if obj == "T" else "none")
+    camera = args.camera if args.camera != "auto" else ("bag" if obj in CAMERA_BAGS else "none")
     playback_bag = Path(args.bag) if args.bag else shipped_bag(DEFAULT_BAG)
-    camera_bag = Path(args.camera_bag) if args.camera_bag else shipped_bag(CAMERA_BAG)
+    camera_bag = (
+        Path(args.camera_bag) if args.camera_bag else shipped_bag(CAMERA_BAGS.get(obj, CAMERA_BAG))
+    )
     if hardware == "playback":
         bag_summary(playback_bag)  # a missing or broken recording is one clear line, now
     if camera == "bag":
@@ -308,7 +316,10 @@ def main(args: argparse.Namespace) -> int:
     graph.start("planner", config_path("planner.params.yaml"), planner)
     graph.start("executor", config_path("executor.params.yaml"), {})
     if camera == "bag":
-        graph.start("apriltag_pose", None, {"image_qos": "reliable"})
+        tracker = {"image_qos": "reliable"}
+        if obj in CAMERA_BAGS:  # look for this object's tag only
+            tracker["object"] = obj
+        graph.start("apriltag_pose", None, tracker)
     args.hardware, args.camera = hardware, camera
     try:
         return _run(args, graph, bag_out, playback_bag, camera_bag)

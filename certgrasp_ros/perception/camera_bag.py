@@ -2,7 +2,10 @@
 
 The shipped replay bag `test/data/bags/camera_poses/` is made by
 `python -m certgrasp_ros.perception.camera_bag test/data/bags/camera_poses`; its ground
-truth goes next to it as `camera_poses_truth.json`. Frames are mono8 (RealSense drivers
+truth goes next to it as `camera_poses_truth.json`. The demo's recording of the square
+(`test/data/bags/camera_square/`, one frame inside the default plan's certified Q0) is
+`python -m certgrasp_ros.perception.camera_bag test/data/bags/camera_square --object square
+--pose 0.002 -0.001 2`. Frames are mono8 (RealSense drivers
 publish rgb8; mono8 keeps a 1280x720 frame at ~0.45 MB after zstd instead of ~1.6 MB, and
 the node accepts both). No ROS needed: rosbags serialises the messages.
 """
@@ -53,6 +56,21 @@ DEFAULT_SHOTS = (
     Shot("empty", ()),
     Shot("other_object", ((1, (-0.03, 0.02, math.radians(40.0))),)),
 )
+
+
+def object_shots(
+    object_name: str,
+    poses: list[tuple[float, float, float]],
+    config: PerceptionConfig | None = None,
+) -> tuple[Shot, ...]:
+    """One frame per planar pose (x, y m, θ rad in the grasp frame) of a configured object's
+    tag: recordings of any object, e.g. the demo's square inside its plan's Q0."""
+    config = config or load_perception_config(robot_config="none")
+    tag_id = config.object_tag(object_name).tag_id  # unknown object: InputError
+    return tuple(
+        Shot(f"{object_name}_{k}", ((tag_id, (float(x), float(y), float(t))),))
+        for k, (x, y, t) in enumerate(poses)
+    )
 
 
 def _qos_yaml() -> list[Qos]:
@@ -168,6 +186,13 @@ def main() -> None:
                         "--image an image file")
     parser.add_argument("--image", action="store_true",
                         help="write one image of object T (tag 0) instead of a bag")
+    parser.add_argument("--object", default=None,
+                        help="record this configured object (config/apriltag.yaml) at --pose "
+                        "instead of the shipped test shots")
+    parser.add_argument("--pose", nargs=3, type=float, action="append", default=None,
+                        metavar=("X", "Y", "THETA_DEG"),
+                        help="planar pose in the grasp frame (m, m, deg), one frame each; "
+                        "repeatable (default: 0 0 0)")
     args = parser.parse_args()
     if args.image:
         shot = Shot("T", ((0, (0.012, -0.018, math.radians(25.0))),))
@@ -175,7 +200,11 @@ def main() -> None:
         Path(args.path).with_suffix(".json").write_text(json.dumps(truth, indent=2) + "\n")
         print(f"wrote {args.path}")
         return
-    truth = write_camera_bag(args.path)
+    shots = DEFAULT_SHOTS
+    if args.object:
+        poses = [(x, y, math.radians(t)) for x, y, t in (args.pose or [(0.0, 0.0, 0.0)])]
+        shots = object_shots(args.object, poses)
+    truth = write_camera_bag(args.path, shots)
     out = Path(args.path)
     (out.parent / f"{out.name}_truth.json").write_text(json.dumps(truth, indent=2) + "\n")
     size = sum(f.stat().st_size for f in out.iterdir())
