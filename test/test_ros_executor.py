@@ -119,10 +119,12 @@ def test_cancel_holds_and_an_uncertified_plan_is_refused(probe, node_procs, fixt
     refused = probe.call(Trigger, "/execute_grasp")
     assert not refused.success and refused.message == "the latest trajectory is not certified"
 
-    pubs = publish_plan(probe, fixture_trajectory(duration=6.0))
+    # A long stream (5001 points) so that a probe lagging on a loaded machine still cancels
+    # mid-way; after 1500 points the references are ~0.03 rad from the start, so the robot
+    # then rests clearly away from it.
+    pubs = publish_plan(probe, fixture_trajectory(duration=20.0))
     wait_for(lambda: probe.call(Trigger, "/execute_grasp").success, 30, "execution to start")
-    # cancel past half-way (1501 points): the robot then rests well away from the start
-    wait_for(lambda: len(probe.received("/yumi/joint_command")) > 800, 30, "half the stream")
+    wait_for(lambda: len(probe.received("/yumi/joint_command")) > 1500, 30, "a third of the stream")
     cancelled = probe.call(Trigger, "/cancel_grasp")
     assert cancelled.success and cancelled.message.startswith("cancelled at ")
     assert cancelled.message.endswith("%: holding the last reference")
