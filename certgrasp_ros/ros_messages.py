@@ -23,6 +23,7 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from certgrasp_ros.execution.trajectory import JointTrajectory, validate_trajectory
+from certgrasp_ros.rotations import rotation_from_rpy
 
 CERTIFICATE_STATUS_NAME = "certgrasp/certificate"
 GOAL_FRAME = "certgrasp_goal"
@@ -161,32 +162,13 @@ def certificate_is_certified(array: DiagnosticArray) -> bool:
 # --- markers ------------------------------------------------------------------------------
 
 
-def rotation_rpy(rpy: Sequence[float]) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(r),
-        math.sin(r),
-        math.cos(p),
-        math.sin(p),
-        math.cos(y),
-        math.sin(y),
-    )
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
 def _plane_to_frame(plan: Mapping) -> tuple[str, np.ndarray, np.ndarray]:
     """(frame_id, R, p): grasp-plane points go to the robot base if the plan says where."""
     grasp = plan.get("grasp_frame")
     if isinstance(grasp, Mapping) and "xyz" in grasp:
         return (
             "yumi_base_link",
-            rotation_rpy(grasp.get("rpy", [0, 0, 0])),
+            rotation_from_rpy(grasp.get("rpy", [0, 0, 0])),
             np.asarray(grasp["xyz"], float),
         )
     return GOAL_FRAME, np.eye(3), np.zeros(3)

@@ -43,7 +43,7 @@ def planar_pose_in_grasp_frame(
     grasp frame: frame '' or 'grasp_frame'). Yaw is the rotation about the plane's normal."""
     import numpy as np
 
-    from certgrasp_ros.ros_messages import rotation_rpy
+    from certgrasp_ros.rotations import rotation_from_rpy
 
     qx, qy, qz, qw = (float(v) for v in quaternion_xyzw)
     R_obj = np.array(
@@ -57,7 +57,7 @@ def planar_pose_in_grasp_frame(
     if frame_id in ("", "grasp_frame"):
         R_local, local = R_obj, p
     elif frame_id == base_frame:
-        R_grasp = rotation_rpy(grasp_rpy)
+        R_grasp = rotation_from_rpy(grasp_rpy)
         R_local, local = R_grasp.T @ R_obj, R_grasp.T @ (p - np.asarray(grasp_xyz, dtype=float))
     else:
         raise InputError(
