@@ -29,6 +29,10 @@ from certgrasp_ros.planner.schedule import Schedule, make_schedule
 DEFAULT_FINGER_RADIUS = 0.004  # m: YuMi's thin cylindrical fingers (8 mm diameter)
 MIN_FINGERS = 4
 MAX_LOOPS_PER_GRASP = 2
+# Least time one (grasp, loop, level) MILP may use (s). At 5 s nearly every attempt at level
+# 1 stopped at the floor and rpg12 was never certified at +-15 deg; 10 s certified it and
+# sped up rpg02 (bench/results/highs_tuning_15, docs/planner.md).
+MIN_ATTEMPT_TIME = 10.0
 # Per final grasp, a cascade of models from the most restricted (few binaries, solved in a
 # fraction of a second) to the most flexible; each level is a sound MIQP1 on its own (the
 # restrictions only remove options), with the share of the remaining time it may use.
@@ -151,7 +155,8 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         settings, schedule_settings, share = LEVELS[level]
         schedule = make_schedule(options.theta, options.steps, **schedule_settings)
         attempt, result = _try_candidate(obj, om, schedule, cand, loop, options,
-                                         min(remaining, max(share * remaining, 5.0)), radius,
+                                         min(remaining, max(share * remaining, MIN_ATTEMPT_TIME)),
+                                         radius,
                                          ModelOptions(fingers=options.fingers, **settings))
         attempts.append(attempt)
         if result is None:
