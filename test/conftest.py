@@ -191,6 +191,9 @@ def wait_for(predicate: Callable[[], object], timeout: float = 30.0, what: str =
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
+REALTIME_NODES = {"executor_node", "mock_hardware_node"}
+
+
 class NodeProcess:
     """A node started as `ros2 run` would: its own process, parameters on --ros-args."""
 
@@ -202,7 +205,12 @@ class NodeProcess:
         extra_args: list[str] | None = None,
     ) -> None:
         args = [sys.executable, "-m", f"certgrasp_ros.nodes.{module}", "--ros-args"]
-        for key, value in (params or {}).items():
+        params = dict(params or {})
+        if module in REALTIME_NODES:
+            # SCHED_FIFO streams (granted when the suite runs as root) would starve the
+            # in-process probe, which runs at normal priority and then sees messages late.
+            params.setdefault("realtime_priority", 0)
+        for key, value in params.items():
             args += ["-p", f"{key}:={_param_text(value)}"]
         args += extra_args or []
         self.module = module

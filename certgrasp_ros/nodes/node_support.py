@@ -28,10 +28,12 @@ LATCHED_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
-#: Joint states and joint commands: reliable, a few messages of buffer (as ros2_control).
+#: Joint states and joint commands: reliable, with one second of history at 250 Hz. A
+#: reliable KEEP_LAST writer overwrites samples a slow reader has not acknowledged yet, so
+#: with ros2_control's depth of 10 a recorder or monitor that lags 40 ms loses messages.
 STREAM_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=10,
+    depth=250,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
