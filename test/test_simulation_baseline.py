@@ -53,20 +53,22 @@ def test_initial_poses_stay_in_the_q0_box():
     assert poses[:, 1].mean() > 0.0005  # not centred on zero: the box is used, not a default
 
 
-def test_pose_errors_wrap_angles_and_weigh_rotation_by_length():
-    e = pose_errors(np.array([[0.001, -0.002, 2 * np.pi - 0.01]]), np.zeros(3), 0.05)
-    assert e["dtheta"][0] == pytest.approx(0.01)
-    assert e["l1"][0] == pytest.approx(0.001 + 0.002 + 0.05 * 0.01)
+def test_pose_errors_are_the_papers_l1_in_mm_plus_degrees_with_wrapped_angles():
+    e = pose_errors(np.array([[0.001, -0.002, 2 * np.pi - np.deg2rad(0.5)]]))
+    assert e["dtheta_deg"][0] == pytest.approx(0.5)
+    assert e["l1"][0] == pytest.approx(1.0 + 2.0 + 0.5)
+    assert e["translation_mm"][0] == pytest.approx(np.hypot(1.0, 2.0))
 
 
 def test_comparison_on_a_form_closure_squeeze_succeeds_for_both():
     plan = plan_from_dict(_plan([GRASP + 0.02 * NORMALS, GRASP + 0.01 * NORMALS, GRASP]))
-    poses, outcomes = compare_strategies(plan, 3, seed=2, q0="box", max_step=0.002)
-    assert poses.shape == (3, 3) and [o.name for o in outcomes][0] == "certified"
+    poses, outcomes = compare_strategies(plan, 3, seed=2, q0="box", baseline_grasp="plan")
+    assert poses.shape == (3, 3)
+    assert [o.name for o in outcomes] == ["certified", "force-closure baseline"]
     for outcome in outcomes:
         summary = outcome.summary()
-        assert summary["success_rate"] == 1.0 and summary["jammed_runs"] == 0
-        assert summary["max_penetration_m"] <= 1e-5
+        assert summary["success_rate"] == 1.0 and summary["jammed"] == 0
+        assert summary["immobilised"] == 3 and summary["max_penetration_mm"] < 0.05
 
 
 @pytest.mark.parametrize(
@@ -128,8 +130,9 @@ def test_baseline_start_is_pushed_out_until_no_finger_starts_on_the_object():
     sep = np.linalg.norm(naive[0] - naive[-1], axis=1)
     assert np.allclose(sep, sep[0]) and 0.004 < sep[0] < 0.03
     assert np.isclose((sep[0] - 0.002) / 1e-3, round((sep[0] - 0.002) / 1e-3))
-    from certgrasp_ros.simulation import simulate_plan
+    from certgrasp_ros.simulation import build_scene, run_trial
 
-    assert simulate_plan(SQUARE, R, naive, turned[0]).initial_penetration == 0.0
+    scene = build_scene(SQUARE, R, 4)
+    assert run_trial(scene, naive, turned[0]).initial_penetration == 0.0
     smaller = force_closure_baseline(SQUARE, R, wp, separation=sep[0] - 1e-3)
-    assert simulate_plan(SQUARE, R, smaller, turned[0]).initial_penetration > 0.0
+    assert run_trial(scene, smaller, turned[0]).initial_penetration > 0.0

@@ -37,41 +37,54 @@ def plan_file(tmp_path, certified_square):
     return path
 
 
-def test_json_summary_for_plan_and_baseline(plan_file, tmp_path, capsys):
+ISSUE_KEYS = {"trials", "success_rate", "median_error_l1", "max_error_l1", "friction"}
+
+
+def test_simulate_json_has_the_issue_keys_and_converges(plan_file, tmp_path, capsys):
     fig = tmp_path / "fig.png"
-    code = main(["simulate", str(plan_file), "--samples", "2", "--seed", "4", "--baseline",
-                 "--json", "--step-mm", "2", "-o", str(fig)])
+    code = main(["simulate", str(plan_file), "--trials", "3", "--seed", "4", "--speed", "20",
+                 "--json", "-o", str(fig)])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
-    names = [s["strategy"] for s in out["strategies"]]
-    assert names == ["certified", "force-closure baseline"]
-    assert all(s["runs"] == 2 for s in out["strategies"])
-    assert out["q0_sampler"] == "verifier"
-    assert out["strategies"][0]["success_rate"] == 1.0  # certified: every run reaches the goal
-    assert out["strategies"][0]["max_penetration_m"] <= 1e-5
+    assert ISSUE_KEYS <= set(out)
+    assert out["trials"] == 3 and out["friction"] == 0.0 and out["q0_sampler"] == "verifier"
+    assert out["success_rate"] == 1.0  # certified: every trial reaches the goal
+    assert out["max_error_l1"] < 0.05 and out["immobilised"] == 3
     assert fig.stat().st_size > 10_000
 
 
-def test_box_sampler_and_searched_baseline(plan_file, capsys):
-    code = main(["simulate", str(plan_file), "--samples", "2", "--q0", "box", "--baseline",
-                 "--baseline-grasp", "both", "--json", "--step-mm", "2"])
+def test_simulate_with_friction_and_box_sampler(plan_file, capsys):
+    code = main(["simulate", str(plan_file), "--trials", "2", "--q0", "box", "--friction",
+                 "0.2", "--speed", "20", "--json"])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
-    assert [s["strategy"] for s in out["strategies"]] == [
-        "certified", "force-closure baseline", "force-closure baseline (searched grasp)"]
+    assert out["friction"] == 0.2 and out["trials"] == 2
 
 
-def test_text_summary_names_success_rate(plan_file, capsys):
-    assert main(["simulate", str(plan_file), "--samples", "1", "--q0", "box",
-                 "--step-mm", "2"]) == 0
+def test_simulate_text_summary_names_success_rate(plan_file, capsys):
+    assert main(["simulate", str(plan_file), "--trials", "1", "--q0", "box"]) == 0
     out = capsys.readouterr().out
-    assert "within 1 mm / 1 deg" in out and "L1 error median" in out
+    assert "within 2 mm / 1 deg" in out and "L1 error (mm + deg) median" in out
+
+
+def test_compare_json_has_both_strategies_from_the_same_poses(plan_file, tmp_path, capsys):
+    fig = tmp_path / "compare.png"
+    code = main(["compare", "--plan", str(plan_file), "--trials", "2", "--speed", "20",
+                 "--json", "-o", str(fig)])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert ISSUE_KEYS <= set(out["certified"]) and ISSUE_KEYS <= set(out["baseline"])
+    assert out["certified"]["trials"] == out["baseline"]["trials"] == 2
+    assert out["certified"]["success_rate"] == 1.0
+    assert fig.stat().st_size > 10_000
 
 
 @pytest.mark.parametrize(
     "argv_tail, text",
     [
-        (["--samples", "0"], "--samples"),
+        (["--trials", "0"], "--trials"),
+        (["--friction", "-0.1"], "--friction"),
+        (["--speed", "0"], "--speed"),
         (["-o", "fig.txt"], "-o"),
     ],
 )
@@ -79,6 +92,25 @@ def test_bad_arguments_exit_2_with_one_line(plan_file, capsys, argv_tail, text):
     assert main(["simulate", str(plan_file), *argv_tail]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and text in err[0]
+
+
+@pytest.mark.parametrize(
+    "argv, text",
+    [
+        (["compare"], "OBJECT"),
+        (["compare", "no_such_object"], "no_such_object"),
+        (["compare", "T", "--plan", "PLAN"], "PLAN"),
+    ],
+)
+def test_compare_bad_input_exit_2_with_one_line(capsys, argv, text):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("certgrasp compare: error:") and text in err[0]
+
+
+def test_compare_plan_for_another_object_is_refused(plan_file, capsys):
+    assert main(["compare", "T", "--plan", str(plan_file)]) == 2
+    assert "'square', not 'T'" in capsys.readouterr().err
 
 
 def test_missing_and_broken_files_exit_2(tmp_path, capsys):

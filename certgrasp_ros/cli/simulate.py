@@ -1,88 +1,103 @@
-"""Simulate a plan from initial poses sampled in its certified Q0 (optionally vs. a naive baseline).
+"""Simulate a plan in MuJoCo from initial poses sampled in its certified Q0.
 
-Quasi-static frictionless pushing (certgrasp_ros.simulation). Prints the success rate (final
-pose within 1 mm and 1 degree of the goal) and the L1 final-pose error distribution; with
---baseline the paper's force-closure reaching plan runs from the same initial poses.
+The object lies on a viscous table (quasi-static pushing); the fingers are kinematic
+cylinders of the plan's radius following the waypoints slowly. Prints the success rate
+(final pose within 2 mm and 1 degree of the goal), the L1 final-pose error (|dx| + |dy| in
+mm plus |dtheta| in degrees), jams and whether the object ended immobilised. -o draws the
+initial poses (grey) driven to the goal (purple) by the finger paths (blue).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from certgrasp_ros.errors import InputError
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("plan", metavar="PLAN.json", help="plan file (certgrasp-plan/1)")
-    parser.add_argument("--samples", type=int, default=100, help="initial poses (default 100)")
+def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
+    """Flags shared with `certgrasp compare`."""
+    parser.add_argument("--trials", type=int, default=100,
+                        help="initial poses sampled in Q0 (default 100)")
+    parser.add_argument("--friction", type=float, default=0.0, metavar="MU",
+                        help="finger-object friction coefficient (default 0: frictionless, "
+                             "as the certificates assume)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--baseline", action="store_true",
-                        help="also run the naive force-closure baseline from the same poses")
-    parser.add_argument("--baseline-grasp", choices=["plan", "search", "both"],
-                        default="plan",
-                        help="baseline ends at the plan's final contacts (default), at an "
-                             "independently searched best form-closure grasp, or run both")
-    parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
-                        help="sample initial poses from the re-verified exact Q0 (default) or "
-                             "uniformly in the plan certificate's q0.inner_box")
-    parser.add_argument("--step-mm", type=float, default=None,
-                        help="longest finger move per simulation sub-step [mm] "
-                             "(default finger radius / 4)")
+    parser.add_argument("--speed", type=float, default=10.0, metavar="MM_S",
+                        help="finger speed along the waypoints [mm/s] (default 10)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("-o", "--output", metavar="FIG.png", default=None,
-                        help="write a figure: initial poses, final poses, error box plot")
+                        help="write a figure (.png, .pdf or .svg)")
 
 
-def _format(summary: dict) -> str:
-    l1 = summary["l1_error_m"]
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("plan", metavar="PLAN.json", help="plan file (certgrasp-plan/1)")
+    add_simulation_arguments(parser)
+    parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
+                        help="sample the re-verified exact Q0 (default) or the plan "
+                             "certificate's stored q0.inner_box (for edited plans)")
+
+
+def check_simulation_arguments(args: argparse.Namespace) -> None:
+    """InputError for values argparse lets through."""
+    if args.trials < 1:
+        raise InputError("--trials must be at least 1")
+    if not (math.isfinite(args.friction) and args.friction >= 0):
+        raise InputError("--friction must be a number >= 0")
+    if not (math.isfinite(args.speed) and 0 < args.speed <= 1000):
+        raise InputError("--speed must be in (0, 1000] mm/s")
+    if args.output and not str(args.output).lower().endswith((".png", ".pdf", ".svg")):
+        raise InputError("-o must name a .png, .pdf or .svg file")
+
+
+def trial_options(args: argparse.Namespace):
+    from certgrasp_ros.simulation import TrialOptions
+
+    return TrialOptions(speed=args.speed * 1e-3)
+
+
+def format_summary(s: dict) -> str:
+    """One line per strategy for the text output."""
     return (
-        f"{summary['strategy']}: {summary['success_rate'] * 100:.0f}% of {summary['runs']} runs "
-        f"within 1 mm / 1 deg; L1 error median {l1['median'] * 1e3:.3g} mm, "
-        f"p90 {l1['p90'] * 1e3:.3g} mm, max {l1['max'] * 1e3:.3g} mm; "
-        f"worst {summary['max_translation_error_m'] * 1e3:.3g} mm / "
-        f"{summary['max_rotation_error_deg']:.3g} deg; jammed {summary['jammed_runs']}, "
-        f"started in collision {summary['started_in_collision']}, "
-        f"max penetration {summary['max_penetration_m'] * 1e3:.3g} mm; "
-        f"finger travel {summary['mean_finger_travel_m'] * 1e3:.3g} mm"
+        f"{s['strategy']}: {s['success_rate'] * 100:.0f}% of {s['trials']} trials within "
+        f"2 mm / 1 deg; L1 error (mm + deg) median {s['median_error_l1']:.3g}, "
+        f"p90 {s['p90_error_l1']:.3g}, max {s['max_error_l1']:.3g}; immobilised "
+        f"{s['immobilised']}, jammed {s['jammed']}; friction {s['friction']:g}"
     )
 
 
+def write_figure(path: str, draw, *args, **kwargs) -> None:
+    """Run a figure writer, turning an unwritable path into a one-line InputError."""
+    try:
+        draw(path, *args, **kwargs)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+
+
 def main(args: argparse.Namespace) -> int:
-    from certgrasp_ros.simulation import compare_strategies, load_plan
+    from certgrasp_ros.simulation import load_plan, simulate_plan
 
-    if args.samples < 1:
-        raise InputError("--samples must be at least 1")
-    if args.step_mm is not None and not args.step_mm > 0:
-        raise InputError("--step-mm must be positive")
-    if args.output and not str(args.output).lower().endswith((".png", ".pdf", ".svg")):
-        raise InputError("-o must name a .png, .pdf or .svg file")
+    check_simulation_arguments(args)
     plan = load_plan(args.plan)
-    options = {"max_step": args.step_mm * 1e-3} if args.step_mm else {}
-    poses, outcomes = compare_strategies(plan, args.samples, args.seed,
-                                         baseline=args.baseline,
-                                         baseline_grasp=args.baseline_grasp, q0=args.q0,
-                                         **options)
-    summaries = [o.summary() for o in outcomes]
+    poses, outcome = simulate_plan(plan, args.trials, args.seed, friction=args.friction,
+                                   q0=args.q0, trial_options=trial_options(args))
+    summary = outcome.summary()
     if args.output:
-        from certgrasp_ros.simulation.figure import write_comparison_figure
+        from certgrasp_ros.simulation.figure import write_convergence_figure
 
-        try:
-            write_comparison_figure(args.output, plan.pieces, plan.finger_radius, poses,
-                                    outcomes, title=f"{plan.name}: {args.samples} initial poses")
-        except OSError as exc:
-            raise InputError(f"cannot write {args.output}: {exc.strerror}") from exc
+        write_figure(args.output, write_convergence_figure, plan.pieces, plan.finger_radius,
+                     poses, outcome, title=f"{plan.name}: {args.trials} initial poses in Q0")
     if args.json:
-        json.dump({"plan": args.plan, "object": plan.name, "samples": args.samples,
-                   "seed": args.seed, "q0_sampler": args.q0, "strategies": summaries},
-                  sys.stdout, indent=2)
+        json.dump({**summary, "plan": args.plan, "object": plan.name, "seed": args.seed,
+                   "q0_sampler": args.q0}, sys.stdout, indent=2)
         print()
     else:
         where = "the verifier's Q0" if args.q0 == "verifier" else "the certificate's Q0 box"
-        print(f"{plan.name}: {args.samples} initial poses from {where} (seed {args.seed})")
-        for s in summaries:
-            print(_format(s))
+        print(f"{plan.name}: {args.trials} initial poses from {where} (seed {args.seed}), "
+              f"fingers at {args.speed:g} mm/s")
+        print(format_summary(summary))
         if args.output:
             print(f"figure: {args.output}")
     return 0

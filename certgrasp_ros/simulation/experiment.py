@@ -1,10 +1,11 @@
 """Monte-Carlo validation of a plan: sample initial poses in Q0, simulate, score final poses.
 
-This reproduces the paper's experiment (§7, "Comparison with pure force-closure grasping"):
-the same initial poses are run through the certified plan and through the naive
-force-closure baseline, and the final-pose errors are compared. The error is the L1 pose
-distance |dx| + |dy| + l |dtheta| (metres), with l the object's radius of gyration, i.e. the
-same length that weighs rotation against translation in the simulator.
+This reproduces the paper's experiments (§7, "Simulated Experiments" and "Comparison with
+pure force-closure grasping"): initial poses are drawn from the verifier's certified Q0, the
+same poses are run through the certified plan (and through the naive force-closure
+baseline), and the final poses are scored. The error is the paper's L1 pose distance with
+translation in millimetres and rotation in degrees, |dx| + |dy| + |dtheta|; a trial succeeds
+when the final translation is within 2 mm (Euclidean) and the rotation within 1 degree.
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.simulation.force_closure_baseline import force_closure_baseline
-from certgrasp_ros.simulation.quasistatic import SimulationResult, mass_properties, simulate_plan
+from certgrasp_ros.simulation.mujoco_scene import SceneOptions, build_scene
+from certgrasp_ros.simulation.trial import TrialOptions, TrialResult, run_trial
 
-SUCCESS_TRANSLATION_M = 1e-3
-SUCCESS_ROTATION_RAD = np.deg2rad(1.0)
+SUCCESS_TRANSLATION_MM = 2.0
+SUCCESS_ROTATION_DEG = 1.0
 
 
 @dataclass(frozen=True)
@@ -42,14 +44,16 @@ def plan_from_dict(data: object, source: str = "plan") -> PlanForSimulation:
     if not isinstance(obj, dict) or not isinstance(obj.get("pieces"), list):
         raise InputError(f"{source}: missing object.pieces")
     radius = data.get("finger_radius")
-    if not isinstance(radius, (int, float)) or isinstance(radius, bool) or radius < 0:
-        raise InputError(f"{source}: finger_radius must be a non-negative number")
+    if not isinstance(radius, (int, float)) or isinstance(radius, bool) or not radius > 0:
+        raise InputError(f"{source}: finger_radius must be a positive number")
     try:
         wp = np.asarray(data.get("waypoints"), dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{source}: waypoints must be numbers") from exc
-    if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 2:
+    if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 2 or wp.shape[1] < 1:
         raise InputError(f"{source}: waypoints must be (time steps >= 2, fingers, [x, y])")
+    if not np.all(np.isfinite(wp)):
+        raise InputError(f"{source}: waypoints contain non-finite values")
     cert = data.get("certificate") or {}
     if not isinstance(cert, dict):
         raise InputError(f"{source}: certificate must be an object")
@@ -95,10 +99,11 @@ def sample_initial_poses(plan: PlanForSimulation, n: int, rng: np.random.Generat
     q0="verifier": re-verify the plan (certgrasp_ros.verifier) and sample its exact Q0
     (uniform by area x orientation), as the paper samples "initial configurations certified
     by our model"; InputError if the verifier does not certify the plan. q0="box": uniform
-    in the stored certificate's q0.inner_box (fast, smaller, trusts the stored certificate).
+    in the stored certificate's q0.inner_box (trusts the file; lets an edited or
+    uncertified plan be run from the poses its certificate describes).
     """
     if n < 1:
-        raise InputError("number of samples must be at least 1")
+        raise InputError("number of trials must be at least 1")
     if q0 == "box":
         box = q0_box(plan.certificate)
         return box[:, 0] + rng.random((n, 3)) * (box[:, 1] - box[:, 0])
@@ -112,84 +117,99 @@ def sample_initial_poses(plan: PlanForSimulation, n: int, rng: np.random.Generat
     if not cert.certified or len(poses) < n:
         reasons = "; ".join(cert.to_dict().get("reasons", [])) or "empty Q0"
         raise InputError(f"verifier does not certify this plan ({reasons}); "
-                         "use the box sampler to simulate it anyway")
+                         "use --q0 box to simulate it from its stored Q0 box anyway")
     return np.asarray(poses, dtype=float)
 
 
-def pose_errors(final_poses: np.ndarray, goal: np.ndarray, char_length: float) -> dict:
-    """Per-run |dx|, |dy|, |dtheta| (wrapped) and their L1 combination (metres)."""
-    d = np.asarray(final_poses, dtype=float) - np.asarray(goal, dtype=float)
-    dth = np.abs((d[:, 2] + np.pi) % (2 * np.pi) - np.pi)
-    dx, dy = np.abs(d[:, 0]), np.abs(d[:, 1])
-    return {"dx": dx, "dy": dy, "dtheta": dth, "l1": dx + dy + char_length * dth,
-            "translation": np.hypot(dx, dy)}
+def pose_errors(final_poses: np.ndarray, goal: np.ndarray | None = None) -> dict:
+    """Per-trial |dx|, |dy| [mm], |dtheta| [deg] (wrapped), translation [mm] and L1."""
+    final = np.asarray(final_poses, dtype=float).reshape(-1, 3)
+    d = final - (np.zeros(3) if goal is None else np.asarray(goal, dtype=float))
+    dth = np.rad2deg(np.abs((d[:, 2] + np.pi) % (2 * np.pi) - np.pi))
+    dx, dy = np.abs(d[:, 0]) * 1e3, np.abs(d[:, 1]) * 1e3
+    return {"dx_mm": dx, "dy_mm": dy, "dtheta_deg": dth, "l1": dx + dy + dth,
+            "translation_mm": np.hypot(dx, dy)}
 
 
 @dataclass
 class StrategyOutcome:
-    """All runs of one strategy from the same initial poses."""
+    """All trials of one finger trajectory from the same initial poses."""
 
     name: str
     waypoints: np.ndarray
-    results: list[SimulationResult]
+    trials: list[TrialResult]
     errors: dict
+    friction: float
+    speed: float  # m/s
 
     @property
     def success(self) -> np.ndarray:
-        return (self.errors["translation"] <= SUCCESS_TRANSLATION_M) & (
-            self.errors["dtheta"] <= SUCCESS_ROTATION_RAD)
+        return (self.errors["translation_mm"] <= SUCCESS_TRANSLATION_MM) & (
+            self.errors["dtheta_deg"] <= SUCCESS_ROTATION_DEG)
 
     def summary(self) -> dict:
+        """The `simulate --json` keys (issue 7) first, then diagnostics."""
         l1 = self.errors["l1"]
         return {
-            "strategy": self.name,
-            "runs": len(self.results),
+            "trials": len(self.trials),
             "success_rate": float(self.success.mean()),
-            "l1_error_m": {"median": float(np.median(l1)), "p90": float(np.percentile(l1, 90)),
-                           "max": float(l1.max()), "mean": float(l1.mean())},
-            "max_translation_error_m": float(self.errors["translation"].max()),
-            "max_rotation_error_deg": float(np.rad2deg(self.errors["dtheta"].max())),
-            "jammed_runs": int(sum(r.jammed for r in self.results)),
-            "started_in_collision": int(sum(r.initial_penetration > 1e-5 for r in self.results)),
-            "max_penetration_m": float(max(r.max_penetration for r in self.results)),
-            "mean_finger_travel_m": float(np.mean(np.linalg.norm(
-                self.waypoints[0] - self.waypoints[-1], axis=1))),
+            "median_error_l1": float(np.median(l1)),
+            "max_error_l1": float(l1.max()),
+            "friction": self.friction,
+            "strategy": self.name,
+            "p90_error_l1": float(np.percentile(l1, 90)),
+            "max_translation_mm": float(self.errors["translation_mm"].max()),
+            "max_rotation_deg": float(self.errors["dtheta_deg"].max()),
+            "jammed": int(sum(t.jammed for t in self.trials)),
+            "immobilised": int(sum(t.immobilised for t in self.trials)),
+            "success_and_immobilised": int(sum(
+                bool(s) and t.immobilised for s, t in zip(self.success, self.trials,
+                                                          strict=True))),
+            "started_in_collision": int(sum(t.initial_penetration > 1e-6 for t in self.trials)),
+            "max_penetration_mm": float(max(t.max_penetration for t in self.trials) * 1e3),
+            "finger_speed_mm_s": self.speed * 1e3,
+            "error_units": "L1 = |dx| mm + |dy| mm + |dtheta| deg",
         }
 
 
 def run_strategy(name: str, plan: PlanForSimulation, waypoints: np.ndarray,
-                 initial_poses: np.ndarray, **sim_options) -> StrategyOutcome:
-    """Simulate one finger trajectory from every initial pose."""
-    results = [simulate_plan(plan.pieces, plan.finger_radius, waypoints, q, **sim_options)
-               for q in initial_poses]
-    c = mass_properties(plan.pieces).radius_of_gyration
-    errors = pose_errors(np.array([r.final_pose for r in results]), np.zeros(3), c)
-    return StrategyOutcome(name, np.asarray(waypoints), results, errors)
+                 initial_poses: np.ndarray, friction: float = 0.0,
+                 trial_options: TrialOptions | None = None) -> StrategyOutcome:
+    """Simulate one finger trajectory from every initial pose (one compiled scene)."""
+    trial_options = trial_options or TrialOptions()
+    wp = np.asarray(waypoints, dtype=float)
+    scene = build_scene(plan.pieces, plan.finger_radius, wp.shape[1],
+                        SceneOptions(finger_friction=float(friction)))
+    trials = [run_trial(scene, wp, q, trial_options) for q in initial_poses]
+    errors = pose_errors(np.array([t.final_pose for t in trials]))
+    return StrategyOutcome(name, wp, trials, errors, float(friction), trial_options.speed)
 
 
-def compare_strategies(plan: PlanForSimulation, n_samples: int, seed: int, *,
-                       baseline: bool = True, baseline_grasp: str = "plan",
-                       q0: str = "verifier", **sim_options) -> tuple[np.ndarray, list]:
-    """Sample Q0 once, run the certified plan (and the baseline) from the same poses.
-
-    baseline_grasp: "plan" (baseline ends at the plan's final contacts), "search"
-    (baseline ends at an independently searched best form-closure grasp) or "both"; q0: see
-    sample_initial_poses.
-    """
-    rng = np.random.default_rng(seed)
-    poses = sample_initial_poses(plan, n_samples, rng, q0=q0)
-    # with the verifier sampler the plan was just certified; otherwise trust the file
+def simulate_plan(plan: PlanForSimulation, trials: int, seed: int = 0, *,
+                  friction: float = 0.0, q0: str = "verifier",
+                  trial_options: TrialOptions | None = None
+                  ) -> tuple[np.ndarray, StrategyOutcome]:
+    """Sample `trials` initial poses in Q0 and run the plan from each."""
+    poses = sample_initial_poses(plan, trials, np.random.default_rng(seed), q0=q0)
     certified = q0 == "verifier" or bool(plan.certificate.get("certified"))
-    label = "certified" if certified else "plan (not certified)"
-    outcomes = [run_strategy(label, plan, plan.waypoints, poses, **sim_options)]
-    if baseline:
-        if baseline_grasp not in ("plan", "search", "both"):
-            raise InputError(f"unknown baseline grasp {baseline_grasp!r}")
-        grasps = ["plan", "search"] if baseline_grasp == "both" else [baseline_grasp]
-        for grasp in grasps:
-            naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
-                                           grasp=grasp, seed=seed, clear_of=poses)
-            name = "force-closure baseline" + (" (searched grasp)" if grasp == "search"
-                                               else "")
-            outcomes.append(run_strategy(name, plan, naive, poses, **sim_options))
-    return poses, outcomes
+    name = "certified" if certified else "plan (not certified)"
+    return poses, run_strategy(name, plan, plan.waypoints, poses, friction, trial_options)
+
+
+def compare_strategies(plan: PlanForSimulation, trials: int, seed: int = 0, *,
+                       friction: float = 0.0, baseline_grasp: str = "search",
+                       q0: str = "verifier", trial_options: TrialOptions | None = None
+                       ) -> tuple[np.ndarray, list[StrategyOutcome]]:
+    """The certified plan and the force-closure baseline from the same initial poses.
+
+    baseline_grasp: "search" (the paper's baseline: the best-quality form-closure grasp,
+    found independently of the plan) or "plan" (the plan's own final contacts, approached
+    perpendicularly: isolates the reaching motion).
+    """
+    poses, certified = simulate_plan(plan, trials, seed, friction=friction, q0=q0,
+                                     trial_options=trial_options)
+    naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
+                                   grasp=baseline_grasp, seed=seed, clear_of=poses)
+    baseline = run_strategy("force-closure baseline", plan, naive, poses, friction,
+                            trial_options)
+    return poses, [certified, baseline]

@@ -1,4 +1,9 @@
-"""The paper's fig. 13 for one plan: initial poses, final poses per strategy, error spread."""
+"""Figures in the style of the paper's fig. 12 (convergence) and fig. 13 (vs. force closure).
+
+Colours follow the paper: initial poses grey, goal purple, the certified finger trajectory
+blue; the baseline is red. Lengths are drawn in centimetres, errors in the paper's L1 units
+(mm + deg) on a log axis, floored at ``ERROR_FLOOR`` so exact convergence is visible.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,7 @@ import numpy as np
 
 from certgrasp_ros.simulation.experiment import StrategyOutcome
 
-_FLOOR_MM = 1e-4  # below the simulator's contact tolerance (1e-5 m) errors are resolution
+ERROR_FLOOR = 1e-4  # mm + deg; below this, errors are contact softness and numerics
 
 
 def _outline(pieces: list, pose: np.ndarray) -> list[np.ndarray]:
@@ -21,10 +26,10 @@ def _outline(pieces: list, pose: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def _draw_poses(ax, pieces, poses, color, alpha):
+def _draw_poses(ax, pieces, poses, color, alpha, lw=0.6):
     for pose in poses:
         for ring in _outline(pieces, pose):
-            ax.plot(ring[:, 0] * 100, ring[:, 1] * 100, color=color, alpha=alpha, lw=0.6)
+            ax.plot(ring[:, 0] * 100, ring[:, 1] * 100, color=color, alpha=alpha, lw=lw)
 
 
 def _draw_fingers(ax, waypoints, radius, color):
@@ -34,63 +39,140 @@ def _draw_fingers(ax, waypoints, radius, color):
     for i in range(wp.shape[1]):
         ax.plot(wp[:, i, 0], wp[:, i, 1], color=color, lw=1.0, marker=".", ms=3)
         ax.add_patch(mpatches.Circle(wp[-1, i], radius * 100, color=color, alpha=0.8))
+        ax.add_patch(mpatches.Circle(wp[0, i], radius * 100, color=color, alpha=0.25))
 
 
-def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float,
-                            initial_poses: np.ndarray, outcomes: list[StrategyOutcome],
-                            title: str = "") -> None:
-    """Left: initial poses; middle: final poses per strategy; right: L1 error box plot."""
+def _limits(pieces, poses, waypoints_list):
+    pts = [np.vstack(_outline(pieces, q)) for q in poses]
+    pts += [np.asarray(w).reshape(-1, 2) for w in waypoints_list]
+    pts = np.vstack(pts) * 100
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.08 * float(np.max(hi - lo))
+    return lo - pad, hi + pad
+
+
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    n = len(outcomes)
-    fig = plt.figure(figsize=(12.5, 4.5 if n == 1 else 3.8 * n))
-    grid = fig.add_gridspec(n, 3, width_ratios=[1.1, 1.1, 1.0])
-    ax0 = fig.add_subplot(grid[:, 0])
-    _draw_poses(ax0, pieces, initial_poses, "0.45", 0.35)
-    _draw_poses(ax0, pieces, [np.zeros(3)], "purple", 1.0)
-    ax0.set_title(f"{len(initial_poses)} initial poses sampled in Q0")
-    colors = ["tab:blue", "tab:red", "tab:green"]  # plan first, then the baseline(s)
-    # view: the sampled object poses and every finger path, so a lost object cannot zoom out
-    pts = [np.vstack(_outline(pieces, q)) for q in initial_poses]
-    pts += [np.asarray(o.waypoints).reshape(-1, 2) for o in outcomes]
-    pts = np.vstack(pts) * 100
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    pad = 0.08 * float(np.max(hi - lo))
-    lo, hi = lo - pad, hi + pad
-    ax0.set_xlim(lo[0], hi[0])
-    ax0.set_ylim(lo[1], hi[1])
-    for k, outcome in enumerate(outcomes):
-        ax = fig.add_subplot(grid[k, 1], sharex=ax0, sharey=ax0)
-        color = colors[k % len(colors)]
-        _draw_poses(ax, pieces, [r.final_pose for r in outcome.results], "0.3", 0.35)
-        _draw_poses(ax, pieces, [np.zeros(3)], "purple", 0.8)
-        _draw_fingers(ax, outcome.waypoints, finger_radius, color)
-        rate = outcome.success.mean() * 100
-        centres = np.array([r.final_pose[:2] for r in outcome.results]) * 100
-        off = int(np.sum(np.any((centres < lo) | (centres > hi), axis=1)))
-        lost = f", {off} off the plot" if off else ""
-        ax.set_title(f"{outcome.name}: final poses\n{rate:.0f}% within 1 mm / 1°{lost}",
+    return plt
+
+
+def _convergence_axes(ax, pieces, radius, poses, outcome: StrategyOutcome, label=True):
+    """Fig. 12 panel: initial poses grey, goal purple, fingers blue."""
+    _draw_poses(ax, pieces, poses, "0.55", 0.3)
+    _draw_poses(ax, pieces, [np.zeros(3)], "purple", 1.0, lw=1.4)
+    _draw_fingers(ax, outcome.waypoints, radius, "tab:blue")
+    lo, hi = _limits(pieces, poses, [outcome.waypoints])
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    if label:
+        s = outcome.summary()
+        ax.set_title(f"{s['success_rate'] * 100:.0f}% of {s['trials']} within 2 mm / 1°",
                      fontsize=9)
-    for ax in fig.axes:
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [cm]")
-        ax.set_ylabel("y [cm]")
-    axe = fig.add_subplot(grid[:, 2])
-    data = [np.maximum(o.errors["l1"] * 1e3, _FLOOR_MM) for o in outcomes]
-    axe.boxplot(data, tick_labels=[o.name.replace(" ", "\n") for o in outcomes])
-    for k, d in enumerate(data):
-        jitter = np.random.default_rng(k).uniform(-0.12, 0.12, len(d))
-        axe.plot(np.full(len(d), k + 1) + jitter, d, ".", ms=3, alpha=0.5,
-                 color=colors[k % len(colors)])
-    axe.set_yscale("log")
-    axe.set_ylabel("L1 final-pose error |dx|+|dy|+l|dθ|  [mm]")
-    axe.set_title(f"final-pose error\n(values < {_FLOOR_MM:g} mm drawn at {_FLOOR_MM:g})",
+
+
+def write_convergence_figure(path: str | Path, pieces: list, finger_radius: float,
+                             initial_poses: np.ndarray, outcome: StrategyOutcome,
+                             title: str = "") -> None:
+    """Left: initial poses and the finger trajectory; right: every final pose on the goal."""
+    plt = _pyplot()
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4.8), sharex=True, sharey=True)
+    _convergence_axes(ax0, pieces, finger_radius, initial_poses, outcome, label=False)
+    ax0.set_title(f"{len(initial_poses)} initial poses sampled in Q0 (grey), goal (purple)",
                   fontsize=9)
+    _draw_poses(ax1, pieces, [t.final_pose for t in outcome.trials], "0.3", 0.3)
+    _draw_poses(ax1, pieces, [np.zeros(3)], "purple", 0.9, lw=1.0)
+    _draw_fingers(ax1, outcome.waypoints, finger_radius, "tab:blue")
+    s = outcome.summary()
+    ax1.set_title(f"final poses: {s['success_rate'] * 100:.0f}% within 2 mm / 1°\n"
+                  f"median L1 error {s['median_error_l1']:.2g} mm+deg, finger friction "
+                  f"{s['friction']:g}", fontsize=9)
+    ax1.set_aspect("equal")
+    for ax in (ax0, ax1):
+        ax.set_xlabel("x [cm]")
+    ax0.set_ylabel("y [cm]")
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float,
+                            initial_poses: np.ndarray, outcomes: list[StrategyOutcome],
+                            title: str = "") -> None:
+    """Fig. 13: initial poses; final poses of baseline (top) and certified (bottom); errors."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=(13, 7))
+    grid = fig.add_gridspec(2, 3, width_ratios=[1.2, 1.0, 1.0])
+    ax0 = fig.add_subplot(grid[:, 0])
+    _draw_poses(ax0, pieces, initial_poses, "0.5", 0.3)
+    _draw_poses(ax0, pieces, [np.zeros(3)], "purple", 1.0, lw=1.4)
+    ax0.set_title(f"{len(initial_poses)} initial poses sampled in Q0", fontsize=10)
+    lo, hi = _limits(pieces, initial_poses, [o.waypoints for o in outcomes])
+    ax0.set_xlim(lo[0], hi[0])
+    ax0.set_ylim(lo[1], hi[1])
+    colors = {0: "tab:blue", 1: "tab:red"}
+    order = list(range(len(outcomes)))[::-1]  # baseline on top, as in the paper
+    for row, k in enumerate(order):
+        outcome = outcomes[k]
+        ax = fig.add_subplot(grid[row, 1], sharex=ax0, sharey=ax0)
+        _draw_poses(ax, pieces, [t.final_pose for t in outcome.trials], "0.3", 0.3)
+        _draw_poses(ax, pieces, [np.zeros(3)], "purple", 0.9, lw=1.0)
+        _draw_fingers(ax, outcome.waypoints, finger_radius, colors.get(k, "tab:green"))
+        s = outcome.summary()
+        centres = np.array([t.final_pose[:2] for t in outcome.trials]) * 100
+        off = int(np.sum(np.any((centres < lo) | (centres > hi), axis=1)))
+        ax.set_title(f"{outcome.name}: final poses, {s['success_rate'] * 100:.0f}% within "
+                     f"2 mm / 1°" + (f", {off} off the plot" if off else ""), fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [cm]")
+    ax0.set_aspect("equal")
+    ax0.set_xlabel("x [cm]")
+    ax0.set_ylabel("y [cm]")
+    axe = fig.add_subplot(grid[:, 2])
+    data = [np.maximum(outcomes[k].errors["l1"], ERROR_FLOOR) for k in order]
+    labels = [outcomes[k].name.replace(" ", "\n", 1) for k in order]
+    axe.boxplot(data, tick_labels=labels, showfliers=False)
+    for pos, (k, d) in enumerate(zip(order, data, strict=True)):
+        jitter = np.random.default_rng(k).uniform(-0.15, 0.15, len(d))
+        axe.plot(np.full(len(d), pos + 1) + jitter, d, ".", ms=4, alpha=0.5,
+                 color=colors.get(k, "tab:green"))
+    axe.axhline(3.0, color="0.5", ls=":", lw=1)  # 2 mm + 1 deg: just above success
+    axe.set_yscale("log")
+    axe.set_ylabel("final-pose error |dx| + |dy| [mm] + |dθ| [deg]")
+    medians = ", ".join(f"{outcomes[k].name.split()[0]} {np.median(outcomes[k].errors['l1']):.2g}"
+                        for k in order)
+    axe.set_title(f"L1 error; median {medians}\n(floor {ERROR_FLOOR:g}; dotted: 2 mm + 1°)",
+                  fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_benchmark_figure(path: str | Path, panels: list[tuple]) -> None:
+    """Fig. 12 for several objects: panels = [(name, pieces, radius, poses, outcome)]."""
+    plt = _pyplot()
+    n = len(panels)
+    cols = min(4, n)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, (name, pieces, radius, poses, outcome) in zip(axes.ravel(), panels, strict=False):
+        _convergence_axes(ax, pieces, radius, poses, outcome, label=False)
+        s = outcome.summary()
+        ax.set_title(f"{name}: {s['success_rate'] * 100:.0f}% of {s['trials']}", fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    fig.suptitle("initial poses in Q0 (grey) driven to the goal (purple) by the certified "
+                 "fingers (blue), MuJoCo, frictionless", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
     plt.close(fig)

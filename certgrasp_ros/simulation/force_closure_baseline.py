@@ -16,7 +16,7 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.simulation.contact_geometry import object_distance, pack_pieces
-from certgrasp_ros.simulation.quasistatic import mass_properties
+from certgrasp_ros.simulation.mass_properties import mass_properties
 
 
 def contact_normals(pieces: list, finger_radius: float, fingers: np.ndarray) -> np.ndarray:

@@ -1,0 +1,96 @@
+"""Certified plan vs. the paper's naive force-closure reach, simulated from the same poses.
+
+OBJECT is planned as `certgrasp plan OBJECT --theta DEG` would (or --plan PLAN.json is
+used as is); initial poses are sampled in the verifier's Q0 and run through the certified
+plan and through the baseline: the best-quality frictionless form-closure grasp, each
+finger approaching perpendicularly to its facet from the same start separation. Exit 1 if
+the planner finds no certified plan. -o draws the paper's fig. 13 (initial poses, final
+poses per strategy, L1 error distributions).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from certgrasp_ros.cli.simulate import (
+    add_simulation_arguments,
+    check_simulation_arguments,
+    format_summary,
+    trial_options,
+    write_figure,
+)
+from certgrasp_ros.errors import InputError, NotCertifiedError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("object", metavar="OBJECT", nargs="?", default=None,
+                        help="benchmark name (T, rpg01, ...) or object file; optional with "
+                             "--plan")
+    parser.add_argument("--plan", metavar="PLAN.json", default=None,
+                        help="use this certified plan instead of planning OBJECT")
+    parser.add_argument("--theta", type=float, default=15.0, metavar="DEG",
+                        help="certified rotation range +-DEG when planning (default 15, the "
+                             "paper's simulations)")
+    parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+                        help="planning time limit (default 60)")
+    parser.add_argument("--baseline-grasp", choices=["search", "plan"], default="search",
+                        help="baseline grasp: best form-closure quality found independently "
+                             "(default, the paper's) or the plan's own final contacts")
+    add_simulation_arguments(parser)
+
+
+def plan_object(name: str, theta_deg: float, time_limit: float):
+    """Plan OBJECT like `certgrasp plan`; NotCertifiedError with the planner's reason."""
+    from certgrasp_ros.geometry.objects import load_object
+    from certgrasp_ros.planner import PlanOptions, plan_grasp
+    from certgrasp_ros.simulation import plan_from_dict
+
+    if not 0 < theta_deg < 60:
+        raise InputError("--theta must be in (0, 60) degrees")
+    if not time_limit > 0:
+        raise InputError("--time-limit must be positive")
+    obj = load_object(name)
+    result = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit))
+    if not result.certified:
+        raise NotCertifiedError(f"{name} at +-{theta_deg:g} deg: {result.reason} (try a "
+                                "smaller --theta, or --plan PLAN.json)")
+    return plan_from_dict(result.plan_dict(obj), name)
+
+
+def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.simulation import compare_strategies, load_plan
+
+    check_simulation_arguments(args)
+    if args.plan is None and args.object is None:
+        raise InputError("give OBJECT to plan, or --plan PLAN.json")
+    if args.plan is not None:
+        plan = load_plan(args.plan)
+        if args.object is not None and args.object != plan.name:
+            raise InputError(f"--plan is for object {plan.name!r}, not {args.object!r}")
+    else:
+        plan = plan_object(args.object, args.theta, args.time_limit)
+    poses, outcomes = compare_strategies(plan, args.trials, args.seed, friction=args.friction,
+                                         baseline_grasp=args.baseline_grasp,
+                                         trial_options=trial_options(args))
+    certified, baseline = (o.summary() for o in outcomes)
+    if args.output:
+        from certgrasp_ros.simulation.figure import write_comparison_figure
+
+        write_figure(args.output, write_comparison_figure, plan.pieces, plan.finger_radius,
+                     poses, outcomes, title=f"{plan.name}: {args.trials} initial poses in Q0")
+    if args.json:
+        json.dump({"certified": certified, "baseline": baseline, "object": plan.name,
+                   "plan": args.plan, "seed": args.seed,
+                   "baseline_grasp": args.baseline_grasp}, sys.stdout, indent=2)
+        print()
+    else:
+        print(f"{plan.name}: {args.trials} initial poses from the verifier's Q0 "
+              f"(seed {args.seed}), fingers at {args.speed:g} mm/s")
+        print(format_summary(certified))
+        print(format_summary(baseline))
+        if args.output:
+            print(f"figure: {args.output}")
+    return 0
