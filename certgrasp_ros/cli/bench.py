@@ -20,6 +20,8 @@ from pathlib import Path
 
 from certgrasp_ros.errors import InputError
 
+SIM_TRIALS = 100  # initial poses per certified plan with --simulate (issue 7)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -31,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="per-object planning limit (default 60)")
     parser.add_argument("--plot", default="bench/results/bench.png", metavar="FILE",
                         help="plot file (default bench/results/bench.png; 'none' to skip)")
+    parser.add_argument("--simulate", action="store_true",
+                        help=f"also simulate each certified plan from {SIM_TRIALS} initial "
+                             "poses in its Q0 (MuJoCo, frictionless) and add the success rate")
 
 
 def machine() -> dict:
@@ -49,7 +54,20 @@ def machine() -> dict:
             "casadi": casadi.__version__, "platform": platform.platform()}
 
 
-def run_object(name: str, theta_deg: float, time_limit: float) -> dict:
+def simulate_row(plan: dict, name: str) -> dict:
+    """Success rate and L1 errors (mm + deg) of the certified plan in MuJoCo."""
+    from certgrasp_ros.simulation import plan_from_dict, simulate_plan
+
+    t0 = time.perf_counter()
+    _, outcome = simulate_plan(plan_from_dict(plan, name), SIM_TRIALS, seed=0)
+    s = outcome.summary()
+    keys = ("trials", "success_rate", "median_error_l1", "max_error_l1", "immobilised",
+            "jammed")
+    return {**{k: s[k] for k in keys}, "time_s": round(time.perf_counter() - t0, 2)}
+
+
+def run_object(name: str, theta_deg: float, time_limit: float,
+               simulate: bool = False) -> dict:
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.planner import PlanOptions, plan_grasp
 
@@ -59,7 +77,7 @@ def run_object(name: str, theta_deg: float, time_limit: float) -> dict:
     total = time.perf_counter() - t0
     q0 = (res.certificate or {}).get("q0") or {}
     inner = q0.get("inner_box") or None
-    return {
+    row = {
         "object": name,
         "certified": bool(res.certified),
         "time_to_certified_s": round(res.time_to_certified_s, 3) if res.certified else None,
@@ -72,6 +90,9 @@ def run_object(name: str, theta_deg: float, time_limit: float) -> dict:
         "candidates_tried": len(res.attempts),
         "reason": "" if res.certified else res.reason,
     }
+    if simulate:
+        row["simulation"] = simulate_row(res.plan_dict(obj), name) if res.certified else None
+    return row
 
 
 def main(args: argparse.Namespace) -> int:
@@ -85,7 +106,7 @@ def main(args: argparse.Namespace) -> int:
         raise InputError("--objects: no object names given")
     results = []
     for name in names:
-        row = run_object(name, args.theta, args.time_limit)
+        row = run_object(name, args.theta, args.time_limit, args.simulate)
         results.append(row)
         if not args.json:
             print(_row_text(row), flush=True)
@@ -105,6 +126,11 @@ def main(args: argparse.Namespace) -> int:
         print(f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg; time to certified: "
               f"median {median:.2f} s, worst {worst:.2f} s"
               + ("" if n_ok == len(results) else " (uncertified objects count their total)"))
+        sims = [r["simulation"] for r in results if r.get("simulation")]
+        if sims:
+            ok = sum(round(s_["success_rate"] * s_["trials"]) for s_ in sims)
+            print(f"simulated (MuJoCo, frictionless): {ok}/{sum(s_['trials'] for s_ in sims)} "
+                  f"trials of {len(sims)} certified plans within 2 mm / 1 deg")
         m = out["machine"]
         print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, "
               f"CasADi {m['casadi']}", file=sys.stdout)
@@ -119,9 +145,12 @@ def _row_text(r: dict) -> str:
     box = r["inner_box"]
     size = (f"{1e3 * (box['x'][1] - box['x'][0]):.1f} x {1e3 * (box['y'][1] - box['y'][0]):.1f}"
             f" mm x {box['theta_deg'][1] - box['theta_deg'][0]:.0f} deg" if box else "-")
+    sim = r.get("simulation")
+    sim_text = (f"  simulated {sim['success_rate'] * 100:.0f}% of {sim['trials']}" if sim
+                else "")
     return (f"{r['object']:>10}  certified  {r['time_to_certified_s']:6.2f} s  total "
             f"{r['total_time_s']:6.2f} s  cost {r['cost']:.2e}  Q0 theta [{lo:.1f}, {hi:.1f}]  "
-            f"box {size}  binaries {r['binaries']}")
+            f"box {size}  binaries {r['binaries']}{sim_text}")
 
 
 def write_plot(results: list[dict], path: str, theta: float) -> None:
