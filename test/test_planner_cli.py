@@ -48,7 +48,8 @@ def test_reported_cost_is_the_papers_cost_of_the_returned_waypoints(square_plan)
     acc = w[2:] - 2 * w[1:-1] + w[:-2]
     assert plan["solver"]["cost"] == pytest.approx(float(np.sum(acc**2)), rel=1e-12)
     assert plan["solver"]["cost"] == pytest.approx(trajectory_cost(w), rel=1e-12)
-    assert plan["solver"]["qp_status"] == "Optimal"
+    polished = {"proxqp": "PROXQP_SOLVED", "highs": "Optimal"}
+    assert plan["solver"]["qp_status"] == polished[plan["solver"]["qp_solver"]]
 
 
 def test_the_certificate_is_the_verifiers_own(square_plan):

@@ -52,7 +52,7 @@ def test_execute_streams_the_trajectory_and_the_mirror_follows(probe, node_procs
 
     plan = fixture_trajectory(duration=1.0)
     pubs = publish_plan(probe, plan)
-    wait_for(lambda: executor_state(probe).get("trajectory_loaded") == "true", 30, "trajectory")
+    wait_for(lambda: executor_state(probe).get("certificate_matched") == "true", 30, "trajectory")
     answer = probe.call(Trigger, "/execute_grasp")
     assert answer.success, answer.message
     assert "streaming 251 points" in answer.message
@@ -90,7 +90,7 @@ def test_refuses_when_not_at_start_and_when_states_are_stale(probe, node_procs, 
     away[1] += 0.05  # yumi_joint_2_r 0.05 rad away from the start point
     mock, executor = start_graph(probe, node_procs, fixture_urdf, initial=away)
     pubs = publish_plan(probe, fixture_trajectory(duration=1.0))
-    wait_for(lambda: executor_state(probe).get("trajectory_loaded") == "true", 30, "trajectory")
+    wait_for(lambda: executor_state(probe).get("certificate_matched") == "true", 30, "trajectory")
     answer = probe.call(Trigger, "/execute_grasp")
     assert not answer.success
     assert answer.message == (
@@ -115,7 +115,7 @@ def test_refuses_when_not_at_start_and_when_states_are_stale(probe, node_procs, 
 def test_cancel_holds_and_an_uncertified_plan_is_refused(probe, node_procs, fixture_urdf):
     start_graph(probe, node_procs, fixture_urdf)
     pubs = publish_plan(probe, fixture_trajectory(duration=6.0), certified=False)
-    wait_for(lambda: executor_state(probe).get("trajectory_loaded") == "true", 30, "trajectory")
+    wait_for(lambda: executor_state(probe).get("certificate_matched") == "true", 30, "trajectory")
     refused = probe.call(Trigger, "/execute_grasp")
     assert not refused.success and refused.message == "the latest trajectory is not certified"
 

@@ -42,7 +42,7 @@ def test_recording_drives_mock_hardware_and_executor(probe, node_procs, fixture_
 
     wait_for(
         lambda: (
-            executor().get("trajectory_loaded") == "true"
+            executor().get("certificate_matched") == "true"
             and int(executor().get("joint_state_messages", 0)) > 0
         ),
         60,

@@ -43,7 +43,7 @@ def test_mock_hardware_killed_mid_stream_stops_the_executor(probe, node_procs, f
 
     wait_for(
         lambda: (
-            status().get("trajectory_loaded") == "true"
+            status().get("certificate_matched") == "true"
             and int(status().get("joint_state_messages", 0)) > 0
         ),
         60,

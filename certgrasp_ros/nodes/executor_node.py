@@ -386,6 +386,9 @@ class ExecutorNode(Node):
                 "late_ticks": self.late_ticks,
                 "reason": s.reason if s else "",
                 "trajectory_loaded": self.trajectory is not None,
+                # the two latched topics arrive in either order: execute once both are here
+                "certificate_matched": self.trajectory is not None
+                and self.certificate_stamp == self.trajectory_stamp,
                 "joint_state_messages": self.monitor.messages,
                 # matched on the publisher's side: these subscribers get every reference
                 "command_subscribers": self.command_pub.get_subscription_count(),

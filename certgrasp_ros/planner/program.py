@@ -23,6 +23,8 @@ from certgrasp_ros.errors import InputError
 
 SOLVERS = ("highs", "gurobi", "bonmin")
 QP_REGULARISATION = 1e-6
+# cm: largest row/bound violation accepted from the first-order polish (ProxQP); 1e-9 m
+POLISH_FEASIBILITY_TOL = 1e-7
 
 
 class Affine:
@@ -330,6 +332,9 @@ def solve(program: LinearProgram, *, solver: str = "highs", time_limit: float = 
     if solver == "bonmin":
         res = _solve_bonmin(a_dm, lba, uba, grad, hess if has_h else None, lbx, ubx,
                             discrete, time_limit, t0)
+    elif solver == "highs" and has_h and not discrete.any():
+        res = _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbose,
+                            t0)
     else:
         res = _solve_conic(solver, a_dm, lba, uba, grad, hess if has_h else None, lbx, ubx,
                            discrete, time_limit, verbose, t0)
@@ -350,6 +355,8 @@ def _solve_conic(solver, a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_li
     if solver == "highs":
         opts["highs"] = {"time_limit": float(time_limit), "output_flag": bool(verbose),
                          "threads": 1}
+    elif solver == "proxqp":
+        opts["proxqp"] = {"eps_abs": 1e-9, "max_iter": 20000}
     elif solver == "gurobi":
         opts["gurobi"] = {"TimeLimit": float(time_limit), "OutputFlag": int(verbose)}
     if discrete.any():
@@ -372,6 +379,32 @@ def _solve_conic(solver, a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_li
     return SolveResult(str(stats.get("return_status", "unknown")), success,
                        np.array(res["x"]).ravel() if success else None,
                        float(res["cost"]) if success else None, time.perf_counter() - t0, stats)
+
+
+def _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbose,
+                  t0) -> SolveResult:
+    """The convex polish QP: ProxQP first, HiGHS only if ProxQP's answer is not feasible.
+
+    HiGHS's active-set QP can stall for the whole time limit on these QPs (many degenerate
+    vertices once the binaries are fixed), and a stalled polish hands the MILP's vertex
+    solution to the verifier; ProxQP (proximal augmented Lagrangian) solves the same QPs
+    in a fraction of a second. Its answer is accepted only if it meets every row and bound
+    to POLISH_FEASIBILITY_TOL (cm); the verifier still decides on the result.
+    """
+    res = _solve_conic("proxqp", a_dm, lba, uba, grad, hess, lbx, ubx, np.zeros(len(lbx), bool),
+                       time_limit, verbose, t0)
+    if res.success and res.x is not None:
+        ax = a_mat @ res.x
+        violation = max(np.max(lba - ax, initial=0.0), np.max(ax - uba, initial=0.0),
+                        np.max(lbx - res.x, initial=0.0), np.max(res.x - ubx, initial=0.0))
+        if violation <= POLISH_FEASIBILITY_TOL:
+            res.stats = {**res.stats, "polish_solver": "proxqp", "violation": violation}
+            return res
+    remaining = max(time_limit - (time.perf_counter() - t0), 0.5)
+    res = _solve_conic("highs", a_dm, lba, uba, grad, hess, lbx, ubx, np.zeros(len(lbx), bool),
+                       remaining, verbose, t0)
+    res.stats = {**res.stats, "polish_solver": "highs"}
+    return res
 
 
 def _solve_bonmin(a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_limit, t0):

@@ -222,7 +222,8 @@ def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidat
     cost = trajectory_cost(waypoints)
     stats = {
         "solver": options.solver, "status": milp.status,
-        "qp_status": qp.status, "solve_time_s": round(milp.solve_time_s + qp.solve_time_s, 4),
+        "qp_solver": qp.stats.get("polish_solver", qp_solver), "qp_status": qp.status,
+        "solve_time_s": round(milp.solve_time_s + qp.solve_time_s, 4),
         "milp_time_s": round(milp.solve_time_s, 4), "qp_time_s": round(qp.solve_time_s, 4),
         "binaries": prog.num_binaries, "constraints": prog.num_constraints,
         "variables": prog.num_variables, "cost": cost,
