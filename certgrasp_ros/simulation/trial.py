@@ -9,9 +9,13 @@ final pose is read. Two more verdicts:
   fingers, wedged by friction) they push into it; a real finger would stall or crush the
   object. Normal pushing penetrates about a micrometre (docs/simulation.md).
 * **immobilised**: with the fingers held at their final positions, six small test loads
-  (+-x, +-y, +-torque; a force that would drag the free object ``probe_free_mm`` in
-  ``probe_time``) each move the object by less than ``probe_tol`` (translation plus
-  radius of gyration times rotation). Each load starts from the same saved final state.
+  (+-x, +-y, +-torque; each a load that drags the free object at ``probe_speed``) are
+  applied in turn for ``probe_time``, each from the same saved final state. The object is
+  immobilised if, under every load, it moves less than ``probe_ratio`` of what the free
+  object would move in the *second half* of the probe (translation plus radius of
+  gyration times rotation). The first half is left out because a held object first
+  yields by the soft contacts' compliance, which grows as the grasp's closure margin
+  shrinks; a free, caged-but-loose or slipping object keeps moving.
 """
 
 from __future__ import annotations
@@ -32,8 +36,8 @@ class TrialOptions:
     settle: float = 0.1  # s, fingers still before the final pose is read
     jam_depth: float = 2e-4  # m of finger-object penetration that counts as a jam
     probe_time: float = 0.1  # s per immobilisation test load
-    probe_free_mm: float = 1.0  # mm the free object would move under a test load
-    probe_tol: float = 5e-5  # m: larger displacement under a test load = not immobilised
+    probe_speed: float = 0.01  # m/s the free object would move at under a test load
+    probe_ratio: float = 0.05  # moving more than this share of the free object: not held
 
 
 @dataclass
@@ -46,7 +50,7 @@ class TrialResult:
     initial_penetration: float  # m, fingers placed on the object at t = 0
     jammed: bool
     immobilised: bool
-    probe_displacement: float  # m, largest displacement under the test loads
+    probe_displacement: float  # m, largest second-half displacement under the test loads
     path: np.ndarray = field(repr=False)  # (M,3) object pose at every waypoint, then final
     notes: list[str] = field(default_factory=list)
 
@@ -93,38 +97,38 @@ def run_trial(scene: Scene, waypoints: np.ndarray, initial_pose: np.ndarray,
     final = scene.pose()
     path.append(final)
     probe = _probe(scene, wp[-1], options)
+    free = options.probe_speed * options.probe_time / 2
     jammed = max_pen > options.jam_depth
     if jammed:
         notes.append(f"fingers pushed {max_pen * 1e3:.2f} mm into the object (jam)")
     return TrialResult(np.asarray(initial_pose, dtype=float), final, max_pen, initial_pen,
-                       jammed, probe < options.probe_tol, probe, np.array(path), notes)
+                       jammed, probe < options.probe_ratio * free, probe, np.array(path), notes)
 
 
 def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> float:
-    """Largest displacement of the object under the six test loads (m)."""
+    """Largest second-half displacement of the object under the six test loads (m)."""
     import mujoco
 
     m, d = scene.model, scene.data
-    state_size = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION)
-    saved = np.empty(state_size)
-    mujoco.mj_getState(m, d, saved, mujoco.mjtState.mjSTATE_INTEGRATION)
-    damping = float(m.dof_damping[0])
-    force = damping * options.probe_free_mm * 1e-3 / options.probe_time
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    saved = np.empty(mujoco.mj_stateSize(m, kind))
+    mujoco.mj_getState(m, d, saved, kind)
+    force = float(m.dof_damping[0]) * options.probe_speed
     rho = scene.radius_of_gyration
     loads = [(force, 0, 0), (-force, 0, 0), (0, force, 0), (0, -force, 0),
              (0, 0, force * rho), (0, 0, -force * rho)]
-    start = d.qpos[:3].copy()
+    half = max(1, int(round(options.probe_time / m.opt.timestep / 2)))
     worst = 0.0
-    steps = int(round(options.probe_time / m.opt.timestep))
     for load in loads:
-        mujoco.mj_setState(m, d, saved, mujoco.mjtState.mjSTATE_INTEGRATION)
-        d.qfrc_applied[:] = 0.0
+        mujoco.mj_setState(m, d, saved, kind)
         d.qfrc_applied[:3] = load
-        for _ in range(steps):
+        for k in range(2 * half):
+            if k == half:
+                mid = d.qpos[:3].copy()
             scene.set_fingers(fingers)
             mujoco.mj_step(m, d)
-        q = d.qpos[:3] - start
+        q = d.qpos[:3] - mid
         worst = max(worst, float(np.hypot(q[0], q[1]) + rho * abs(q[2])))
     d.qfrc_applied[:] = 0.0
-    mujoco.mj_setState(m, d, saved, mujoco.mjtState.mjSTATE_INTEGRATION)
+    mujoco.mj_setState(m, d, saved, kind)
     return worst
