@@ -11,11 +11,13 @@ final pose is read. Two more verdicts:
 * **immobilised**: with the fingers held at their final positions, six small test loads
   (+-x, +-y, +-torque; each a load that drags the free object at ``probe_speed``) are
   applied in turn for ``probe_time``, each from the same saved final state. The object is
-  immobilised if, under every load, it moves less than ``probe_ratio`` of what the free
-  object would move in the *second half* of the probe (translation plus radius of
-  gyration times rotation). The first half is left out because a held object first
-  yields by the soft contacts' compliance, which grows as the grasp's closure margin
-  shrinks; a free, caged-but-loose or slipping object keeps moving.
+  immobilised if under every load it moves less than ``probe_bound`` in all (the free
+  object would move 1 mm) and has come to rest: in the last quarter of the probe it moves
+  less than ``probe_ratio`` of what the free object would. Motion is measured as
+  translation plus radius of gyration times rotation. A held object first yields by the
+  soft contacts' compliance (more as the grasp's closure margin shrinks, and in steps
+  when a contact point jumps along an edge, up to ~50 µm seen); a free or slipping
+  object keeps moving.
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ class TrialOptions:
     jam_depth: float = 2e-4  # m of finger-object penetration that counts as a jam
     probe_time: float = 0.1  # s per immobilisation test load
     probe_speed: float = 0.01  # m/s the free object would move at under a test load
-    probe_ratio: float = 0.05  # moving more than this share of the free object: not held
+    probe_bound: float = 2.5e-4  # m: moving further than this under a test load: not held
+    probe_ratio: float = 0.05  # still moving faster than this share of free motion: not held
 
 
 @dataclass
@@ -50,7 +53,7 @@ class TrialResult:
     initial_penetration: float  # m, fingers placed on the object at t = 0
     jammed: bool
     immobilised: bool
-    probe_displacement: float  # m, largest second-half displacement under the test loads
+    probe_displacement: float  # m, largest displacement under the test loads
     path: np.ndarray = field(repr=False)  # (M,3) object pose at every waypoint, then final
     notes: list[str] = field(default_factory=list)
 
@@ -96,17 +99,16 @@ def run_trial(scene: Scene, waypoints: np.ndarray, initial_pose: np.ndarray,
         mujoco.mj_step(m, d)
     final = scene.pose()
     path.append(final)
-    probe = _probe(scene, wp[-1], options)
-    free = options.probe_speed * options.probe_time / 2
+    probe, still = _probe(scene, wp[-1], options)
     jammed = max_pen > options.jam_depth
     if jammed:
         notes.append(f"fingers pushed {max_pen * 1e3:.2f} mm into the object (jam)")
     return TrialResult(np.asarray(initial_pose, dtype=float), final, max_pen, initial_pen,
-                       jammed, probe < options.probe_ratio * free, probe, np.array(path), notes)
+                       jammed, probe < options.probe_bound and still, probe, np.array(path), notes)
 
 
-def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> float:
-    """Largest second-half displacement of the object under the six test loads (m)."""
+def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> tuple[float, bool]:
+    """Largest displacement under the six test loads (m), and whether each came to rest."""
     import mujoco
 
     m, d = scene.model, scene.data
@@ -117,18 +119,25 @@ def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> float:
     rho = scene.radius_of_gyration
     loads = [(force, 0, 0), (-force, 0, 0), (0, force, 0), (0, -force, 0),
              (0, 0, force * rho), (0, 0, -force * rho)]
-    half = max(1, int(round(options.probe_time / m.opt.timestep / 2)))
-    worst = 0.0
+    steps = max(4, int(round(options.probe_time / m.opt.timestep)))
+    last = steps // 4
+    free_last = options.probe_speed * last * m.opt.timestep
+
+    def moved(q: np.ndarray) -> float:
+        return float(np.hypot(q[0], q[1]) + rho * abs(q[2]))
+
+    start = d.qpos[:3].copy()
+    worst, still = 0.0, True
     for load in loads:
         mujoco.mj_setState(m, d, saved, kind)
         d.qfrc_applied[:3] = load
-        for k in range(2 * half):
-            if k == half:
-                mid = d.qpos[:3].copy()
+        for k in range(steps):
+            if k == steps - last:
+                late = d.qpos[:3].copy()
             scene.set_fingers(fingers)
             mujoco.mj_step(m, d)
-        q = d.qpos[:3] - mid
-        worst = max(worst, float(np.hypot(q[0], q[1]) + rho * abs(q[2])))
+        worst = max(worst, moved(d.qpos[:3] - start))
+        still = still and moved(d.qpos[:3] - late) < options.probe_ratio * free_last
     d.qfrc_applied[:] = 0.0
     mujoco.mj_setState(m, d, saved, kind)
-    return worst
+    return worst, still
