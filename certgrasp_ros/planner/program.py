@@ -25,6 +25,8 @@ SOLVERS = ("highs", "gurobi", "bonmin")
 QP_REGULARISATION = 1e-6
 # cm: largest row/bound violation accepted from the first-order polish (ProxQP); 1e-9 m
 POLISH_FEASIBILITY_TOL = 1e-7
+# s: HiGHS polish attempt before ProxQP takes over (measured: HiGHS answers in < 0.3 s or stalls)
+POLISH_HIGHS_TIME = 1.0
 
 
 class Affine:
@@ -364,10 +366,12 @@ def _solve_conic(solver, a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_li
     spec = {"a": a_dm.sparsity()}
     args = {"g": grad, "a": a_dm, "lba": lba, "uba": uba, "lbx": lbx, "ubx": ubx}
     if hess is not None:
-        if solver == "highs":
-            # HiGHS's active-set QP stalls on the large null space of the polish QP (witness
-            # and cap points carry no cost); a 1e-6 cm^2 Tikhonov term fixes that and moves
-            # the optimum by ~1e-9 relative. The cost reported is recomputed exactly anyway.
+        if solver in ("highs", "proxqp"):
+            # The polish QP has a large null space (witness and cap points carry no cost, and
+            # straight-line finger motions have zero acceleration): a 1e-6 cm^2 Tikhonov term
+            # makes its optimum unique, so both polish solvers return the same trajectory,
+            # and moves the optimum by ~1e-9 relative. The cost reported is recomputed
+            # exactly anyway.
             hess = sp.csc_matrix(hess + QP_REGULARISATION * sp.eye(hess.shape[0]))
         h_dm = _dm(hess)
         spec["h"] = h_dm.sparsity()
@@ -383,27 +387,32 @@ def _solve_conic(solver, a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_li
 
 def _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbose,
                   t0) -> SolveResult:
-    """The convex polish QP: ProxQP first, HiGHS only if ProxQP's answer is not feasible.
+    """The convex polish QP: HiGHS for at most POLISH_HIGHS_TIME, then ProxQP.
 
-    HiGHS's active-set QP can stall for the whole time limit on these QPs (many degenerate
-    vertices once the binaries are fixed), and a stalled polish hands the MILP's vertex
-    solution to the verifier; ProxQP (proximal augmented Lagrangian) solves the same QPs
-    in a fraction of a second. Its answer is accepted only if it meets every row and bound
-    to POLISH_FEASIBILITY_TOL (cm); the verifier still decides on the result.
+    Neither solver is fast on every polish QP: HiGHS's active-set method can stall for the
+    whole time limit (the square at +-15 deg: no answer in 20 s) where ProxQP (proximal
+    augmented Lagrangian) needs 0.08 s, and ProxQP needs 8 s where HiGHS needs a fraction
+    of one (rpg04). A stalled polish hands the MILP's vertex solution to the verifier, which
+    tends to reject it. With the Tikhonov term the optimum is unique, so it does not matter
+    which solver answers; ProxQP's answer is accepted only if every row and bound holds to
+    POLISH_FEASIBILITY_TOL (cm).
     """
-    res = _solve_conic("proxqp", a_dm, lba, uba, grad, hess, lbx, ubx, np.zeros(len(lbx), bool),
+    no_int = np.zeros(len(lbx), bool)
+    res = _solve_conic("highs", a_dm, lba, uba, grad, hess, lbx, ubx, no_int,
+                       min(POLISH_HIGHS_TIME, time_limit), verbose, t0)
+    if res.success:
+        res.stats = {**res.stats, "polish_solver": "highs"}
+        return res
+    res = _solve_conic("proxqp", a_dm, lba, uba, grad, hess, lbx, ubx, no_int,
                        time_limit, verbose, t0)
+    violation = float("inf")
     if res.success and res.x is not None:
         ax = a_mat @ res.x
         violation = max(np.max(lba - ax, initial=0.0), np.max(ax - uba, initial=0.0),
                         np.max(lbx - res.x, initial=0.0), np.max(res.x - ubx, initial=0.0))
-        if violation <= POLISH_FEASIBILITY_TOL:
-            res.stats = {**res.stats, "polish_solver": "proxqp", "violation": violation}
-            return res
-    remaining = max(time_limit - (time.perf_counter() - t0), 0.5)
-    res = _solve_conic("highs", a_dm, lba, uba, grad, hess, lbx, ubx, np.zeros(len(lbx), bool),
-                       remaining, verbose, t0)
-    res.stats = {**res.stats, "polish_solver": "highs"}
+    if violation > POLISH_FEASIBILITY_TOL:
+        res.success, res.x = False, None
+    res.stats = {**res.stats, "polish_solver": "proxqp", "violation": violation}
     return res
 
 
