@@ -12,8 +12,9 @@ final pose is read. Two more verdicts:
   (+-x, +-y, +-torque; each a load that drags the free object at ``probe_speed``) are
   applied in turn for ``probe_time``, each from the same saved final state. The object is
   immobilised if under every load it moves less than ``probe_bound`` in all (the free
-  object would move 1 mm) and has come to rest: in the last quarter of the probe it moves
-  less than ``probe_ratio`` of what the free object would. Motion is measured as
+  object would move 1 mm) and has come to rest: over the last quarter of the probe its
+  least-squares velocity is below ``probe_ratio`` of the free object's (a fit, because
+  the soft contacts chatter by a few µm from step to step). Motion is measured as
   translation plus radius of gyration times rotation. A held object first yields by the
   soft contacts' compliance (more as the grasp's closure margin shrinks, and in steps
   when a contact point jumps along an edge, up to ~50 µm seen); a free or slipping
@@ -40,7 +41,7 @@ class TrialOptions:
     probe_time: float = 0.1  # s per immobilisation test load
     probe_speed: float = 0.01  # m/s the free object would move at under a test load
     probe_bound: float = 2.5e-4  # m: moving further than this under a test load: not held
-    probe_ratio: float = 0.05  # still moving faster than this share of free motion: not held
+    probe_ratio: float = 0.05  # still moving faster than this share of free speed: not held
 
 
 @dataclass
@@ -119,25 +120,27 @@ def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> tuple[fl
     rho = scene.radius_of_gyration
     loads = [(force, 0, 0), (-force, 0, 0), (0, force, 0), (0, -force, 0),
              (0, 0, force * rho), (0, 0, -force * rho)]
-    steps = max(4, int(round(options.probe_time / m.opt.timestep)))
+    dt = m.opt.timestep
+    steps = max(8, int(round(options.probe_time / dt)))
     last = steps // 4
-    free_last = options.probe_speed * last * m.opt.timestep
-
-    def moved(q: np.ndarray) -> float:
-        return float(np.hypot(q[0], q[1]) + rho * abs(q[2]))
-
     start = d.qpos[:3].copy()
+    scale = np.array([1.0, 1.0, rho])  # rotation as the arc length at the radius of gyration
+    t = np.arange(last) * dt
     worst, still = 0.0, True
     for load in loads:
         mujoco.mj_setState(m, d, saved, kind)
         d.qfrc_applied[:3] = load
+        window = np.empty((last, 3))
         for k in range(steps):
-            if k == steps - last:
-                late = d.qpos[:3].copy()
             scene.set_fingers(fingers)
             mujoco.mj_step(m, d)
-        worst = max(worst, moved(d.qpos[:3] - start))
-        still = still and moved(d.qpos[:3] - late) < options.probe_ratio * free_last
+            if k >= steps - last:
+                window[k - (steps - last)] = d.qpos[:3] * scale
+        q = d.qpos[:3] - start
+        worst = max(worst, float(np.hypot(q[0], q[1]) + rho * abs(q[2])))
+        velocity = np.polyfit(t, window - window[0], 1)[0]  # (3,) slopes
+        speed = float(np.hypot(velocity[0], velocity[1]) + abs(velocity[2]))
+        still = still and speed < options.probe_ratio * options.probe_speed
     d.qfrc_applied[:] = 0.0
     mujoco.mj_setState(m, d, saved, kind)
     return worst, still
