@@ -9,16 +9,14 @@ final pose is read. Two more verdicts:
   fingers, wedged by friction) they push into it; a real finger would stall or crush the
   object. Normal pushing penetrates about a micrometre (docs/simulation.md).
 * **immobilised**: with the fingers held at their final positions, six small test loads
-  (+-x, +-y, +-torque; each a load that drags the free object at ``probe_speed``) are
-  applied in turn for ``probe_time``, each from the same saved final state. The object is
-  immobilised if under every load it moves less than ``probe_bound`` in all (the free
-  object would move 1 mm) and has come to rest: over the last quarter of the probe its
-  least-squares velocity is below ``probe_ratio`` of the free object's (a fit, because
-  the soft contacts chatter by a few µm from step to step). Motion is measured as
-  translation plus radius of gyration times rotation. A held object first yields by the
-  soft contacts' compliance (more as the grasp's closure margin shrinks, and in steps
-  when a contact point jumps along an edge, up to ~50 µm seen); a free or slipping
-  object keeps moving.
+  (+-x, +-y, +-torque; each a load that would drag the free object at ``probe_speed``,
+  3 mm in ``probe_time``) are applied in turn, each from the same saved final state. The
+  object is immobilised if under every load it moves less than ``probe_bound`` (0.25 mm;
+  translation plus radius of gyration times rotation). A held object yields only by the
+  soft contacts' compliance: measured up to ~50 µm (more as the grasp's closure margin
+  shrinks, in steps when a contact point jumps along an edge, plus a few µm of chatter).
+  A free or caged-but-loose object moves by millimetres, and one wedged by friction that
+  slips at more than ~1/12 of the free speed passes the bound within the probe.
 """
 
 from __future__ import annotations
@@ -38,10 +36,9 @@ class TrialOptions:
     speed: float = 0.01  # m/s, fastest finger along each segment
     settle: float = 0.1  # s, fingers still before the final pose is read
     jam_depth: float = 2e-4  # m of finger-object penetration that counts as a jam
-    probe_time: float = 0.1  # s per immobilisation test load
+    probe_time: float = 0.3  # s per immobilisation test load
     probe_speed: float = 0.01  # m/s the free object would move at under a test load
     probe_bound: float = 2.5e-4  # m: moving further than this under a test load: not held
-    probe_ratio: float = 0.05  # still moving faster than this share of free speed: not held
 
 
 @dataclass
@@ -100,16 +97,16 @@ def run_trial(scene: Scene, waypoints: np.ndarray, initial_pose: np.ndarray,
         mujoco.mj_step(m, d)
     final = scene.pose()
     path.append(final)
-    probe, still = _probe(scene, wp[-1], options)
+    probe = _probe(scene, wp[-1], options)
     jammed = max_pen > options.jam_depth
     if jammed:
         notes.append(f"fingers pushed {max_pen * 1e3:.2f} mm into the object (jam)")
     return TrialResult(np.asarray(initial_pose, dtype=float), final, max_pen, initial_pen,
-                       jammed, probe < options.probe_bound and still, probe, np.array(path), notes)
+                       jammed, probe < options.probe_bound, probe, np.array(path), notes)
 
 
-def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> tuple[float, bool]:
-    """Largest displacement under the six test loads (m), and whether each came to rest."""
+def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> float:
+    """Largest displacement of the object under the six test loads (m)."""
     import mujoco
 
     m, d = scene.model, scene.data
@@ -120,27 +117,20 @@ def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> tuple[fl
     rho = scene.radius_of_gyration
     loads = [(force, 0, 0), (-force, 0, 0), (0, force, 0), (0, -force, 0),
              (0, 0, force * rho), (0, 0, -force * rho)]
-    dt = m.opt.timestep
-    steps = max(8, int(round(options.probe_time / dt)))
-    last = steps // 4
+    steps = max(1, int(round(options.probe_time / m.opt.timestep)))
     start = d.qpos[:3].copy()
-    scale = np.array([1.0, 1.0, rho])  # rotation as the arc length at the radius of gyration
-    t = np.arange(last) * dt
-    worst, still = 0.0, True
+    worst = 0.0
     for load in loads:
         mujoco.mj_setState(m, d, saved, kind)
         d.qfrc_applied[:3] = load
-        window = np.empty((last, 3))
-        for k in range(steps):
+        for _ in range(steps):
             scene.set_fingers(fingers)
             mujoco.mj_step(m, d)
-            if k >= steps - last:
-                window[k - (steps - last)] = d.qpos[:3] * scale
-        q = d.qpos[:3] - start
-        worst = max(worst, float(np.hypot(q[0], q[1]) + rho * abs(q[2])))
-        velocity = np.polyfit(t, window - window[0], 1)[0]  # (3,) slopes
-        speed = float(np.hypot(velocity[0], velocity[1]) + abs(velocity[2]))
-        still = still and speed < options.probe_ratio * options.probe_speed
+            q = d.qpos[:3] - start
+            moved = float(np.hypot(q[0], q[1]) + rho * abs(q[2]))
+            worst = max(worst, moved)
+            if moved >= options.probe_bound:  # not held: no need to watch it go further
+                break
     d.qfrc_applied[:] = 0.0
     mujoco.mj_setState(m, d, saved, kind)
-    return worst, still
+    return worst
