@@ -1,0 +1,64 @@
+"""Which constraint families of MIQP1 conflict for an object? (planner development tool)
+
+For the first (final grasp, loop order) pairs the planner would try at one level, solve the
+MILP with every family alone and every pair of families: the smallest infeasible
+combinations name what to relax or reformulate. Dropping a family only ever removes
+constraints, so "Optimal" for a pair means those two families alone are consistent.
+
+    python bench/diagnose_infeasible.py OBJECT THETA_DEG [--level 1..3] [--pairs N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import time
+
+from certgrasp_ros.geometry.objects import load_object
+from certgrasp_ros.planner import solve as planner
+from certgrasp_ros.planner.candidates import grasp_candidates
+from certgrasp_ros.planner.model import ModelOptions, build_miqp1
+from certgrasp_ros.planner.object_model import CM, build_object_model
+from certgrasp_ros.planner.program import solve
+from certgrasp_ros.planner.schedule import make_schedule
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("object")
+    ap.add_argument("theta", type=float, help="rotation range +-DEG")
+    ap.add_argument("--level", type=int, default=1, choices=(1, 2, 3))
+    ap.add_argument("--pairs", type=int, default=2, help="(grasp, loop) pairs to diagnose")
+    ap.add_argument("--time-limit", type=float, default=10.0, help="per MILP (s)")
+    args = ap.parse_args()
+    obj = load_object(args.object)
+    opts = planner.PlanOptions(theta=math.radians(args.theta))
+    radius = planner.check_request(obj, opts)
+    om = build_object_model(obj, radius)
+    cands = grasp_candidates(om.facets, opts.fingers, 2.0 * radius * CM + 0.2)
+    level = args.level - 1
+    pairs = [(c, lp) for c, lp, lv in planner._candidate_loops(om, cands, opts,
+                                                               time.perf_counter())
+             if lv == level][: args.pairs]
+    settings, schedule_settings, _ = planner.LEVELS[level]
+    schedule = make_schedule(opts.theta, opts.steps, **schedule_settings)
+    for cand, loop in pairs:
+        model = build_miqp1(om, schedule, cand, ModelOptions(fingers=opts.fingers, **settings),
+                            loop)
+        prog = model.program
+        groups = list(prog.groups)
+        full = solve(prog, time_limit=args.time_limit).status
+        print(f"final facets {cand.facets}, loop {loop}: {full}", flush=True)
+        families = sorted({g.name.split(".")[0] for g in groups})
+        for size in (1, 2):
+            for combo in itertools.combinations(families, size):
+                prog.groups = [g for g in groups if g.name.split(".")[0] in combo]
+                status = solve(prog, time_limit=args.time_limit).status
+                if status != "Optimal":
+                    print(f"  {' + '.join(combo)}: {status}", flush=True)
+        prog.groups = groups
+
+
+if __name__ == "__main__":
+    main()
