@@ -59,7 +59,7 @@ def plan_files(replan: bool) -> list[tuple[str, Path]]:
 def row(outcome, seconds: float | None = None) -> dict:
     s = outcome.summary()
     keep = ("trials", "success_rate", "median_error_l1", "max_error_l1", "friction",
-            "jammed", "immobilised", "max_penetration_mm")
+            "jammed", "immobilised", "success_and_immobilised", "max_penetration_mm")
     out = {k: s[k] for k in keep}
     if seconds is not None:
         out["time_s"] = round(seconds, 2)
@@ -117,8 +117,10 @@ def main() -> None:
             bad = [i for i, t in enumerate(rough.trials) if t.jammed or not rough.success[i]]
             entry[f"friction_{mu:g}"]["failed_or_jammed_poses"] = [
                 [round(float(v), 5) for v in poses[i]] for i in bad[:10]]
+            r["wedged"] = r["immobilised"] - r["success_and_immobilised"]  # held off goal
             texts.append(f"{r['success_rate'] * 100:.0f}%, jammed {r['jammed']}, "
-                         f"immobilised {r['immobilised']}, max L1 {r['max_error_l1']:.3g}")
+                         f"immobilised {r['immobilised']}, wedged {r['wedged']}, "
+                         f"max L1 {r['max_error_l1']:.3g}")
         results["objects"].append(entry)
         f = entry["frictionless"]
         print(f"{label} | {f['success_rate'] * 100:.0f}% of {f['trials']}, "
