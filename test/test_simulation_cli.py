@@ -120,3 +120,15 @@ def test_missing_and_broken_files_exit_2(tmp_path, capsys):
     assert main(["simulate", str(broken)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("certgrasp simulate: error:") for line in err)
+
+
+def test_bench_simulate_row_reports_the_success_rate(plan_file, monkeypatch):
+    import certgrasp_ros.cli.bench as bench
+
+    monkeypatch.setattr(bench, "SIM_TRIALS", 2)
+    row = bench.simulate_row(json.loads(plan_file.read_text()), "square")
+    assert row["trials"] == 2 and row["success_rate"] == 1.0 and row["immobilised"] == 2
+    text = bench._row_text({"object": "square", "certified": True, "time_to_certified_s": 1.0,
+                            "total_time_s": 1.0, "cost": 1e-4, "theta_range_deg": [-10, 10],
+                            "inner_box": None, "binaries": 10, "simulation": row})
+    assert text.endswith("simulated 100% of 2")
