@@ -23,8 +23,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>example-robot-data</exec_depend>
-  <exec_depend>python3-mujoco</exec_depend>
-  <!-- casadi and rosbags have no rosdep keys: pip install -r requirements.txt -->
+  <!-- casadi, rosbags and mujoco have no rosdep keys: pip install -r requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 
