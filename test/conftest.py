@@ -127,11 +127,14 @@ class GraphProbe:
     """An in-process test node spinning in a background thread, with waiting helpers."""
 
     def __init__(self, name: str = "test_probe") -> None:
-        from rclpy.executors import MultiThreadedExecutor
+        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
 
         self.node = Node(name)
-        self.executor = MultiThreadedExecutor(num_threads=2)
+        # Single-threaded: rclpy's multi-threaded executor costs ~0.9 ms of CPU per message
+        # here (0.4 ms single-threaded), too much for two 250 Hz streams on a loaded 2-core
+        # machine: the probe fell more than the writers' one-second history behind.
+        self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         # Entities created while the executor waits are only picked up when it wakes; a
         # 50 Hz no-op timer keeps it waking (a new client would otherwise never be served).

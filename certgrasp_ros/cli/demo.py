@@ -332,7 +332,7 @@ def _run(
 ) -> int:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
@@ -346,7 +346,9 @@ def _run(
     deadline = time.monotonic() + args.timeout
     rclpy.init(args=[])
     node = rclpy.create_node("certgrasp_demo")
-    executor = MultiThreadedExecutor(num_threads=2)
+    # single-threaded: half the CPU per message of rclpy's multi-threaded executor, which
+    # matters for the recorder's two 250 Hz streams on a small machine
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     latest: dict[str, dict] = {}
