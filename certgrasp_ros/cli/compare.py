@@ -48,11 +48,7 @@ def plan_object(name: str, theta_deg: float, time_limit: float):
     from certgrasp_ros.planner import PlanOptions, plan_grasp
     from certgrasp_ros.simulation import plan_from_dict
 
-    if not 0 < theta_deg < 60:
-        raise InputError("--theta must be in (0, 60) degrees")
-    if not time_limit > 0:
-        raise InputError("--time-limit must be positive")
-    obj = load_object(name)
+    obj = load_object(name)  # the planner rejects a bad --theta / --time-limit itself
     result = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit))
     if not result.certified:
         raise NotCertifiedError(f"{name} at +-{theta_deg:g} deg: {result.reason} (try a "

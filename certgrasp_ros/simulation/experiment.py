@@ -10,13 +10,13 @@ when the final translation is within 2 mm (Euclidean) and the rotation within 1 
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.plan_file import load_plan as read_plan_file
 from certgrasp_ros.simulation.force_closure_baseline import force_closure_baseline
 from certgrasp_ros.simulation.mujoco_scene import SceneOptions, build_scene
 from certgrasp_ros.simulation.trial import TrialOptions, TrialResult, run_trial
@@ -62,21 +62,8 @@ def plan_from_dict(data: object, source: str = "plan") -> PlanForSimulation:
 
 
 def load_plan(path: str | Path) -> PlanForSimulation:
-    """Read a plan JSON file for simulation (through certgrasp_ros.plan_file when present)."""
-    try:
-        from certgrasp_ros.plan_file import load_plan as load_plan_file
-    except ImportError:  # the shared reader is optional here; plain JSON carries the fields
-        load_plan_file = None
-    if load_plan_file is not None:
-        return plan_from_dict(load_plan_file(path), str(path))
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError as exc:
-        raise InputError(f"{path}: no such file") from exc
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: not a readable JSON plan ({exc.__class__.__name__})") from exc
-    return plan_from_dict(data, str(path))
+    """Read a plan file with the project's plan reader, then take the fields used here."""
+    return plan_from_dict(read_plan_file(path), str(path))
 
 
 def q0_box(certificate: dict) -> np.ndarray:
