@@ -159,3 +159,20 @@ def test_milp_and_qp_through_casadi_highs():
     prog.squares.append(x.col(0) - np.array([3.0, 4.0]))
     qp = solve(prog, quadratic=True, fixed={prog.blocks["z"].start: 1.0})
     assert qp.success and np.allclose(qp.x[:2], [3.0, 4.0], atol=1e-4)
+
+
+def test_junction_must_not_change_the_winding():
+    """With junctions (columns 2i junction of finger i, 2i+1 witness i) a junction between
+    witnesses i-1 and i is allowed anywhere in their two sectors, not beyond them."""
+    layouts = M.two_line_layouts(np.radians([45.0, 135.0, 225.0, 315.0]), 1)
+    prog = LinearProgram()
+    w = prog.variable("w", (2, 8))
+    M.add_enclosure(prog, "", w, 4, 20.0, layouts, junctions=True)
+    wit = np.array([[3, 3], [-3, 3], [-3, -3], [3, -3]], float)
+    junction = np.array([[4, 0.5], [0, 4], [-4, -0.5], [0, -4]], float)  # between i-1 and i
+    cols = np.empty((8, 2))
+    cols[1::2], cols[0::2] = wit, junction
+    assert prog.violations({"w": cols.T, "invariance.sector_layout": [1.0]}) == {}
+    cols[0] = [-1.0, -4.0]  # junction 0 behind the line through witnesses 3 and 0's sectors
+    assert "invariance.sector" in prog.violations(
+        {"w": cols.T, "invariance.sector_layout": [1.0]})

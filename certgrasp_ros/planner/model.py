@@ -66,6 +66,9 @@ class ModelOptions:
     region_radius: float = 2.5  # cm: "near" = within this distance of the final contact
     layout_variants: int = 3  # sector layouts per side (N = 4: variants^2 layouts per loop)
     cap_hubs: int = 2  # hub fingers the caps may use
+    # Multi-piece objects: a loop may enter a finger's C-obstacle by one convex piece and
+    # leave by another (see `loop_nodes`); doubles the loop's witnesses and piece binaries.
+    junctions: bool = False
 
 
 @dataclass
@@ -78,7 +81,7 @@ class Miqp1:
     om: ObjectModel
     candidate: GraspCandidate
     loop: tuple[int, ...] = ()  # cyclic order of the fingers' C-obstacles in the loop
-    pieces: list = field(default_factory=list)  # piece choice blocks per segment (or None)
+    pieces: list = field(default_factory=list)  # loop nodes per segment (or None)
 
     def waypoints_cm(self, x: np.ndarray) -> np.ndarray:
         """(N_T, N, 2) finger positions in cm from a solution vector."""
@@ -181,13 +184,27 @@ def add_observability(model: Miqp1, options: ModelOptions) -> None:
 
 
 # -- invariance (loops at every slice, persistence along segments) -----------------------------
+def loop_nodes(loop: tuple[int, ...], y_in, y_out, junctions: bool) -> list[tuple]:
+    """The loop as a cycle of convex sets: (finger, piece choice) per node.
+
+    Without junctions each finger's C-obstacle is one node (one convex piece per segment).
+    With junctions a finger is two nodes, the piece its loop portion enters by and the
+    piece it leaves by; the witness between them (a junction) lies in both pieces, so a
+    loop may run through the stem and the bar of one C-obstacle of a T. Every loop edge
+    still lies in one convex piece, which is all the cage and cap arguments need.
+    """
+    if not junctions:
+        return [(f, y_in) for f in loop]
+    return [node for f in loop for node in ((f, y_in), (f, y_out))]
+
+
 def add_invariance(model: Miqp1, options: ModelOptions) -> list:
-    """Loops of C-obstacles enclosing the goal; returns the piece choices per segment."""
+    """Loops of C-obstacles enclosing the goal; returns the loop nodes per segment."""
     prog, om, sch = model.program, model.om, model.schedule
     n = options.fingers
-    loop = model.loop
     pieces = om.obstacle_pieces
     multi = len(pieces) > 1
+    junctions = multi and options.junctions
     radius = om.box_radius + om.object_radius
     layouts = sector_layouts_for(model, n, options.layout_variants)
     choices = []
@@ -195,33 +212,41 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
         if options.loop_segments is not None and k not in options.loop_segments:
             choices.append(None)
             continue
-        y = None
+        y_in = y_out = None
         if multi:
-            y = prog.binary(f"invariance.piece[{k}]", (len(pieces), n))
-            for i in range(n):
-                prog.add_eq("invariance.one_piece", total([y[a, i] for a in range(len(pieces))]),
-                            1.0)
-        choices.append(y)
+            y_in = _piece_choice(prog, f"invariance.piece[{k}]", len(pieces), n)
+            y_out = (_piece_choice(prog, f"invariance.exit_piece[{k}]", len(pieces), n)
+                     if junctions else y_in)
+        nodes = loop_nodes(model.loop, y_in, y_out, junctions)
+        choices.append(nodes)
         margin = interpolation_margin(slices, om.object_radius)
+        m = len(nodes)
         for e in segment_ends(k, sch, options.last_segment_cage):
             pt = model.p[k + e]
             prev = None
             for s, theta in enumerate(slices):
-                w = prog.variable(f"invariance.witness[{k},{e},{s}]", (2, n), lb=-radius,
+                w = prog.variable(f"invariance.witness[{k},{e},{s}]", (2, m), lb=-radius,
                                   ub=radius)
-                for i in range(n):
-                    for finger in (loop[i], loop[(i + 1) % n]):
+                for c in range(m):
+                    for finger, y in (nodes[c], nodes[(c + 1) % m]):
                         for a, piece in enumerate(pieces):
                             member(prog, "invariance.loop_overlap", piece, theta,
-                                   pt.col(finger) - w.col(i), margin,
+                                   pt.col(finger) - w.col(c), margin,
                                    None if y is None else y[a, finger], 2 * radius)
                 if prev is not None:
                     prog.add("invariance.witness_step", w.vec() - prev.vec(),
                              lb=-WITNESS_STEP, ub=WITNESS_STEP)
                 prev = w
                 if abs(theta) < 1e-12:
-                    add_enclosure(prog, f"[{k},{e}]", w, n, radius, layouts)
+                    add_enclosure(prog, f"[{k},{e}]", w, n, radius, layouts, junctions)
     return choices
+
+
+def _piece_choice(prog: LinearProgram, name: str, pieces: int, n: int) -> VariableMatrix:
+    y = prog.binary(name, (pieces, n))
+    for i in range(n):
+        prog.add_eq("invariance.one_piece", total([y[a, i] for a in range(pieces)]), 1.0)
+    return y
 
 
 def equal_sector_layouts(n: int, variants: int) -> list[np.ndarray]:
@@ -256,25 +281,34 @@ def two_line_layouts(angles: np.ndarray, variants: int = 3) -> list[np.ndarray] 
 
 
 def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radius: float,
-                  layouts: list[np.ndarray]) -> None:
+                  layouts: list[np.ndarray], junctions: bool = False) -> None:
     """The loop polygon w_1..w_N winds exactly once around the goal.
 
     Witness i lies strictly inside sector [beta_i, beta_{i+1}] of one of the `layouts`
     (binary per layout). With N = 4 the layouts are two lines through the goal (each sector
     < 180°, adjacent ones sum to 180°), for N >= 5 equal sectors: every step
     w_i -> w_{i+1} turns by less than 180°, and the steps add up to exactly 360°.
+    With junctions (columns 2i junction of finger i, 2i+1 witness i) the junction between
+    witnesses i-1 and i lies in the union of their sectors, a cone of at most 180°: the
+    detour through it turns by the same angle as the straight step.
     """
     sigma = prog.binary(f"invariance.sector_layout{tag}", len(layouts))
     prog.add_eq("invariance.one_layout", total([sigma[o, 0] for o in range(len(layouts))]), 1.0)
     big = 2.0 * radius
     for o, beta in enumerate(layouts):
         for i in range(n):
-            lo = beta[i]
-            hi = beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0)
-            # u_lo x w >= c and w x u_hi >= c (c: clearance from the lines)
-            rows = np.array([[-math.sin(lo), math.cos(lo)], [math.sin(hi), -math.cos(hi)]])
-            prog.add("invariance.sector", rows @ w.col(i) - scaled([big, big], sigma[o, 0]) + big,
-                     lb=SECTOR_CLEARANCE)
+            cones = [(i, beta[i], beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0))]
+            if junctions:
+                cones = [(2 * i + 1, *cones[0][1:]),
+                         (2 * i, beta[i - 1] - (2 * math.pi if i == 0 else 0.0),
+                          beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0))]
+            for col, lo, hi in cones:
+                # u_lo x w >= c and w x u_hi >= c (c: clearance from the lines)
+                rows = np.array([[-math.sin(lo), math.cos(lo)],
+                                 [math.sin(hi), -math.cos(hi)]])
+                prog.add("invariance.sector",
+                         rows @ w.col(col) - scaled([big, big], sigma[o, 0]) + big,
+                         lb=SECTOR_CLEARANCE)
 
 
 def sector_layouts_for(model: Miqp1, n: int, variants: int = 3) -> list[np.ndarray]:
@@ -298,32 +332,42 @@ def sector_layouts_for(model: Miqp1, n: int, variants: int = 3) -> list[np.ndarr
 
 
 # -- convergence (caps at the limit orientations) ----------------------------------------------
-def cap_fans(n: int) -> list[list[tuple[int, int, int]]]:
-    """Fan triangulations of the finger cycle: for hub h, triangles (h, j, j+1)."""
-    hubs = range(2) if n == 4 else range(n)  # for N = 4 two hubs give both diagonals
+def cap_fans(n: int, paired: bool = False) -> list[list[tuple[int, int, int]]]:
+    """Fan triangulations of a cycle of n loop nodes: for hub h, triangles (h, j, j+1).
+
+    For 4 nodes two hubs give both diagonals; for junction loops (`paired`: two nodes per
+    finger) the entry node of each finger comes first, then the exit nodes."""
+    if n == 4:
+        hubs = list(range(2))
+    elif paired:
+        hubs = list(range(0, n, 2)) + list(range(1, n, 2))
+    else:
+        hubs = list(range(n))
     return [[(h, (h + j) % n, (h + j + 1) % n) for j in range(1, n - 1)] for h in hubs]
 
 
 def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     """At +-cap[k], at both ends of segment k, the loop's interior is covered (a cap).
 
-    Cover proof: with a hub finger h and points T_j ∈ CO_h ∩ CO_j ∩ CO_{j+1} (all in the
-    loop's chosen pieces), the loop w shrinks to the loop T through quadrilaterals
-    (w_{i-1}, w_i, T_., T_.) each inside one convex piece of CO_i, and the polygon of the T's
-    lies inside CO_h's piece: every point the loop winds around is inside a C-obstacle.
-    Physically: for each fan triangle one pose of the object at theta = cap holds three
-    fingers. One binary per cap picks the hub.
+    Cover proof: with a hub node h and points T_j ∈ C_h ∩ C_j ∩ C_{j+1} (the chosen convex
+    pieces of the loop's nodes), the loop w shrinks to the loop T through quadrilaterals
+    (w_{i-1}, w_i, T., T.) each inside one convex piece, and the polygon of the T's lies
+    inside the hub's piece: every point the loop winds around is inside a C-obstacle.
+    Physically: for each fan triangle one pose of the object at theta = cap holds those
+    three fingers. One binary per cap picks the hub.
     """
     prog, om, sch = model.program, model.om, model.schedule
-    n = options.fingers
     radius = om.box_radius + om.object_radius
     caps = options.caps if options.caps is not None else (True,) * len(sch.cap)
-    fans = cap_fans(n)[: max(1, options.cap_hubs)]
     for k, cap in enumerate(sch.cap):
-        if not caps[k] or model.pieces[k] is None and len(om.obstacle_pieces) > 1 \
-                or (options.loop_segments is not None and k not in options.loop_segments):
+        nodes = model.pieces[k] if k < len(model.pieces) else None
+        if nodes is None and len(om.obstacle_pieces) == 1 and (
+                options.loop_segments is None or k in options.loop_segments):
+            nodes = loop_nodes(model.loop, None, None, False)
+        if not caps[k] or nodes is None:
             continue
-        y = model.pieces[k]
+        paired = len(nodes) == 2 * len(model.loop)
+        fans = cap_fans(len(nodes), paired)[: max(1, options.cap_hubs)]
         for sign in (-1, 1):
             for e in segment_ends(k, sch, options.last_segment_cage):
                 tag = f"[{k},{sign},{e}]"
@@ -332,15 +376,14 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
                             1.0)
                 pt = model.p[k + e]
                 for h, fan in enumerate(fans):
-                    for j, tri_pos in enumerate(fan):
-                        tri = [model.loop[q] for q in tri_pos]
+                    for j, tri in enumerate(fan):
                         c = prog.variable(f"convergence.cap_point{tag}[{h},{j}]", 2, lb=-radius,
                                           ub=radius)
-                        for i in tri:
+                        for finger, y in (nodes[q] for q in tri):
                             for a, piece in enumerate(om.obstacle_pieces):
-                                act = hub[h, 0] if y is None else hub[h, 0] + y[a, i] - 1.0
+                                act = hub[h, 0] if y is None else hub[h, 0] + y[a, finger] - 1.0
                                 member(prog, "convergence.cap_cover", piece, sign * cap,
-                                       pt.col(i) - c.col(0), CAP_MARGIN, act, 2 * radius)
+                                       pt.col(finger) - c.col(0), CAP_MARGIN, act, 2 * radius)
 
 
 def add_final_approach(model: Miqp1, options: ModelOptions) -> None:

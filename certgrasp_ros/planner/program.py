@@ -25,8 +25,11 @@ SOLVERS = ("highs", "gurobi", "bonmin")
 QP_REGULARISATION = 1e-6
 # cm: largest row/bound violation accepted from the first-order polish (ProxQP); 1e-9 m
 POLISH_FEASIBILITY_TOL = 1e-7
-# s: HiGHS polish attempt before ProxQP takes over (measured: HiGHS answers in < 0.3 s or stalls)
+# s per POLISH_HIGHS_ROWS rows (at least this): HiGHS polish attempt before ProxQP takes over.
+# Measured: HiGHS answers in < 0.3 s or stalls on the benchmark's QPs, but needs 1.9 s on
+# the T's junction-loop QP, where ProxQP needs 56 s.
 POLISH_HIGHS_TIME = 1.0
+POLISH_HIGHS_ROWS = 5000
 
 
 class Affine:
@@ -398,10 +401,11 @@ def _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbo
     POLISH_FEASIBILITY_TOL (cm).
     """
     no_int = np.zeros(len(lbx), bool)
+    highs_time = POLISH_HIGHS_TIME * max(1.0, a_mat.shape[0] / POLISH_HIGHS_ROWS)
     res = _solve_conic("highs", a_dm, lba, uba, grad, hess, lbx, ubx, no_int,
-                       min(POLISH_HIGHS_TIME, time_limit), verbose, t0)
+                       min(highs_time, time_limit), verbose, t0)
     if res.success:
-        res.stats = {**res.stats, "polish_solver": "highs"}
+        res.stats = {**res.stats, "polish_solver": "highs", "polish_rows": a_mat.shape[0]}
         return res
     res = _solve_conic("proxqp", a_dm, lba, uba, grad, hess, lbx, ubx, no_int,
                        time_limit, verbose, t0)
@@ -412,7 +416,8 @@ def _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbo
                         np.max(lbx - res.x, initial=0.0), np.max(res.x - ubx, initial=0.0))
     if violation > POLISH_FEASIBILITY_TOL:
         res.success, res.x = False, None
-    res.stats = {**res.stats, "polish_solver": "proxqp", "violation": violation}
+    res.stats = {**res.stats, "polish_solver": "proxqp", "violation": violation,
+                 "polish_rows": a_mat.shape[0]}
     return res
 
 

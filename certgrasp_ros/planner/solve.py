@@ -49,6 +49,13 @@ LEVELS = (
      _LOOSE, 0.1),
     ({"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2, "final_approach": 1.0},
      _LOOSE, 0.4),
+    # 4. multi-piece objects only: junction loops (a loop may pass through two convex pieces
+    # of one C-obstacle). The T at +-15 deg has no single-piece loop beyond ~10 deg of
+    # rotation, so levels 1-3 are infeasible for every grasp, while the hand-made
+    # certified T plan satisfies this model (test_planner_junctions). Twice the witnesses
+    # and piece binaries: slow (the T: ~55 s per MILP), hence last.
+    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4, "final_approach": 1.0,
+      "junctions": True}, _TIGHT, 0.3),
 )
 
 
@@ -193,7 +200,8 @@ def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options:
         pairs += [(depth, -cand.margin, k, cand, loop) for k, (loop, depth) in enumerate(orders)]
     # deepest loop near the final grasp first: the cage there has the most room to open up
     pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
-    for level in range(len(LEVELS)):  # every pair at the cheap level first
+    levels = range(len(LEVELS)) if len(om.obstacle_pieces) > 1 else range(len(LEVELS) - 1)
+    for level in levels:  # every pair at the cheap level first
         for cand, loop in pairs[: options.max_candidates]:
             yield cand, loop, level
 
