@@ -33,10 +33,15 @@ MAX_LOOPS_PER_GRASP = 2
 # 1 stopped at the floor and rpg12 was never certified at +-15 deg; 10 s certified it and
 # sped up rpg02 (bench/results/highs_tuning_15, docs/planner.md).
 MIN_ATTEMPT_TIME = 10.0
+# Least time for a junction-loop MILP (level 4). The T's first junction attempt certifies
+# in 32 s at +-22.5 deg (66 s at +-15 deg) on this machine; with 10 s or 30 % of what is
+# left of 60 s it timed out and the T was not certified (measured 2026-12-16).
+JUNCTION_ATTEMPT_TIME = 40.0
 # Per final grasp, a cascade of models from the most restricted (few binaries, solved in a
 # fraction of a second) to the most flexible; each level is a sound MIQP1 on its own (the
 # restrictions only remove options), with the share of the remaining time it may use.
-# Each level: (model options, schedule options, share of the remaining time).
+# Each level: (model options, schedule options, share of the remaining time); an attempt
+# gets at least MIN_ATTEMPT_TIME (junction loops: JUNCTION_ATTEMPT_TIME).
 # 1. tight caps (limit orientations hug the schedule: monotone shrinking), restricted;
 # 2. loose caps (easier to cover, kinder near the final grasp) with a short final squeeze;
 # 3. loose caps, every nearby free region, more sector layouts and cap hubs.
@@ -53,7 +58,7 @@ LEVELS = (
     # of one C-obstacle). The T at +-15 deg has no single-piece loop beyond ~10 deg of
     # rotation, so levels 1-3 are infeasible for every grasp, while the hand-made
     # certified T plan satisfies this model (test_planner_junctions). Twice the witnesses
-    # and piece binaries: slow (the T: ~55 s per MILP), hence last.
+    # and piece binaries: slow (the T: 30-65 s per MILP), hence last.
     ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4, "final_approach": 1.0,
       "junctions": True}, _TIGHT, 0.3),
 )
@@ -160,9 +165,10 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         if remaining <= 0.5:
             break
         settings, schedule_settings, share = LEVELS[level]
+        floor = JUNCTION_ATTEMPT_TIME if settings.get("junctions") else MIN_ATTEMPT_TIME
         schedule = make_schedule(options.theta, options.steps, **schedule_settings)
         attempt, result = _try_candidate(obj, om, schedule, cand, loop, options,
-                                         min(remaining, max(share * remaining, MIN_ATTEMPT_TIME)),
+                                         min(remaining, max(share * remaining, floor)),
                                          radius,
                                          ModelOptions(fingers=options.fingers, **settings))
         attempts.append(attempt)
