@@ -64,7 +64,8 @@ def test_comparison_on_a_form_closure_squeeze_succeeds_for_both():
     plan = plan_from_dict(_plan([GRASP + 0.02 * NORMALS, GRASP + 0.01 * NORMALS, GRASP]))
     poses, outcomes = compare_strategies(plan, 3, seed=2, q0="box", baseline_grasp="plan")
     assert poses.shape == (3, 3)
-    assert [o.name for o in outcomes] == ["certified", "force-closure baseline"]
+    assert [o.name for o in outcomes] == ["plan (file's certificate, not re-verified)",
+                                          "force-closure baseline"]
     for outcome in outcomes:
         summary = outcome.summary()
         assert summary["success_rate"] == 1.0 and summary["jammed"] == 0

@@ -178,8 +178,9 @@ def simulate_plan(plan: PlanForSimulation, trials: int, seed: int = 0, *,
                   ) -> tuple[np.ndarray, StrategyOutcome]:
     """Sample `trials` initial poses in Q0 and run the plan from each."""
     poses = sample_initial_poses(plan, trials, np.random.default_rng(seed), q0=q0)
-    certified = q0 == "verifier" or bool(plan.certificate.get("certified"))
-    name = "certified" if certified else "plan (not certified)"
+    # Only the verifier's own verdict (q0="verifier" re-verifies, else raises) earns the
+    # name; with q0="box" the certificate stored in the file is trusted, not checked.
+    name = "certified" if q0 == "verifier" else "plan (file's certificate, not re-verified)"
     return poses, run_strategy(name, plan, plan.waypoints, poses, friction, trial_options)
 
 
