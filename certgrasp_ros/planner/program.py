@@ -27,9 +27,10 @@ QP_REGULARISATION = 1e-6
 POLISH_FEASIBILITY_TOL = 1e-7
 # s per POLISH_HIGHS_ROWS rows (at least this): HiGHS polish attempt before ProxQP takes over.
 # Measured: HiGHS answers in < 0.3 s or stalls on the benchmark's QPs, but needs 1.9 s on
-# the T's junction-loop QP, where ProxQP needs 56 s.
+# the T's junction-loop QP (9.6 k rows), where ProxQP needs 56 s; with one core busy
+# HiGHS took longer than 1.9 s there, so 1 s per 2500 rows.
 POLISH_HIGHS_TIME = 1.0
-POLISH_HIGHS_ROWS = 5000
+POLISH_HIGHS_ROWS = 2500
 
 
 class Affine:
