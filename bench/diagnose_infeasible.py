@@ -5,7 +5,7 @@ MILP with every family alone and every pair of families: the smallest infeasible
 combinations name what to relax or reformulate. Dropping a family only ever removes
 constraints, so "Optimal" for a pair means those two families alone are consistent.
 
-    python bench/diagnose_infeasible.py OBJECT THETA_DEG [--level 1..3] [--pairs N]
+    python bench/diagnose_infeasible.py OBJECT THETA_DEG [--level 1..4] [--pairs N]
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("object")
     ap.add_argument("theta", type=float, help="rotation range +-DEG")
-    ap.add_argument("--level", type=int, default=1, choices=(1, 2, 3))
+    ap.add_argument("--level", type=int, default=1, choices=range(1, len(planner.LEVELS) + 1))
     ap.add_argument("--pairs", type=int, default=2, help="(grasp, loop) pairs to diagnose")
     ap.add_argument("--time-limit", type=float, default=10.0, help="per MILP (s)")
     args = ap.parse_args()
