@@ -13,6 +13,8 @@ verifier rejects a plan, the next final-grasp candidate is tried within the time
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -77,6 +79,7 @@ class PlanOptions:
     gripper_constraints: object | None = None  # planner.gripper_constraints.GripperConstraints
     verify: bool = True
     verify_options: dict = field(default_factory=dict)
+    workers: int = field(default_factory=lambda: min(2, os.cpu_count() or 1))  # attempts at once
 
 
 @dataclass
@@ -160,22 +163,13 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
                        options, radius)
     attempts: list[Attempt] = []
     last_solver: dict = {}
-    for cand, loop, level in _candidate_loops(om, candidates, options, t_start):
-        remaining = options.time_limit - (time.perf_counter() - t_start)
-        if remaining <= 0.5:
-            break
-        settings, schedule_settings, share = LEVELS[level]
-        floor = JUNCTION_ATTEMPT_TIME if settings.get("junctions") else MIN_ATTEMPT_TIME
-        schedule = make_schedule(options.theta, options.steps, **schedule_settings)
-        attempt, result = _try_candidate(obj, om, schedule, cand, loop, options,
-                                         min(remaining, max(share * remaining, floor)),
-                                         radius,
-                                         ModelOptions(fingers=options.fingers, **settings))
+    jobs = (_attempt_args(obj, om, cand, loop, level, options, radius, t_start)
+            for cand, loop, level in _candidate_loops(om, candidates, options, t_start))
+    for attempt, result, limits, level in _completed_attempts(jobs, options.workers):
         attempts.append(attempt)
         if result is None:
             continue
         waypoints, certificate, solver_stats = result
-        limits = schedule.limit_orientations()
         solver_stats["level"] = level + 1
         last_solver = solver_stats
         if attempt.certified or not options.verify:
@@ -188,6 +182,84 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     res = _failed(reason, attempts, t_start, options, radius)
     res.solver = last_solver
     return res
+
+
+def _attempt_args(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ...],
+                  level: int, options: PlanOptions, radius: float, t_start: float):
+    """The arguments of one attempt with its share of the time left (None: no time left)."""
+    remaining = options.time_limit - (time.perf_counter() - t_start)
+    if remaining <= 0.5:
+        return None
+    settings, _, share = LEVELS[level]
+    floor = JUNCTION_ATTEMPT_TIME if settings.get("junctions") else MIN_ATTEMPT_TIME
+    return obj, om, cand, loop, level, options, radius, min(remaining,
+                                                            max(share * remaining, floor))
+
+
+def _run_attempt(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ...], level: int,
+                 options: PlanOptions, radius: float, time_limit: float):
+    """One (final grasp, loop order, level) attempt: MILP, QP polish, verifier."""
+    settings, schedule_settings, _ = LEVELS[level]
+    schedule = make_schedule(options.theta, options.steps, **schedule_settings)
+    attempt, result = _try_candidate(obj, om, schedule, cand, loop, options, time_limit,
+                                     radius, ModelOptions(fingers=options.fingers, **settings))
+    return attempt, result, schedule.limit_orientations(), level
+
+
+def _completed_attempts(jobs, workers: int):
+    """Run attempts, up to `workers` at a time; yields them as they finish.
+
+    Each attempt is one single-threaded HiGHS solve, so two cores run two attempts in the
+    time of one. The first attempt runs in this process while one spawned worker starts
+    (~1 s of imports) and takes the second, so an object certified by its first attempt
+    pays nothing and no core is oversubscribed; the next worker starts once this process is
+    free. Workers are killed when the caller stops (certified, or out of time). A daemonic
+    process (the planner node's worker) may not have children: there, attempts run one
+    after another.
+    """
+    if workers <= 1 or multiprocessing.current_process().daemon:
+        for args in jobs:
+            if args is None:
+                return
+            yield _run_attempt(*args)
+        return
+    first = next(jobs, None)
+    if first is None:
+        return
+    ctx = multiprocessing.get_context("spawn")
+    slots: list[list] = [[ctx.Pool(1), None] for _ in range(workers - 1)]  # [pool, running]
+    try:
+        exhausted = False
+
+        def fill() -> None:
+            nonlocal exhausted
+            for slot in slots:
+                if slot[1] is None and not exhausted:
+                    args = next(jobs, None)
+                    if args is None:
+                        exhausted = True
+                    else:
+                        slot[1] = slot[0].apply_async(_run_attempt, args)
+
+        fill()
+        yield _run_attempt(*first)
+        slots.append([ctx.Pool(1), None])  # the core this process ran the first attempt on
+        while True:
+            fill()
+            busy = [slot for slot in slots if slot[1] is not None]
+            if not busy:
+                return
+            done = [slot for slot in busy if slot[1].ready()]
+            if not done:
+                time.sleep(0.01)
+                continue
+            for slot in done:
+                result, slot[1] = slot[1].get(), None
+                yield result
+    finally:
+        for pool, _ in slots:
+            pool.terminate()
+            pool.join()
 
 
 def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions,
