@@ -25,12 +25,14 @@ SOLVERS = ("highs", "gurobi", "bonmin")
 QP_REGULARISATION = 1e-6
 # cm: largest row/bound violation accepted from the first-order polish (ProxQP); 1e-9 m
 POLISH_FEASIBILITY_TOL = 1e-7
-# s per POLISH_HIGHS_ROWS rows (at least this): HiGHS polish attempt before ProxQP takes over.
-# Measured: HiGHS answers in < 0.3 s or stalls on the benchmark's QPs, but needs 1.9 s on
-# the T's junction-loop QP (9.6 k rows), where ProxQP needs 56 s; with one core busy
-# HiGHS took longer than 1.9 s there, so 1 s per 2500 rows.
+# s (at least), times (rows / POLISH_HIGHS_ROWS)^2 for larger QPs: HiGHS polish attempt
+# before ProxQP takes over. Measured: HiGHS answers the benchmark's QPs (< 5 k rows) in
+# < 0.3 s or stalls (the square, 3.2 k rows); the T's junction-loop QP (9.6 k rows) takes
+# it 1.9 s idle and more than 3.9 s with the other core busy, and ProxQP then 56-65 s,
+# beyond any time limit (it has none of its own). Quadratic: active-set QP time grows
+# faster than the row count.
 POLISH_HIGHS_TIME = 1.0
-POLISH_HIGHS_ROWS = 2500
+POLISH_HIGHS_ROWS = 3500
 
 
 class Affine:
@@ -402,7 +404,7 @@ def _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbo
     POLISH_FEASIBILITY_TOL (cm).
     """
     no_int = np.zeros(len(lbx), bool)
-    highs_time = POLISH_HIGHS_TIME * max(1.0, a_mat.shape[0] / POLISH_HIGHS_ROWS)
+    highs_time = POLISH_HIGHS_TIME * max(1.0, a_mat.shape[0] / POLISH_HIGHS_ROWS) ** 2
     res = _solve_conic("highs", a_dm, lba, uba, grad, hess, lbx, ubx, no_int,
                        min(highs_time, time_limit), verbose, t0)
     if res.success:

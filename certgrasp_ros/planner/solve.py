@@ -36,9 +36,10 @@ MAX_LOOPS_PER_GRASP = 2
 # sped up rpg02 (bench/results/highs_tuning_15, docs/planner.md).
 MIN_ATTEMPT_TIME = 10.0
 # Least time for a junction-loop MILP (level 4). The T's first junction attempt certifies
-# in 32 s at +-22.5 deg (66 s at +-15 deg) on this machine; with 10 s or 30 % of what is
-# left of 60 s it timed out and the T was not certified (measured 2026-12-16).
-JUNCTION_ATTEMPT_TIME = 40.0
+# in 32 s at +-22.5 deg and 48-66 s at +-15 deg on this machine; with 10 s or 30 % of what
+# is left of 60 s it timed out at +-22.5 deg, and with 40 s (two attempts at a time, 150 s
+# limit) every junction attempt at +-15 deg timed out (measured 2026-12-16).
+JUNCTION_ATTEMPT_TIME = 70.0
 # Per final grasp, a cascade of models from the most restricted (few binaries, solved in a
 # fraction of a second) to the most flexible; each level is a sound MIQP1 on its own (the
 # restrictions only remove options), with the share of the remaining time it may use.
