@@ -105,7 +105,8 @@ def test_cap_cover_requires_three_fingers_inside_one_pose(square_model):
     sch = make_schedule(math.radians(20.0), 3)
     prog = LinearProgram()
     p = [prog.variable(f"p[{t}]", (2, 4)) for t in range(3)]
-    model = M.Miqp1(prog, p, sch, om, cand, loop=(0, 1, 2, 3), pieces=[None, None])
+    nodes = M.loop_nodes((0, 1, 2, 3), None, None, junctions=False)  # one-piece square
+    model = M.Miqp1(prog, p, sch, om, cand, loop=(0, 1, 2, 3), pieces=[nodes, None])
     M.add_convergence(model, M.ModelOptions(cap_hubs=1, caps=(True, False)))
     fingers = np.array([[0, -5.6], [5.6, 0], [0, 5.6], [-5.6, 0]]).T
     values = {"p[0]": fingers, "p[1]": fingers}

@@ -297,11 +297,11 @@ def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radi
     big = 2.0 * radius
     for o, beta in enumerate(layouts):
         for i in range(n):
-            cones = [(i, beta[i], beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0))]
+            hi = beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0)
+            cones = [(i, beta[i], hi)]
             if junctions:
-                cones = [(2 * i + 1, *cones[0][1:]),
-                         (2 * i, beta[i - 1] - (2 * math.pi if i == 0 else 0.0),
-                          beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0))]
+                cones = [(2 * i + 1, beta[i], hi),
+                         (2 * i, beta[i - 1] - (2 * math.pi if i == 0 else 0.0), hi)]
             for col, lo, hi in cones:
                 # u_lo x w >= c and w x u_hi >= c (c: clearance from the lines)
                 rows = np.array([[-math.sin(lo), math.cos(lo)],
@@ -360,10 +360,7 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     radius = om.box_radius + om.object_radius
     caps = options.caps if options.caps is not None else (True,) * len(sch.cap)
     for k, cap in enumerate(sch.cap):
-        nodes = model.pieces[k] if k < len(model.pieces) else None
-        if nodes is None and len(om.obstacle_pieces) == 1 and (
-                options.loop_segments is None or k in options.loop_segments):
-            nodes = loop_nodes(model.loop, None, None, False)
+        nodes = model.pieces[k]
         if not caps[k] or nodes is None:
             continue
         paired = len(nodes) == 2 * len(model.loop)

@@ -279,7 +279,9 @@ def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options:
         pairs += [(depth, -cand.margin, k, cand, loop) for k, (loop, depth) in enumerate(orders)]
     # deepest loop near the final grasp first: the cage there has the most room to open up
     pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
-    levels = range(len(LEVELS)) if len(om.obstacle_pieces) > 1 else range(len(LEVELS) - 1)
+    multi = len(om.obstacle_pieces) > 1  # junction loops need two pieces to join
+    levels = [lv for lv, (settings, _, _) in enumerate(LEVELS)
+              if multi or not settings.get("junctions")]
     for level in levels:  # every pair at the cheap level first
         for cand, loop in pairs[: options.max_candidates]:
             yield cand, loop, level

@@ -60,7 +60,7 @@ def _pyplot():
     return plt
 
 
-def _convergence_axes(ax, pieces, radius, poses, outcome: StrategyOutcome, label=True):
+def _convergence_axes(ax, pieces, radius, poses, outcome: StrategyOutcome):
     """Fig. 12 panel: initial poses grey, goal purple, fingers blue."""
     _draw_poses(ax, pieces, poses, "0.55", 0.3)
     _draw_poses(ax, pieces, [np.zeros(3)], "purple", 1.0, lw=1.4)
@@ -69,10 +69,6 @@ def _convergence_axes(ax, pieces, radius, poses, outcome: StrategyOutcome, label
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
-    if label:
-        s = outcome.summary()
-        ax.set_title(f"{s['success_rate'] * 100:.0f}% of {s['trials']} within 2 mm / 1°",
-                     fontsize=9)
 
 
 def write_convergence_figure(path: str | Path, pieces: list, finger_radius: float,
@@ -81,7 +77,7 @@ def write_convergence_figure(path: str | Path, pieces: list, finger_radius: floa
     """Left: initial poses and the finger trajectory; right: every final pose on the goal."""
     plt = _pyplot()
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4.8), sharex=True, sharey=True)
-    _convergence_axes(ax0, pieces, finger_radius, initial_poses, outcome, label=False)
+    _convergence_axes(ax0, pieces, finger_radius, initial_poses, outcome)
     ax0.set_title(f"{len(initial_poses)} initial poses sampled in Q0 (grey), goal (purple)",
                   fontsize=9)
     _draw_poses(ax1, pieces, [t.final_pose for t in outcome.trials], "0.3", 0.3)
@@ -164,7 +160,7 @@ def write_benchmark_figure(path: str | Path, panels: list[tuple]) -> None:
     rows = int(np.ceil(n / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.2 * rows), squeeze=False)
     for ax, (name, pieces, radius, poses, outcome) in zip(axes.ravel(), panels, strict=False):
-        _convergence_axes(ax, pieces, radius, poses, outcome, label=False)
+        _convergence_axes(ax, pieces, radius, poses, outcome)
         s = outcome.summary()
         ax.set_title(f"{name}: {s['success_rate'] * 100:.0f}% of {s['trials']}", fontsize=9)
         ax.set_xticks([])

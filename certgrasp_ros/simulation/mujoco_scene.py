@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from certgrasp_ros.errors import InputError
-from certgrasp_ros.simulation.mass_properties import mass_properties
+from certgrasp_ros.simulation.mass_properties import MassProperties, mass_properties
 
 FINGER_MASS = 1e3  # kg: contact forces cannot move a finger noticeably within one step
 
@@ -60,14 +60,13 @@ def _mesh_vertices(piece: np.ndarray, height: float) -> str:
     return " ".join(f"{v:.9g}" for v in np.vstack([bottom, top]).ravel())
 
 
-def scene_xml(pieces: list, finger_radius: float, n_fingers: int,
+def scene_xml(pieces: list, props: MassProperties, finger_radius: float, n_fingers: int,
               options: SceneOptions = SceneOptions()) -> str:
     """MJCF text of the scene; the object body frame sits at the area centroid."""
     if not finger_radius > 0:
         raise InputError("the simulator needs fingers of positive radius")
     if not options.finger_friction >= 0:
         raise InputError("finger friction must be >= 0")
-    props = mass_properties(pieces)
     c, rho = props.centroid, props.radius_of_gyration
     mass = options.damping * options.inertia_time
     inertia = mass * rho * rho
@@ -149,11 +148,11 @@ def build_scene(pieces: list, finger_radius: float, n_fingers: int,
     """Compile the scene (a few ms); InputError if MuJoCo rejects the geometry."""
     import mujoco
 
-    xml = scene_xml(pieces, finger_radius, n_fingers, options)
+    props = mass_properties(pieces)
+    xml = scene_xml(pieces, props, finger_radius, n_fingers, options)
     try:
         model = mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
         raise InputError(f"MuJoCo cannot build the object: {exc}") from exc
-    props = mass_properties(pieces)
     return Scene(model, mujoco.MjData(model), props.centroid, props.radius_of_gyration,
                  n_fingers)
