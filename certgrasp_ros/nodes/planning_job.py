@@ -4,7 +4,10 @@ The planner node never plans on its own threads: CasADi/HiGHS and the verifier h
 for seconds, which would freeze the node (no "busy" answers, no parameter services). A
 separate process (spawned, never forked from a process with DDS threads) runs the job; a
 call that outlives its time limit is ended by killing that process, so the time limit
-bounds every call. The process stays warm between calls (imports paid once).
+bounds every call. The process stays warm between calls (imports paid once). It is not
+daemonic, so the planner may run two attempts at once in processes of its own, as the CLI
+does; it leads its own process group, and stopping it kills the whole group, so a killed
+call leaves no solver running.
 
 A job either plans (object + goal + YuMi constraints -> MILP/QP -> verifier -> joint
 trajectory) or loads a precomputed plan file, whose certificate is recomputed by the
@@ -13,8 +16,11 @@ verifier: a plan is published only if `certgrasp_ros.verifier.verify_plan` certi
 
 from __future__ import annotations
 
+import atexit
 import math
 import multiprocessing
+import os
+import signal
 import time
 import traceback
 from dataclasses import asdict, dataclass
@@ -182,6 +188,8 @@ def _summary(plan: dict, path: Path, elapsed: float, loaded: bool = False) -> st
 
 def _serve(conn) -> None:
     """Worker main loop: receive request dicts, answer result dicts (never raises)."""
+    if hasattr(os, "setpgrp"):  # the planner's attempt processes join this group
+        os.setpgrp()
     try:  # warm up: pay the heavy imports before the first request
         import certgrasp_ros.planner.solve  # noqa: F401
         import certgrasp_ros.verifier  # noqa: F401
@@ -215,12 +223,16 @@ class PlanWorker:
         self._ctx = multiprocessing.get_context("spawn")
         self._proc = None
         self._conn = None
+        self._in_flight = False
+        # before multiprocessing's own exit handler, which would wait for a non-daemonic
+        # worker blocked on its next request
+        atexit.register(self.stop)
 
     def _ensure(self) -> None:
         if self._proc is None or not self._proc.is_alive():
             parent, child = self._ctx.Pipe()
             self._proc = self._ctx.Process(
-                target=_serve, args=(child,), daemon=True, name="certgrasp_plan_worker"
+                target=_serve, args=(child,), daemon=False, name="certgrasp_plan_worker"
             )
             self._proc.start()
             child.close()
@@ -231,20 +243,42 @@ class PlanWorker:
 
     def run(self, request: PlanRequest, timeout_s: float) -> dict:
         self._ensure()
-        self._conn.send(asdict(request))
-        if not self._conn.poll(timeout_s):
-            self.stop()
-            raise TimeoutError(
-                f"planning did not finish within {timeout_s:.0f} s (the worker was stopped)"
-            )
+        self._in_flight = True
+        conn = self._conn  # stop() from another thread (node shutdown) may clear self._conn
         try:
-            return self._conn.recv()
-        except EOFError:
-            self.stop()
-            return {"ok": False, "message": "the planning worker died (see the node's log)"}
+            conn.send(asdict(request))
+            if not conn.poll(timeout_s):
+                self.stop()
+                raise TimeoutError(
+                    f"planning did not finish within {timeout_s:.0f} s (the worker was stopped)"
+                )
+            try:
+                return conn.recv()
+            except (EOFError, OSError):
+                self.stop()
+                return {"ok": False, "message": "the planning worker died (see the node's log)"}
+        finally:
+            self._in_flight = False
+
+    @property
+    def pid(self) -> int | None:
+        """The worker's pid, which is also its process group id (None when not running)."""
+        return self._proc.pid if self._proc is not None else None
 
     def stop(self) -> None:
-        if self._proc is not None:
+        """End the worker: an idle one by closing its pipe (it exits cleanly, releasing what
+        its attempt pools held); a busy or stuck one by killing its whole process group."""
+        if self._proc is not None and self._proc.pid is not None and not self._in_flight:
+            self._conn.close()
+            self._proc.join(timeout=5.0)
+            if self._proc.exitcode is not None:
+                self._proc = self._conn = None
+                return
+        if self._proc is not None and self._proc.pid is not None:
+            try:
+                os.killpg(self._proc.pid, signal.SIGKILL)
+            except (AttributeError, ProcessLookupError, PermissionError):
+                pass  # no process group (not POSIX, or not set up yet): the worker alone
             if self._proc.is_alive():
                 self._proc.kill()
             self._proc.join(timeout=5.0)

@@ -215,8 +215,8 @@ def _completed_attempts(jobs, workers: int):
     (~1 s of imports) and takes the second, so an object certified by its first attempt
     pays nothing and no core is oversubscribed; the next worker starts once this process is
     free. Workers are killed when the caller stops (certified, or out of time). A daemonic
-    process (the planner node's worker) may not have children: there, attempts run one
-    after another.
+    process may not have children: there, attempts run one after another (the planner
+    node's worker is not daemonic for this reason).
     """
     if workers <= 1 or multiprocessing.current_process().daemon:
         for args in jobs:
