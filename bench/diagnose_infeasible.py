@@ -58,20 +58,20 @@ def main() -> None:
         gc = gripper_constraints(args.robot)
         cands = gripper_grasp_candidates(om, cands, gc, gap)
     level = args.level - 1
-    pairs = [(c, lp) for c, lp, lv in planner._candidate_loops(om, cands, opts,
-                                                               time.perf_counter())
+    lanes = planner._attempt_lanes(om, cands, opts, time.perf_counter())
+    pairs = [(c, lp, var) for lane in lanes for c, lp, lv, var in lane
              if lv == level][: args.pairs]
     settings, schedule_settings, _ = planner.LEVELS[level]
     schedule = make_schedule(opts.theta, opts.steps, **schedule_settings)
-    for cand, loop in pairs:
-        model = build_miqp1(om, schedule, cand, ModelOptions(fingers=opts.fingers, **settings),
-                            loop)
+    for cand, loop, variant in pairs:
+        model = build_miqp1(om, schedule, cand,
+                            ModelOptions(fingers=opts.fingers, **settings, **variant), loop)
         if gc is not None:
             add_gripper_constraints(model, gc)
         prog = model.program
         groups = list(prog.groups)
         full = solve(prog, time_limit=args.time_limit).status
-        print(f"final facets {cand.facets}, loop {loop}: {full}", flush=True)
+        print(f"final facets {cand.facets}, loop {loop} {variant or ''}: {full}", flush=True)
         families = sorted({_family(g.name) for g in groups})
         for size in (1, 2):
             for combo in itertools.combinations(families, size):

@@ -44,10 +44,12 @@ def _distance(facet, q) -> float:
     return float(np.linalg.norm(q - (facet.start + t * d)))
 
 
-def _invariance_status(example, junctions: bool, segment: int) -> str:
+def _invariance_status(example, junctions: bool, segment: int,
+                       junction_fingers: tuple[int, ...] | None = None) -> str:
     om, cand, wp = example
     sch = make_schedule(math.radians(15.0), 5, cap_factor=1.25, cap_extra=math.radians(3.0))
-    opts = replace(ModelOptions(fingers=4, junctions=junctions), loop_segments=(segment,))
+    opts = replace(ModelOptions(fingers=4, junctions=junctions,
+                                junction_fingers=junction_fingers), loop_segments=(segment,))
     model = build_miqp1(om, sch, cand, opts, (0, 2, 3, 1))
     prog = model.program
     prog.groups = [g for g in prog.groups if g.name.startswith("invariance.")]
@@ -59,3 +61,13 @@ def _invariance_status(example, junctions: bool, segment: int) -> str:
 def test_example_plan_needs_junction_loops(example):
     assert _invariance_status(example, junctions=False, segment=1) == "Infeasible"
     assert _invariance_status(example, junctions=True, segment=1) == "Optimal"
+
+
+def test_example_plan_needs_a_junction_at_one_finger_only(example):
+    """The one-junction level's models: the plan's first two segments need a junction at
+    finger 3 (in the candidate's finger order) and at no other; the later ones none."""
+    for segment in (0, 1):
+        status = {f: _invariance_status(example, True, segment, (f,)) for f in range(4)}
+        assert status == {0: "Infeasible", 1: "Infeasible", 2: "Infeasible", 3: "Optimal"}
+        assert _invariance_status(example, True, segment, ()) == "Infeasible"
+    assert _invariance_status(example, True, 2, ()) == "Optimal"

@@ -3,9 +3,20 @@
 from __future__ import annotations
 
 import math
+import time
 
 from certgrasp_ros.geometry.objects import load_object
-from certgrasp_ros.planner.solve import PlanOptions, plan_grasp
+from certgrasp_ros.planner.candidates import grasp_candidates
+from certgrasp_ros.planner.object_model import build_object_model
+from certgrasp_ros.planner.solve import (
+    LEVELS,
+    ONE_JUNCTION_LEVEL,
+    SHARED_LEVELS,
+    PlanOptions,
+    _attempt_lanes,
+    _Lanes,
+    plan_grasp,
+)
 
 
 def _attempted(workers: int):
@@ -27,3 +38,37 @@ def test_parallel_plan_is_verified():
     res = plan_grasp(load_object("square"),
                      PlanOptions(theta=math.radians(10.0), steps=4, time_limit=60.0, workers=2))
     assert res.certified and res.certificate["certified"]
+
+
+def _lanes(name: str):
+    om = build_object_model(load_object(name), 0.004)
+    opts = PlanOptions(theta=math.radians(15.0))
+    return _attempt_lanes(om, grasp_candidates(om.facets, 4, 1.0), opts, time.perf_counter())
+
+
+def test_junction_attempts_get_a_lane_of_their_own_for_multi_piece_objects():
+    (single,) = _lanes("square")  # one piece: no junction levels, one lane
+    assert {lv for _, _, lv, _ in single} == set(range(len(LEVELS) - 2))
+    main, junction = _lanes("T")
+    assert {lv for _, _, lv, _ in main} == {0, 1, 2}
+    assert [lv for _, _, lv, _ in junction] == sorted(lv for _, _, lv, _ in junction)
+    one = [(c.facets, lp, v["junction_fingers"]) for c, lp, lv, v in junction
+           if lv == ONE_JUNCTION_LEVEL]
+    pairs = {(f, lp) for f, lp, _ in one}
+    assert len(one) == 4 * len(pairs) and {j for *_, j in one} == {(0,), (1,), (2,), (3,)}
+
+
+def test_lanes_share_the_cheap_levels_then_each_worker_takes_its_own():
+    lanes = [[("a", None, 0, {}), ("b", None, 2, {}), ("c", None, 2, {})],
+             [("j1", None, 3, {}), ("j2", None, 4, {})]]
+    q = _Lanes(lanes, lambda name, loop, level, variant: name)
+    assert SHARED_LEVELS == 2
+    assert q.take(1) == "a"  # lane 0 still at level 1: the junction worker helps
+    assert q.take(1) == "j1" and q.take(0) == "b"
+    assert q.take(0) == "c" and q.take(0) == "j2"  # lane 0 empty: the other lane's next
+    assert q.take(1) is None and q.done
+
+
+def test_no_time_left_ends_every_lane():
+    q = _Lanes([[("a", None, 2, {})], [("j", None, 3, {})]], lambda *job: None)
+    assert q.take(1) is None and q.done and q.take(0) is None

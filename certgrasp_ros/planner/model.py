@@ -69,6 +69,10 @@ class ModelOptions:
     # Multi-piece objects: a loop may enter a finger's C-obstacle by one convex piece and
     # leave by another (see `loop_nodes`); doubles the loop's witnesses and piece binaries.
     junctions: bool = False
+    # With junctions: the fingers whose C-obstacle may host one (None: all). The others keep
+    # one piece per segment (exit piece = entry piece): a restriction of the junction model,
+    # which HiGHS's presolve shrinks (the T at +-15 deg needs a junction at one finger only).
+    junction_fingers: tuple[int, ...] | None = None
 
 
 @dataclass
@@ -217,6 +221,10 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
             y_in = _piece_choice(prog, f"invariance.piece[{k}]", len(pieces), n)
             y_out = (_piece_choice(prog, f"invariance.exit_piece[{k}]", len(pieces), n)
                      if junctions else y_in)
+            if junctions and options.junction_fingers is not None:
+                for i in set(range(n)) - set(options.junction_fingers):
+                    for a in range(len(pieces)):
+                        prog.add_eq("invariance.no_junction", y_out[a, i] - y_in[a, i], 0.0)
         nodes = loop_nodes(model.loop, y_in, y_out, junctions)
         choices.append(nodes)
         margin = interpolation_margin(slices, om.object_radius)

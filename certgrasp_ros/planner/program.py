@@ -30,9 +30,11 @@ POLISH_FEASIBILITY_TOL = 1e-7
 # < 0.3 s or stalls (the square, 3.2 k rows); the T's junction-loop QP (9.6 k rows) takes
 # it 1.9 s idle and more than 3.9 s with the other core busy, and ProxQP then 56-65 s,
 # beyond any time limit (it has none of its own). Quadratic: active-set QP time grows
-# faster than the row count.
+# faster than the row count. With 3500 rows here the T's one-junction QP (9.6 k rows, the
+# other core busy) got 7.6 s, needed 7.7 s, and ProxQP then took 56 s (54 s with a 100x
+# looser eps_abs): 2500 gives it 14.8 s (2026-12-16).
 POLISH_HIGHS_TIME = 1.0
-POLISH_HIGHS_ROWS = 3500
+POLISH_HIGHS_ROWS = 2500
 
 
 class Affine:

@@ -35,7 +35,7 @@ MAX_LOOPS_PER_GRASP = 2
 # 1 stopped at the floor and rpg12 was never certified at +-15 deg; 10 s certified it and
 # sped up rpg02 (bench/results/highs_tuning_15, docs/planner.md).
 MIN_ATTEMPT_TIME = 10.0
-# Least time for a junction-loop MILP (level 4). The T's first junction attempt certifies
+# Least time for a junction-loop MILP (levels 4-5). The T's first junction attempt certifies
 # in 32 s at +-22.5 deg and 48-66 s at +-15 deg on this machine; with 10 s or 30 % of what
 # is left of 60 s it timed out at +-22.5 deg, and with 40 s (two attempts at a time, 150 s
 # limit) every junction attempt at +-15 deg timed out (measured 2026-12-16).
@@ -57,14 +57,24 @@ LEVELS = (
      _LOOSE, 0.1),
     ({"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2, "final_approach": 1.0},
      _LOOSE, 0.4),
-    # 4. multi-piece objects only: junction loops (a loop may pass through two convex pieces
-    # of one C-obstacle). The T at +-15 deg has no single-piece loop beyond ~10 deg of
-    # rotation, so levels 1-3 are infeasible for every grasp, while the hand-made
+    # 4-5. multi-piece objects only: junction loops (a loop may pass through two convex
+    # pieces of one C-obstacle). The T at +-15 deg has no single-piece loop beyond ~10 deg
+    # of rotation, so levels 1-3 are infeasible for every grasp, while the hand-made
     # certified T plan satisfies this model (test_planner_junctions). Twice the witnesses
-    # and piece binaries: slow (the T: 30-65 s per MILP), hence last.
+    # and piece binaries: slow (the T: 39-102 s per MILP over HiGHS seeds), hence last.
+    # 4. one finger at a time may host a junction (one attempt per finger): the T's +-15 deg
+    # MILP then takes 27-36 s, and its certified plans switch pieces at one finger or two.
+    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4, "final_approach": 1.0,
+      "junctions": True}, _TIGHT, 0.3),
+    # 5. every finger may.
     ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4, "final_approach": 1.0,
       "junctions": True}, _TIGHT, 0.3),
 )
+ONE_JUNCTION_LEVEL = 3  # index in LEVELS whose attempts give one finger a junction each
+# Levels 1-2 (indices below this) take a fraction of a second to a few seconds per attempt:
+# all workers run them before the junction lane gets a worker of its own (rpg12 at +-15
+# deg, certified at level 1: 20.3 s with one worker on levels 1-2, 13 s with two).
+SHARED_LEVELS = 2
 
 
 @dataclass
@@ -164,8 +174,9 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
                        options, radius)
     attempts: list[Attempt] = []
     last_solver: dict = {}
-    jobs = (_attempt_args(obj, om, cand, loop, level, options, radius, t_start)
-            for cand, loop, level in _candidate_loops(om, candidates, options, t_start))
+    jobs = _Lanes(_attempt_lanes(om, candidates, options, t_start),
+                  lambda cand, loop, level, variant: _attempt_args(
+                      obj, om, cand, loop, level, variant, options, radius, t_start))
     for attempt, result, limits, level in _completed_attempts(jobs, options.workers):
         attempts.append(attempt)
         if result is None:
@@ -186,24 +197,28 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
 
 
 def _attempt_args(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ...],
-                  level: int, options: PlanOptions, radius: float, t_start: float):
+                  level: int, variant: dict, options: PlanOptions, radius: float,
+                  t_start: float):
     """The arguments of one attempt with its share of the time left (None: no time left)."""
     remaining = options.time_limit - (time.perf_counter() - t_start)
     if remaining <= 0.5:
         return None
     settings, _, share = LEVELS[level]
     floor = JUNCTION_ATTEMPT_TIME if settings.get("junctions") else MIN_ATTEMPT_TIME
-    return obj, om, cand, loop, level, options, radius, min(remaining,
-                                                            max(share * remaining, floor))
+    return (obj, om, cand, loop, level, variant, options, radius,
+            min(remaining, max(share * remaining, floor)))
 
 
 def _run_attempt(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ...], level: int,
-                 options: PlanOptions, radius: float, time_limit: float):
-    """One (final grasp, loop order, level) attempt: MILP, QP polish, verifier."""
+                 variant: dict, options: PlanOptions, radius: float, time_limit: float):
+    """One (final grasp, loop order, level, variant) attempt: MILP, QP polish, verifier."""
     settings, schedule_settings, _ = LEVELS[level]
     schedule = make_schedule(options.theta, options.steps, **schedule_settings)
+    model_options = ModelOptions(fingers=options.fingers, **settings, **variant)
     attempt, result = _try_candidate(obj, om, schedule, cand, loop, options, time_limit,
-                                     radius, ModelOptions(fingers=options.fingers, **settings))
+                                     radius, model_options)
+    if result is not None:
+        result[2].update(variant)
     return attempt, result, schedule.limit_orientations(), level
 
 
@@ -219,32 +234,26 @@ def _completed_attempts(jobs, workers: int):
     node's worker is not daemonic for this reason).
     """
     if workers <= 1 or multiprocessing.current_process().daemon:
-        for args in jobs:
-            if args is None:
-                return
+        while (args := jobs.take(0)) is not None:
             yield _run_attempt(*args)
         return
-    first = next(jobs, None)
+    first = jobs.take(0)
     if first is None:
         return
     ctx = multiprocessing.get_context("spawn")
-    slots: list[list] = [[ctx.Pool(1), None] for _ in range(workers - 1)]  # [pool, running]
+    # [pool, running, lane]: worker k takes from lane k first (the first attempt's core: 0)
+    slots: list[list] = [[ctx.Pool(1), None, (k + 1) % jobs.count] for k in range(workers - 1)]
     try:
-        exhausted = False
-
         def fill() -> None:
-            nonlocal exhausted
             for slot in slots:
-                if slot[1] is None and not exhausted:
-                    args = next(jobs, None)
-                    if args is None:
-                        exhausted = True
-                    else:
+                if slot[1] is None and not jobs.done:
+                    args = jobs.take(slot[2])
+                    if args is not None:
                         slot[1] = slot[0].apply_async(_run_attempt, args)
 
         fill()
         yield _run_attempt(*first)
-        slots.append([ctx.Pool(1), None])  # the core this process ran the first attempt on
+        slots.append([ctx.Pool(1), None, 0])  # the core this process ran the first attempt on
         while True:
             fill()
             busy = [slot for slot in slots if slot[1] is not None]
@@ -258,33 +267,76 @@ def _completed_attempts(jobs, workers: int):
                 result, slot[1] = slot[1].get(), None
                 yield result
     finally:
-        for pool, _ in slots:
+        for pool, _, _ in slots:
             pool.terminate()
             pool.join()
 
 
-def _candidate_loops(om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions,
-                     t_start: float):
-    """(final grasp, loop order) pairs to try, best form-closure margin first; a grasp whose
-    C-obstacles form no enclosing loop near it is skipped (it cannot be caged)."""
+class _Lanes:
+    """Attempts in lanes (lists of (grasp, loop, level, variant)); `take(k)` gives the next
+    attempt's arguments from lane k, else from the next non-empty lane, else None. While
+    lane 0 is at a level below SHARED_LEVELS every worker takes from it. A None from
+    `make_args` (no time left) ends every lane."""
+
+    def __init__(self, lanes: list[list], make_args) -> None:
+        self._lanes = [list(lane) for lane in lanes] or [[]]
+        self._make_args = make_args
+        self.done = False
+
+    @property
+    def count(self) -> int:
+        return len(self._lanes)
+
+    def take(self, lane: int):
+        first = self._lanes[0][0] if self._lanes[0] else None
+        if first is not None and first[2] < SHARED_LEVELS:
+            lane = 0  # every worker helps with the cheap levels first
+        for k in range(self.count):
+            queue = self._lanes[(lane + k) % self.count]
+            if queue and not self.done:
+                args = self._make_args(*queue.pop(0))
+                if args is None:
+                    self.done = True
+                return args
+        self.done = True
+        return None
+
+
+def _attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions,
+                   t_start: float) -> list[list[tuple]]:
+    """The attempts, (final grasp, loop order, level, model-option variant), in two lanes.
+
+    Within a lane level by level, and within a level the (grasp, loop) pairs best first; a
+    grasp whose C-obstacles form no enclosing loop near it is skipped (it cannot be caged).
+    Lane 0: levels 1-3. Lane 1 (multi-piece objects): the junction levels, each pair once
+    per finger at the one-junction level, then with every finger. With two workers each
+    takes its own lane first, so an object that needs junctions (the T) does not wait for
+    every level-3 proof of infeasibility, and one that level 3 certifies keeps a core; one
+    worker runs lane 0, then lane 1.
+    """
     pairs = []
     for cand in candidates:
         if len(pairs) >= options.max_candidates:
             break
         if time.perf_counter() - t_start > options.time_limit:
-            return
+            return []
         contacts = final_contacts_guess(om, cand)
         normals = np.array([om.facets[j].normal for j in cand.facets])
         orders = loop_orders(om, contacts, normals, with_depth=True)[:MAX_LOOPS_PER_GRASP]
         pairs += [(depth, -cand.margin, k, cand, loop) for k, (loop, depth) in enumerate(orders)]
     # deepest loop near the final grasp first: the cage there has the most room to open up
     pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
+    pairs = pairs[: options.max_candidates]
     multi = len(om.obstacle_pieces) > 1  # junction loops need two pieces to join
-    levels = [lv for lv, (settings, _, _) in enumerate(LEVELS)
-              if multi or not settings.get("junctions")]
-    for level in levels:  # every pair at the cheap level first
-        for cand, loop in pairs[: options.max_candidates]:
-            yield cand, loop, level
+    lanes: list[list[tuple]] = [[], []]
+    for level, (settings, _, _) in enumerate(LEVELS):
+        if settings.get("junctions") and not multi:
+            continue
+        variants = ([{"junction_fingers": (f,)} for f in range(options.fingers)]
+                    if level == ONE_JUNCTION_LEVEL else [{}])
+        lanes[1 if settings.get("junctions") else 0] += [
+            (cand, loop, level, variant) for cand, loop in pairs for variant in variants]
+    return [lane for lane in lanes if lane]
 
 
 def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate,
