@@ -63,12 +63,32 @@ def test_lanes_share_the_cheap_levels_then_each_worker_takes_its_own():
              [("j1", None, 3, {}), ("j2", None, 4, {})]]
     q = _Lanes(lanes, lambda name, loop, level, variant: name)
     assert SHARED_LEVELS == 2
-    assert q.take(1) == "a"  # lane 0 still at level 1: the junction worker helps
-    assert q.take(1) == "j1" and q.take(0) == "b"
-    assert q.take(0) == "c" and q.take(0) == "j2"  # lane 0 empty: the other lane's next
+    assert q.take(1) == ((0, 1), "a")  # lane 0 still at level 1: the junction worker helps
+    assert q.take(1) == ((1, 1), "j1") and q.take(0) == ((0, 2), "b")
+    assert q.take(0) == ((0, 3), "c")
+    assert q.take(0) == ((1, 2), "j2")  # lane 0 empty: the other lane's next
     assert q.take(1) is None and q.done
 
 
 def test_no_time_left_ends_every_lane():
     q = _Lanes([[("a", None, 2, {})], [("j", None, 3, {})]], lambda *job: None)
     assert q.take(1) is None and q.done and q.take(0) is None
+
+
+def test_two_workers_return_the_plan_one_worker_returns():
+    """The demo's request (square, YuMi, 4 steps, +-10 deg): two level-3 attempts certify,
+    and the second one often finishes first; the answer is still the first in order."""
+    from certgrasp_ros.robot.planning_constraints import gripper_constraints
+
+    def plan(workers: int):
+        res = plan_grasp(load_object("square"), PlanOptions(
+            theta=math.radians(10.0), steps=4, time_limit=60.0, workers=workers,
+            gripper_constraints=gripper_constraints("yumi")))
+        assert res.certified
+        return res.solver["final_facets"], res.waypoints
+
+    facets, waypoints = plan(1)
+    for _ in range(3):
+        par_facets, par_waypoints = plan(2)
+        assert par_facets == facets
+        assert abs(par_waypoints - waypoints).max() < 1e-9

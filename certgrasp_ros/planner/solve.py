@@ -177,14 +177,22 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     jobs = _Lanes(_attempt_lanes(om, candidates, options, t_start),
                   lambda cand, loop, level, variant: _attempt_args(
                       obj, om, cand, loop, level, variant, options, radius, t_start))
-    for attempt, result, limits, level in _completed_attempts(jobs, options.workers):
+    # The answer is the lane's first job in order that certifies, as with one worker: a
+    # certified attempt waits for the attempts of its lane that were started before it, so
+    # the same request gives the same plan however the solves interleave.
+    best = None  # (ticket, attempt, result, limits, level)
+    for ticket, (attempt, result, limits, level), running in _completed_attempts(
+            jobs, options.workers):
         attempts.append(attempt)
-        if result is None:
-            continue
-        waypoints, certificate, solver_stats = result
-        solver_stats["level"] = level + 1
-        last_solver = solver_stats
-        if attempt.certified or not options.verify:
+        if result is not None:
+            result[2]["level"] = level + 1
+            last_solver = result[2]
+            if (attempt.certified or not options.verify) and (
+                    best is None or (ticket[0] == best[0][0] and ticket < best[0])):
+                best = (ticket, attempt, result, limits, level)
+                jobs.done = True  # start nothing new
+        if best is not None and not any(r[0] == best[0][0] and r < best[0] for r in running):
+            _, attempt, (waypoints, certificate, solver_stats), limits, _ = best
             now = time.perf_counter() - t_start
             return PlanResult(attempt.certified, waypoints, limits,
                               certificate, solver_stats, attempts,
@@ -223,7 +231,8 @@ def _run_attempt(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ..
 
 
 def _completed_attempts(jobs, workers: int):
-    """Run attempts, up to `workers` at a time; yields them as they finish.
+    """Run attempts, up to `workers` at a time; yields (ticket, outcome, tickets of the
+    attempts still running) as they finish.
 
     Each attempt is one single-threaded HiGHS solve, so two cores run two attempts in the
     time of one. The first attempt runs in this process while one spawned worker starts
@@ -234,38 +243,45 @@ def _completed_attempts(jobs, workers: int):
     node's worker is not daemonic for this reason).
     """
     if workers <= 1 or multiprocessing.current_process().daemon:
-        while (args := jobs.take(0)) is not None:
-            yield _run_attempt(*args)
+        while (job := jobs.take(0)) is not None:
+            yield job[0], _run_attempt(*job[1]), []
         return
     first = jobs.take(0)
     if first is None:
         return
     ctx = multiprocessing.get_context("spawn")
-    # [pool, running, lane]: worker k takes from lane k first (the first attempt's core: 0)
+    # [pool, (ticket, async result) or None, lane]: worker k takes from lane k first (the
+    # first attempt's core: lane 0)
     slots: list[list] = [[ctx.Pool(1), None, (k + 1) % jobs.count] for k in range(workers - 1)]
+
+    def running() -> list[tuple[int, int]]:
+        return [slot[1][0] for slot in slots if slot[1] is not None]
+
     try:
         def fill() -> None:
             for slot in slots:
                 if slot[1] is None and not jobs.done:
-                    args = jobs.take(slot[2])
-                    if args is not None:
-                        slot[1] = slot[0].apply_async(_run_attempt, args)
+                    job = jobs.take(slot[2])
+                    if job is not None:
+                        slot[1] = (job[0], slot[0].apply_async(_run_attempt, job[1]))
 
         fill()
-        yield _run_attempt(*first)
+        outcome = _run_attempt(*first[1])
+        yield first[0], outcome, running()
         slots.append([ctx.Pool(1), None, 0])  # the core this process ran the first attempt on
         while True:
             fill()
             busy = [slot for slot in slots if slot[1] is not None]
             if not busy:
                 return
-            done = [slot for slot in busy if slot[1].ready()]
+            done = [slot for slot in busy if slot[1][1].ready()]
             if not done:
                 time.sleep(0.01)
                 continue
             for slot in done:
-                result, slot[1] = slot[1].get(), None
-                yield result
+                (ticket, pending), slot[1] = slot[1], None
+                outcome = pending.get()
+                yield ticket, outcome, running()
     finally:
         for pool, _, _ in slots:
             pool.terminate()
@@ -274,13 +290,14 @@ def _completed_attempts(jobs, workers: int):
 
 class _Lanes:
     """Attempts in lanes (lists of (grasp, loop, level, variant)); `take(k)` gives the next
-    attempt's arguments from lane k, else from the next non-empty lane, else None. While
+    attempt from lane k, else from the next non-empty lane, else None. While
     lane 0 is at a level below SHARED_LEVELS every worker takes from it. A None from
     `make_args` (no time left) ends every lane."""
 
     def __init__(self, lanes: list[list], make_args) -> None:
         self._lanes = [list(lane) for lane in lanes] or [[]]
         self._make_args = make_args
+        self._taken = [0] * len(self._lanes)
         self.done = False
 
     @property
@@ -288,16 +305,20 @@ class _Lanes:
         return len(self._lanes)
 
     def take(self, lane: int):
+        """(ticket, arguments) of the next attempt, or None; ticket = (lane, number in it)."""
         first = self._lanes[0][0] if self._lanes[0] else None
         if first is not None and first[2] < SHARED_LEVELS:
             lane = 0  # every worker helps with the cheap levels first
         for k in range(self.count):
-            queue = self._lanes[(lane + k) % self.count]
+            index = (lane + k) % self.count
+            queue = self._lanes[index]
             if queue and not self.done:
                 args = self._make_args(*queue.pop(0))
                 if args is None:
                     self.done = True
-                return args
+                    return None
+                self._taken[index] += 1
+                return (index, self._taken[index]), args
         self.done = True
         return None
 
