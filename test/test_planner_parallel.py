@@ -92,3 +92,18 @@ def test_two_workers_return_the_plan_one_worker_returns():
         par_facets, par_waypoints = plan(2)
         assert par_facets == facets
         assert abs(par_waypoints - waypoints).max() < 1e-9
+
+
+def test_a_pair_whose_cheap_level_runs_out_of_time_gets_level_3_next():
+    from types import SimpleNamespace
+
+    from certgrasp_ros.planner.solve import ESCALATE_TO, Attempt
+
+    a, b = SimpleNamespace(facets=(0, 1, 2, 3)), SimpleNamespace(facets=(1, 2, 3, 4))
+    lane = [(b, (0, 1, 2, 3), 0, {}), (a, (0, 1, 2, 3), 2, {}), (b, (0, 1, 2, 3), 2, {})]
+    q = _Lanes([lane], lambda cand, loop, level, variant: (cand.facets, level))
+    q.escalate(Attempt((1, 2, 3, 4), "Infeasible", "", 1.0, loop=(0, 1, 2, 3)), 0)
+    assert q.take(0)[1] == ((1, 2, 3, 4), 0)  # infeasible: the order stays
+    q.escalate(Attempt((1, 2, 3, 4), "Time limit reached", "", 10.0, loop=(0, 1, 2, 3)), 0)
+    assert q.take(0)[1] == ((1, 2, 3, 4), ESCALATE_TO)  # out of time: its level 3 next
+    assert q.take(0)[1] == ((0, 1, 2, 3), ESCALATE_TO)

@@ -75,6 +75,7 @@ ONE_JUNCTION_LEVEL = 3  # index in LEVELS whose attempts give one finger a junct
 # all workers run them before the junction lane gets a worker of its own (rpg12 at +-15
 # deg, certified at level 1: 20.3 s with one worker on levels 1-2, 13 s with two).
 SHARED_LEVELS = 2
+ESCALATE_TO = 2  # level index a pair jumps to when a cheaper level runs out of time
 
 
 @dataclass
@@ -184,6 +185,7 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     for ticket, (attempt, result, limits, level), running in _completed_attempts(
             jobs, options.workers):
         attempts.append(attempt)
+        jobs.escalate(attempt, level)
         if result is not None:
             result[2]["level"] = level + 1
             last_solver = result[2]
@@ -303,6 +305,18 @@ class _Lanes:
     @property
     def count(self) -> int:
         return len(self._lanes)
+
+    def escalate(self, attempt: Attempt, level: int) -> None:
+        """A pair whose cheap-level MILP ran out of time gets its flexible level (3) next:
+        when an object's restricted models are slow rather than infeasible, working through
+        every pair at every cheap level first can use up the whole time limit (rpg03)."""
+        if level >= ESCALATE_TO or not attempt.status.lower().startswith("time limit"):
+            return
+        lane = self._lanes[0]
+        for k, (cand, loop, lv, _) in enumerate(lane):
+            if lv == ESCALATE_TO and cand.facets == attempt.candidate and loop == attempt.loop:
+                lane.insert(0, lane.pop(k))
+                return
 
     def take(self, lane: int):
         """(ticket, arguments) of the next attempt, or None; ticket = (lane, number in it)."""
