@@ -50,6 +50,8 @@ JUNCTION_ATTEMPT_TIME = 70.0
 # 3. loose caps, every nearby free region, more sector layouts and cap hubs.
 _TIGHT = {"cap_factor": 1.25, "cap_extra": math.radians(3.0)}
 _LOOSE = {"cap_factor": 1.0, "cap_extra": math.radians(12.0)}
+_JUNCTION_MODEL = {"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4,
+                   "final_approach": 1.0, "junctions": True}
 LEVELS = (
     ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 50.0,
       "last_segment_cage": False}, _TIGHT, 0.1),
@@ -64,11 +66,9 @@ LEVELS = (
     # and piece binaries: slow (the T: 39-102 s per MILP over HiGHS seeds), hence last.
     # 4. one finger at a time may host a junction (one attempt per finger): the T's +-15 deg
     # MILP then takes 27-36 s, and its certified plans switch pieces at one finger or two.
-    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4, "final_approach": 1.0,
-      "junctions": True}, _TIGHT, 0.3),
+    (_JUNCTION_MODEL, _TIGHT, 0.3),
     # 5. every finger may.
-    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4, "final_approach": 1.0,
-      "junctions": True}, _TIGHT, 0.3),
+    (_JUNCTION_MODEL, _TIGHT, 0.3),
 )
 ONE_JUNCTION_LEVEL = 3  # index in LEVELS whose attempts give one finger a junction each
 # Levels 1-2 (indices below this) take a fraction of a second to a few seconds per attempt:
@@ -187,7 +187,6 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         attempts.append(attempt)
         jobs.escalate(attempt, level)
         if result is not None:
-            result[2]["level"] = level + 1
             last_solver = result[2]
             if (attempt.certified or not options.verify) and (
                     best is None or (ticket[0] == best[0][0] and ticket < best[0])):
@@ -228,7 +227,7 @@ def _run_attempt(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ..
     attempt, result = _try_candidate(obj, om, schedule, cand, loop, options, time_limit,
                                      radius, model_options)
     if result is not None:
-        result[2].update(variant)
+        result[2].update(variant, level=level + 1)
     return attempt, result, schedule.limit_orientations(), level
 
 
