@@ -8,7 +8,7 @@ family only ever removes constraints, so "Optimal" for a pair means those two fa
 alone are consistent.
 
     python bench/diagnose_infeasible.py OBJECT THETA_DEG [--level 1..4] [--pairs N]
-                                        [--robot NAME]
+                                        [--robot NAME] [--fingers N]
 
 With --robot the final grasps are the ones the robot's grippers can hold and the gripper
 groups (closing axis, opening, reach, hand distance) are diagnosed one by one.
@@ -46,9 +46,10 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=2, help="(grasp, loop) pairs to diagnose")
     ap.add_argument("--time-limit", type=float, default=10.0, help="per MILP (s)")
     ap.add_argument("--robot", default=None, help="config/NAME.yaml or a robot YAML path")
+    ap.add_argument("--fingers", type=int, default=4)
     args = ap.parse_args()
     obj = load_object(args.object)
-    opts = planner.PlanOptions(theta=math.radians(args.theta))
+    opts = planner.PlanOptions(theta=math.radians(args.theta), fingers=args.fingers)
     radius = planner.check_request(obj, opts)
     om = build_object_model(obj, radius)
     gap = 2.0 * radius * CM + 0.2

@@ -67,6 +67,19 @@ def test_t_shape_is_certified(tmp_path):
     assert load_plan(out)["certificate"]["certified"] is True
 
 
+def test_more_than_four_fingers_are_certified(tmp_path):
+    """Five fingers, two on one facet of the square (every MIP was infeasible until the
+    loop's sector layouts could put the first witness below the goal)."""
+    out = tmp_path / "square5.json"
+    proc = run("plan", "square", "--fingers", "5", "--theta", "10", "--steps", "4",
+               "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    plan = load_plan(out)
+    assert np.asarray(plan["waypoints"]).shape == (4, 5, 2)
+    cert = verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"])
+    assert cert.certified
+
+
 def test_two_fingers_cannot_give_form_closure():
     proc = run("plan", "square", "--fingers", "2")
     assert proc.returncode == 1

@@ -149,6 +149,31 @@ def test_smoothness_bound():
     assert "smoothness.accel_bound" in prog.violations(bad)
 
 
+def _in_own_sectors(beta: np.ndarray, angles: np.ndarray) -> bool:
+    n = len(beta)
+    for i, a in enumerate(angles):
+        lo, hi = beta[i], beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0)
+        if not (0.0 < (a - lo) % (2 * math.pi) < hi - lo):
+            return False
+    return True
+
+
+def test_equal_sectors_fit_a_five_finger_loop_whose_first_witness_is_below_the_goal():
+    """Square, 5 fingers, two on the bottom facet: witness 0 (between the two bottom
+    fingers) lies below the goal. Sectors rotated within one width only never held it."""
+    angles = np.radians([-90.0, -45.0, 45.0, 135.0, 225.0])
+    for variants in (1, 3):
+        layouts = M.equal_sector_layouts(5, variants, angles)
+        assert len(layouts) == variants
+        assert all(_in_own_sectors(beta, angles) for beta in layouts)
+    # no estimates (or none that fit): every rotation, so any witness 0 angle has a layout
+    every = M.equal_sector_layouts(5, 3)
+    assert len(every) == 15
+    for a0 in np.radians(np.arange(-180.0, 180.0, 7.0)):
+        est = a0 + np.radians([0.0, 72.0, 144.0, 216.0, 288.0])
+        assert any(_in_own_sectors(beta, est) for beta in every)
+
+
 def test_milp_and_qp_through_casadi_highs():
     prog = LinearProgram()
     x = prog.variable("x", 2, lb=-10, ub=10)

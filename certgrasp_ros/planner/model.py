@@ -42,7 +42,6 @@ from certgrasp_ros.planner.program import Affine, LinearProgram, VariableMatrix,
 from certgrasp_ros.planner.schedule import Schedule
 
 SECTOR_GAP = math.radians(3.0)  # between neighbouring witness sectors
-SECTOR_OFFSETS = 6  # N >= 5: rotations of the equal sectors to choose from, per loop
 SECTOR_CLEARANCE = 0.05  # cm, witnesses at least this far from the sector lines
 WITNESS_STEP = 1.0  # cm, max witness motion between neighbouring slices (sets a margin)
 BASE_MARGIN = 0.01  # cm, numerical room on every membership
@@ -257,10 +256,26 @@ def _piece_choice(prog: LinearProgram, name: str, pieces: int, n: int) -> Variab
     return y
 
 
-def equal_sector_layouts(n: int, variants: int) -> list[np.ndarray]:
-    """Equal sectors of 360°/N (N >= 5: consecutive witnesses then differ by < 180°)."""
+def equal_sector_layouts(n: int, variants: int, angles: np.ndarray | None = None
+                         ) -> list[np.ndarray]:
+    """Equal sectors of 360°/N (N >= 5: consecutive witnesses then differ by < 180°).
+
+    With witness angle estimates (CCW) the rotations are spread over those that put every
+    estimate strictly inside its own sector; without (or when none does) every rotation of
+    the sectors is offered, `variants` per sector width. Rotations within one width only
+    always put witness 0 near angle 0: a square with 5 fingers, whose first witness lies
+    below the goal, had no feasible loop at all.
+    """
     width = 2.0 * math.pi / n
-    return [o * width / variants + np.arange(n) * width for o in range(variants)]
+    if angles is not None:
+        a = np.unwrap(np.asarray(angles, dtype=float))
+        if np.all(np.diff(a) > 0) and a[-1] - a[0] < 2 * math.pi:
+            lo = float(np.max(a - (np.arange(n) + 1) * width))
+            hi = float(np.min(a - np.arange(n) * width))
+            if hi > lo:
+                fr = [0.5] if variants == 1 else np.linspace(0.25, 0.75, variants)
+                return [lo + f * (hi - lo) + np.arange(n) * width for f in fr]
+    return [o * width / variants + np.arange(n) * width for o in range(n * variants)]
 
 
 def two_line_layouts(angles: np.ndarray, variants: int = 3) -> list[np.ndarray] | None:
@@ -320,23 +335,23 @@ def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radi
 
 
 def sector_layouts_for(model: Miqp1, n: int, variants: int = 3) -> list[np.ndarray]:
-    """Layouts from the witness estimates of the loop near the final grasp (N = 4), else
-    equal sectors with rotations."""
+    """Layouts from the witness estimates of the loop near the final grasp: two lines for
+    N = 4, equal sectors for N >= 5 (and for N = 4 when no two lines fit the estimates)."""
     from certgrasp_ros.planner.loop_orders import deepest_common_point
 
+    contacts = final_contacts_guess(model.om, model.candidate)
+    normals = np.array([model.om.facets[j].normal for j in model.candidate.facets])
+    pts = contacts + 0.3 * normals
+    loop = model.loop
+    angles = []
+    for j in range(n):
+        _, wpt = deepest_common_point(model.om, pts[loop[j]], pts[loop[(j + 1) % n]])
+        angles.append(math.atan2(wpt[1], wpt[0]))
     if n == 4:
-        contacts = final_contacts_guess(model.om, model.candidate)
-        normals = np.array([model.om.facets[j].normal for j in model.candidate.facets])
-        pts = contacts + 0.3 * normals
-        loop = model.loop
-        angles = []
-        for j in range(n):
-            _, wpt = deepest_common_point(model.om, pts[loop[j]], pts[loop[(j + 1) % n]])
-            angles.append(math.atan2(wpt[1], wpt[0]))
         layouts = two_line_layouts(np.array(angles), variants)
         if layouts:
             return layouts
-    return equal_sector_layouts(n, SECTOR_OFFSETS)
+    return equal_sector_layouts(n, variants, np.array(angles))
 
 
 # -- convergence (caps at the limit orientations) ----------------------------------------------
