@@ -107,3 +107,22 @@ def test_a_pair_whose_cheap_level_runs_out_of_time_gets_level_3_next():
     q.escalate(Attempt((1, 2, 3, 4), "Time limit reached", "", 10.0, loop=(0, 1, 2, 3)), 0)
     assert q.take(0)[1] == ((1, 2, 3, 4), ESCALATE_TO)  # out of time: its level 3 next
     assert q.take(0)[1] == ((0, 1, 2, 3), ESCALATE_TO)
+
+
+def _sleep_then_echo(seconds: float):
+    time.sleep(seconds)
+    return seconds
+
+
+def test_attempts_still_running_past_the_deadline_are_stopped():
+    """An attempt can outlive its share (the polish's ProxQP has no time limit): past the
+    deadline the call stops waiting, reports it as stopped and ends its worker."""
+    from certgrasp_ros.planner.solve import _completed_attempts
+
+    q = _Lanes([[(0.0, None, 2, {}), (30.0, None, 2, {})]],
+               lambda seconds, loop, level, variant: (seconds,))
+    t0 = time.perf_counter()
+    got = list(_completed_attempts(q, 2, deadline=t0 + 3.0, run=_sleep_then_echo))
+    assert [outcome for _, outcome, _ in got] == [0.0, None]
+    assert time.perf_counter() - t0 < 15.0  # not the 30 s the second attempt wanted
+    assert q.done

@@ -76,6 +76,10 @@ ONE_JUNCTION_LEVEL = 3  # index in LEVELS whose attempts give one finger a junct
 # deg, certified at level 1: 20.3 s with one worker on levels 1-2, 13 s with two).
 SHARED_LEVELS = 2
 ESCALATE_TO = 2  # level index a pair jumps to when a cheaper level runs out of time
+# Past the time limit, attempts still running in the workers get this long to finish (their
+# MILP is limited to their share; the polish and the verifier take seconds), then they
+# are stopped.
+OVERRUN_GRACE = 5.0
 
 
 @dataclass
@@ -182,8 +186,14 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     # certified attempt waits for the attempts of its lane that were started before it, so
     # the same request gives the same plan however the solves interleave.
     best = None  # (ticket, attempt, result, limits, level)
-    for ticket, (attempt, result, limits, level), running in _completed_attempts(
-            jobs, options.workers):
+    deadline = t_start + options.time_limit + OVERRUN_GRACE
+    for ticket, outcome, running in _completed_attempts(jobs, options.workers, deadline):
+        if outcome is None:  # still running at the deadline: stopped
+            facets, loop = jobs.describe(ticket)
+            attempts.append(Attempt(facets, "Time limit reached",
+                                    "stopped at the planning time limit", 0.0, False, loop))
+            continue
+        attempt, result, limits, level = outcome
         attempts.append(attempt)
         jobs.escalate(attempt, level)
         if result is not None:
@@ -193,16 +203,21 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
                 best = (ticket, attempt, result, limits, level)
                 jobs.done = True  # start nothing new
         if best is not None and not any(r[0] == best[0][0] and r < best[0] for r in running):
-            _, attempt, (waypoints, certificate, solver_stats), limits, _ = best
-            now = time.perf_counter() - t_start
-            return PlanResult(attempt.certified, waypoints, limits,
-                              certificate, solver_stats, attempts,
-                              "" if attempt.certified else attempt.reason,
-                              now if attempt.certified else None, now, radius)
+            return _answer(best, attempts, t_start, radius)
+    if best is not None:  # earlier attempts of its lane were stopped at the deadline
+        return _answer(best, attempts, t_start, radius)
     reason = _summary(attempts, options, time.perf_counter() - t_start)
     res = _failed(reason, attempts, t_start, options, radius)
     res.solver = last_solver
     return res
+
+
+def _answer(best, attempts: list[Attempt], t_start: float, radius: float) -> PlanResult:
+    _, attempt, (waypoints, certificate, solver_stats), limits, _ = best
+    now = time.perf_counter() - t_start
+    return PlanResult(attempt.certified, waypoints, limits, certificate, solver_stats,
+                      attempts, "" if attempt.certified else attempt.reason,
+                      now if attempt.certified else None, now, radius)
 
 
 def _attempt_args(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ...],
@@ -231,9 +246,13 @@ def _run_attempt(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ..
     return attempt, result, schedule.limit_orientations(), level
 
 
-def _completed_attempts(jobs, workers: int):
+def _completed_attempts(jobs, workers: int, deadline: float | None = None,
+                        run=_run_attempt):
     """Run attempts, up to `workers` at a time; yields (ticket, outcome, tickets of the
-    attempts still running) as they finish.
+    attempts still running) as they finish. Past `deadline` (perf_counter) the workers'
+    attempts still running are stopped and yielded with outcome None: an attempt keeps to
+    its share of the time limit in the MILP, but the QP polish's ProxQP fallback has no
+    time limit of its own (56 s once on the T's 9.6 k-row QP) and must not hold the call.
 
     Each attempt is one single-threaded HiGHS solve, so two cores run two attempts in the
     time of one. The first attempt runs in this process while one spawned worker starts
@@ -245,7 +264,7 @@ def _completed_attempts(jobs, workers: int):
     """
     if workers <= 1 or multiprocessing.current_process().daemon:
         while (job := jobs.take(0)) is not None:
-            yield job[0], _run_attempt(*job[1]), []
+            yield job[0], run(*job[1]), []
         return
     first = jobs.take(0)
     if first is None:
@@ -264,10 +283,10 @@ def _completed_attempts(jobs, workers: int):
                 if slot[1] is None and not jobs.done:
                     job = jobs.take(slot[2])
                     if job is not None:
-                        slot[1] = (job[0], slot[0].apply_async(_run_attempt, job[1]))
+                        slot[1] = (job[0], slot[0].apply_async(run, job[1]))
 
         fill()
-        outcome = _run_attempt(*first[1])
+        outcome = run(*first[1])
         yield first[0], outcome, running()
         slots.append([ctx.Pool(1), None, 0])  # the core this process ran the first attempt on
         while True:
@@ -276,6 +295,12 @@ def _completed_attempts(jobs, workers: int):
             if not busy:
                 return
             done = [slot for slot in busy if slot[1][1].ready()]
+            if not done and deadline is not None and time.perf_counter() > deadline:
+                jobs.done = True
+                for slot in busy:
+                    (ticket, _), slot[1] = slot[1], None
+                    yield ticket, None, running()
+                return
             if not done:
                 time.sleep(0.01)
                 continue
@@ -299,6 +324,7 @@ class _Lanes:
         self._lanes = [list(lane) for lane in lanes] or [[]]
         self._make_args = make_args
         self._taken = [0] * len(self._lanes)
+        self._given: dict[tuple[int, int], tuple] = {}
         self.done = False
 
     @property
@@ -317,6 +343,11 @@ class _Lanes:
                 lane.insert(0, lane.pop(k))
                 return
 
+    def describe(self, ticket: tuple[int, int]) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """(final facets, loop) of the attempt a ticket was given for."""
+        cand, loop = self._given[ticket][:2]
+        return tuple(cand.facets), tuple(loop)
+
     def take(self, lane: int):
         """(ticket, arguments) of the next attempt, or None; ticket = (lane, number in it)."""
         first = self._lanes[0][0] if self._lanes[0] else None
@@ -326,12 +357,15 @@ class _Lanes:
             index = (lane + k) % self.count
             queue = self._lanes[index]
             if queue and not self.done:
-                args = self._make_args(*queue.pop(0))
+                job = queue.pop(0)
+                args = self._make_args(*job)
                 if args is None:
                     self.done = True
                     return None
                 self._taken[index] += 1
-                return (index, self._taken[index]), args
+                ticket = (index, self._taken[index])
+                self._given[ticket] = job
+                return ticket, args
         self.done = True
         return None
 
