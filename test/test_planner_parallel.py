@@ -126,3 +126,13 @@ def test_attempts_still_running_past_the_deadline_are_stopped():
     assert [outcome for _, outcome, _ in got] == [0.0, None]
     assert time.perf_counter() - t0 < 15.0  # not the 30 s the second attempt wanted
     assert q.done
+
+
+def test_a_grasp_without_a_loop_at_its_lp_contacts_still_gets_its_mips_if_none_has_one():
+    """The thin bar with 2 mm fingers: no loop order passes at the candidate LP's contacts,
+    so every attempt used to be skipped and the reason said the time limit was reached."""
+    om = build_object_model(load_object("thin_bar"), 0.002)
+    opts = PlanOptions(theta=math.radians(10.0))
+    (lane,) = _attempt_lanes(om, grasp_candidates(om.facets, 4, 0.6), opts, time.perf_counter())
+    assert {(lv, loop) for _, loop, lv, _ in lane} == {(0, (0, 1, 2, 3)), (1, (0, 1, 2, 3)),
+                                                      (2, (0, 1, 2, 3))}

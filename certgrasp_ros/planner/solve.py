@@ -375,7 +375,8 @@ def _attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: P
     """The attempts, (final grasp, loop order, level, model-option variant), in two lanes.
 
     Within a lane level by level, and within a level the (grasp, loop) pairs best first; a
-    grasp whose C-obstacles form no enclosing loop near it is skipped (it cannot be caged).
+    grasp whose C-obstacles form no enclosing loop near its LP contacts is skipped, unless
+    no grasp has one (then each gets the finger order as its loop).
     Lane 0: levels 1-3. Lane 1 (multi-piece objects): the junction levels, each pair once
     per finger at the one-junction level, then with every finger. With two workers each
     takes its own lane first, so an object that needs junctions (the T) does not wait for
@@ -392,6 +393,13 @@ def _attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: P
         normals = np.array([om.facets[j].normal for j in cand.facets])
         orders = loop_orders(om, contacts, normals, with_depth=True)[:MAX_LOOPS_PER_GRASP]
         pairs += [(depth, -cand.margin, k, cand, loop) for k, (loop, depth) in enumerate(orders)]
+    if not pairs:
+        # The loop test looks at the candidate LP's contacts only (often at the facets'
+        # ends), and the MIP may move them: with no passing order for any grasp, the finger
+        # order is still tried (the thin bar with 2 mm fingers got no MIP at all before, and
+        # the reason said "time limit reached before any MIP was solved", after 0.6 s).
+        pairs = [(-math.inf, -cand.margin, 0, cand, tuple(range(options.fingers)))
+                 for cand in candidates[: options.max_candidates]]
     # deepest loop near the final grasp first: the cage there has the most room to open up
     pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
     pairs = pairs[: options.max_candidates]
