@@ -100,6 +100,7 @@ def test_fingers_too_fat_to_fit_fail_with_a_reason():
     ("plan", "square", "--finger-radius", "-0.01"),
     ("plan", "square", "--q0", "1,2,3"),
     ("plan", "square", "--solver", "cplex"),
+    ("plan", "square", "--fingers", "40"),  # (N-1)! loop orders: would run for hours
 ])
 def test_bad_input_exits_2_with_one_line(args):
     proc = run(*args)

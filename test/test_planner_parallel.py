@@ -136,3 +136,12 @@ def test_a_grasp_without_a_loop_at_its_lp_contacts_still_gets_its_mips_if_none_h
     (lane,) = _attempt_lanes(om, grasp_candidates(om.facets, 4, 0.6), opts, time.perf_counter())
     assert {(lv, loop) for _, loop, lv, _ in lane} == {(0, (0, 1, 2, 3)), (1, (0, 1, 2, 3)),
                                                       (2, (0, 1, 2, 3))}
+
+
+def test_final_grasp_enumeration_stops_at_the_deadline():
+    """The T with 8 fingers has 1547 candidates (106 s): a planning call must not spend
+    longer than its time limit before the first MIP."""
+    om = build_object_model(load_object("T"), 0.004)
+    t0 = time.perf_counter()
+    some = grasp_candidates(om.facets, 8, 1.0, deadline=t0 + 1.0)
+    assert time.perf_counter() - t0 < 5.0 and len(some) < 1547

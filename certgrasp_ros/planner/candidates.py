@@ -15,6 +15,7 @@ the solver").
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,10 +117,16 @@ def best_margin(facets: list[ContactFacet], tup: tuple[int, ...], pos: np.ndarra
 
 
 def grasp_candidates(facets: list[ContactFacet], fingers: int, gap_cm: float,
-                     min_margin: float = 0.05) -> list[GraspCandidate]:
-    """All cyclic facet tuples admitting first-order form closure, best margin first."""
+                     min_margin: float = 0.05, deadline: float | None = None
+                     ) -> list[GraspCandidate]:
+    """All cyclic facet tuples admitting first-order form closure, best margin first.
+
+    Past `deadline` (time.perf_counter) the enumeration stops with what it has: the T with
+    8 fingers has 1547 candidates and takes 106 s, more than a planning call's time."""
     out: list[GraspCandidate] = []
     for tup in cyclic_facet_tuples(len(facets), fingers):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
         if sum(1 for i in range(fingers) if tup[i] == tup[(i + 1) % fingers]) > fingers - 3:
             continue  # at least three distinct facets are needed
         forces = np.array([-facets[j].normal for j in tup]).T

@@ -30,6 +30,9 @@ from certgrasp_ros.planner.schedule import Schedule, make_schedule
 
 DEFAULT_FINGER_RADIUS = 0.004  # m: YuMi's thin cylindrical fingers (8 mm diameter)
 MIN_FINGERS = 4
+# Loop orders are enumerated over all (N-1)! cyclic orders: 5040 for 8 fingers (under 2 s
+# for the T), 40 k for 9 and 40 M for 12, which would run for hours before any MIP.
+MAX_FINGERS = 8
 MAX_LOOPS_PER_GRASP = 2
 # Least time one (grasp, loop, level) MILP may use (s). At 5 s nearly every attempt at level
 # 1 stopped at the floor and rpg12 was never certified at +-15 deg; 10 s certified it and
@@ -141,6 +144,9 @@ def check_request(obj, options: PlanOptions) -> float:
         raise ValueError(
             "first-order form closure in the plane needs at least 4 fingers "
             f"(asked for {options.fingers})")
+    if options.fingers > MAX_FINGERS:
+        raise InputError(f"--fingers must be at most {MAX_FINGERS} (got {options.fingers}): "
+                         "the caging-loop orders are enumerated outside the MIP")
     if options.steps < 3:
         raise InputError(f"--steps must be >= 3 (got {options.steps})")
     if not (0.0 < options.theta < math.radians(60.0)):
@@ -168,7 +174,8 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         return _failed(str(exc), [], t_start, options, None)
     om = build_object_model(obj, radius)
     gap = 2.0 * radius * CM + 0.2
-    candidates = grasp_candidates(om.facets, options.fingers, gap)
+    candidates = grasp_candidates(om.facets, options.fingers, gap,
+                                  deadline=t_start + options.time_limit)
     if options.gripper_constraints is not None:  # only final grasps the grippers can hold
         from certgrasp_ros.planner.gripper_candidates import gripper_grasp_candidates
 
