@@ -17,7 +17,7 @@ from certgrasp_ros.errors import InputError, NotCertifiedError
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("object", metavar="OBJECT", help="benchmark name (T, rpg01, ...) or file")
-    parser.add_argument("--fingers", type=int, default=4, help="point fingers (default 4)")
+    parser.add_argument("--fingers", type=int, default=4, help="point fingers, 4 to 8 (default 4)")
     parser.add_argument("--steps", type=int, default=5, help="time steps N_T (default 5)")
     parser.add_argument("--theta", type=float, default=22.5, metavar="DEG",
                         help="certified rotation range +-DEG (default 22.5)")
