@@ -36,8 +36,10 @@ MAX_FINGERS = 8
 MAX_LOOPS_PER_GRASP = 2
 # Least time one (grasp, loop, level) MILP may use (s). At 5 s nearly every attempt at level
 # 1 stopped at the floor and rpg12 was never certified at +-15 deg; 10 s certified it and
-# sped up rpg02 (bench/results/highs_tuning_15, docs/planner.md).
-MIN_ATTEMPT_TIME = 10.0
+# sped up rpg02 (bench/results/highs_tuning_15, docs/planner.md). Since a level-1/2 time-out
+# sends its pair to level 3 (ESCALATE_TO), 7 s is enough for rpg12 and frees time for the
+# pairs after it: rpg06 at +-15 deg 14.4 s instead of 45.7 s (2026-12-16 bench).
+MIN_ATTEMPT_TIME = 7.0
 # Least time for a junction-loop MILP (levels 4-5). The T's first junction attempt certifies
 # in 32 s at +-22.5 deg and 48-66 s at +-15 deg on this machine; with 10 s or 30 % of what
 # is left of 60 s it timed out at +-22.5 deg, and with 40 s (two attempts at a time, 150 s
