@@ -256,6 +256,12 @@ def _piece_choice(prog: LinearProgram, name: str, pieces: int, n: int) -> Variab
     return y
 
 
+def _spread(variants: int) -> list[float]:
+    """Where in a feasible interval of sector boundaries the layouts go (fractions): the
+    middle for one, else spread over its middle half, clear of the estimates at its ends."""
+    return [0.5] if variants == 1 else [float(f) for f in np.linspace(0.25, 0.75, variants)]
+
+
 def equal_sector_layouts(n: int, variants: int, angles: np.ndarray | None = None
                          ) -> list[np.ndarray]:
     """Equal sectors of 360°/N (N >= 5: consecutive witnesses then differ by < 180°).
@@ -273,8 +279,8 @@ def equal_sector_layouts(n: int, variants: int, angles: np.ndarray | None = None
             lo = float(np.max(a - (np.arange(n) + 1) * width))
             hi = float(np.min(a - np.arange(n) * width))
             if hi > lo:
-                fr = [0.5] if variants == 1 else np.linspace(0.25, 0.75, variants)
-                return [lo + f * (hi - lo) + np.arange(n) * width for f in fr]
+                return [lo + f * (hi - lo) + np.arange(n) * width
+                        for f in _spread(variants)]
     return [o * width / variants + np.arange(n) * width for o in range(n * variants)]
 
 
@@ -293,7 +299,7 @@ def two_line_layouts(angles: np.ndarray, variants: int = 3) -> list[np.ndarray] 
     lo1, hi1 = max(a[0], a[2] - math.pi), min(a[1], a[3] - math.pi)
     if hi0 <= lo0 or hi1 <= lo1:
         return None
-    fr = [0.5] if variants == 1 else np.linspace(0.25, 0.75, variants)
+    fr = _spread(variants)
     out = []
     for f0 in fr:
         for f1 in fr:
