@@ -16,7 +16,11 @@ opening_margin: 0.001           # opening 0.0315 .. 0.0732 m between the tip ori
 approach_height: 0.08
 velocity_scale: 0.25
 stream_rate_hz: 100
-min_hand_distance: 0.14
+# Gripper footprint [along the closing axis, across] (m) and the clearance between the two
+# hands' footprints. Not measured from Baxter's meshes: the square around the disc of radius
+# 67.5 mm that the former 0.14 m distance between centres stood for, so no less safe.
+gripper_footprint: [0.135, 0.135]
+hand_clearance: 0.005
 yaw_candidates: [1.5707963267948966, -1.5707963267948966]
 locked_joints: {head_pan: 0.0}
 

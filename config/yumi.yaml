@@ -31,10 +31,14 @@ velocity_scale: 0.25
 # ABB EGM streams joint references at 250 Hz.
 stream_rate_hz: 250
 
-# Gripper centres (midpoint of a gripper's two fingers) at least this far apart in the plane.
-# Circumscribed circle of the URDF gripper footprint (box 0.05 x 0.035 plus jaws at full
-# opening: 0.066 x 0.035, radius 0.0374 m) doubled plus 5 mm: safe for any pair of yaws.
-min_hand_distance: 0.08
+# Gripper footprint on the plane: a rectangle around the gripper centre (midpoint of its two
+# fingers), [along the closing axis, across] in m: the URDF gripper body (0.05 x 0.035) with
+# the jaws at full opening (0.066). The planner and the trajectory check keep the two
+# footprints hand_clearance apart (a separating axis per segment; exact for yaws on the
+# 45-degree grid). Was a 0.08 m distance between centres (the footprints' circumscribed
+# circles), which also asked 80 mm of two hands side by side that need 40 mm.
+gripper_footprint: [0.066, 0.035]
+hand_clearance: 0.005
 
 # Gripper yaw psi (grasp frame, rad) = direction from the gripper's first planner finger to its
 # second. The planner chooses one per gripper per plan; the reach regions hold for all. Every

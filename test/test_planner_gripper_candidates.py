@@ -26,8 +26,10 @@ RADIUS = 0.004  # YuMi's finger radius
 
 
 def holdable(points_m: np.ndarray, data: dict, tol: float = 1e-7) -> bool:
-    """The robot's own data, checked directly (Euclidean hand distance, yaw by angle)."""
-    centres = []
+    """The robot's own data, checked directly (footprints as polygons, yaw by angle)."""
+    from certgrasp_ros.robot.joint_trajectory import footprint
+
+    hands = []
     for g in data["grippers"]:
         i, j = g["fingers"]
         d = points_m[j] - points_m[i]
@@ -39,8 +41,8 @@ def holdable(points_m: np.ndarray, data: dict, tol: float = 1e-7) -> bool:
         c = 0.5 * (points_m[i] + points_m[j])
         if np.any(g["reach_A"] @ c > g["reach_b"] + tol):
             return False
-        centres.append(c)
-    return np.linalg.norm(centres[1] - centres[0]) >= data["min_hand_distance"] - tol
+        hands.append(footprint(points_m[i], points_m[j], g["footprint"]))
+    return hands[0].distance(hands[1]) >= data["hand_clearance"] - tol
 
 
 @pytest.fixture(scope="module")

@@ -75,4 +75,5 @@ def test_baxter_gripper_constraints_dataclasses(cfg):
 
     gc = gripper_constraints(cfg, compute=False)
     assert [g.name for g in gc.grippers] == ["right", "left"]
-    assert gc.min_hand_distance == pytest.approx(0.14)
+    assert gc.hand_clearance == pytest.approx(0.005)
+    assert all(g.footprint == pytest.approx((0.135, 0.135)) for g in gc.grippers)

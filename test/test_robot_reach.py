@@ -114,7 +114,8 @@ def test_compute_then_cache(tmp_path, monkeypatch):
 def test_gripper_constraint_data():
     cfg = load_robot_config("yumi")
     data = gripper_constraint_data(cfg, compute=False)
-    assert data["min_hand_distance"] == cfg.min_hand_distance
+    assert data["hand_clearance"] == cfg.hand_clearance
+    assert all(g["footprint"] == cfg.gripper_footprint for g in data["grippers"])
     by_name = {g["name"]: g for g in data["grippers"]}
     assert by_name["right"]["fingers"] == (0, 1) and by_name["left"]["fingers"] == (2, 3)
     for g in data["grippers"]:
@@ -149,4 +150,5 @@ def test_gripper_constraints_dataclasses():
     gc = gripper_constraints("yumi", compute=False)
     assert isinstance(gc, module.GripperConstraints)
     assert [g.fingers for g in gc.grippers] == [(0, 1), (2, 3)]
-    assert gc.min_hand_distance == pytest.approx(0.08)
+    assert gc.hand_clearance == pytest.approx(0.005)
+    assert [g.footprint for g in gc.grippers] == [(0.066, 0.035)] * 2

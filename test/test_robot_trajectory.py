@@ -13,7 +13,11 @@ from certgrasp_ros.paths import urdf_path
 from certgrasp_ros.robot.config import load_robot_config
 from certgrasp_ros.robot.demo_plans import squeeze_plan
 from certgrasp_ros.robot.errors import KinematicsError
-from certgrasp_ros.robot.joint_trajectory import check_joint_trajectory, plan_joint_trajectory
+from certgrasp_ros.robot.joint_trajectory import (
+    check_joint_trajectory,
+    footprint,
+    plan_joint_trajectory,
+)
 
 
 @pytest.fixture(scope="module")
@@ -131,10 +135,21 @@ def test_opening_beyond_the_stroke_is_refused(cfg):
 
 
 def test_hands_too_close_is_refused(cfg):
-    plan = squeeze_plan(finger_radius=cfg.finger_radius, gap=(0.05, 0.035))
+    """Both hands close along x, 2 g apart in y; their footprints are 35 mm wide, so at the
+    last waypoint (g = 18.5 mm) they are 2 * 18.5 - 35 = 2.0 mm apart, under the 5 mm."""
+    plan = squeeze_plan(finger_radius=cfg.finger_radius, gap=(0.05, 0.0185))
     with pytest.raises(KinematicsError,
-                       match=r"waypoint 3: gripper centres are 77.5 mm apart, less than min_hand"):
+                       match=r"waypoint 4: the grippers' footprints are 2.0 mm apart, less than "
+                             r"hand_clearance 5.0 mm"):
         plan_joint_trajectory(plan, cfg)
+
+
+def test_hands_side_by_side_closer_than_their_length_pass(cfg):
+    """Centres 45 mm apart (g = 22.5 mm): 10 mm between the footprints, which is enough;
+    a distance between centres of twice the footprint's circumradius (80 mm) refused it."""
+    plan = squeeze_plan(finger_radius=cfg.finger_radius, gap=(0.05, 0.0225))
+    out = plan_joint_trajectory(plan, cfg)
+    assert out["kinematics"]["min_hand_gap_m"] == pytest.approx(0.010, abs=1e-4)
 
 
 def test_finger_radius_mismatch_is_refused(cfg):
@@ -192,6 +207,15 @@ def test_goal_pose_moves_the_waypoints(result, cfg):
         plan_joint_trajectory({**plan, "goal": [0.0, 0.0]}, cfg)
 
 
+def _hand_gap(grippers, yaws, centres) -> float:
+    """Distance between the two grippers' footprints (the trajectory check's polygons)."""
+    hands = []
+    for g, yaw, c in zip(grippers, yaws, centres, strict=True):
+        u = 0.01 * np.array([np.cos(yaw), np.sin(yaw)])
+        hands.append(footprint(c - u, c + u, g["footprint"]))
+    return hands[0].distance(hands[1])
+
+
 def test_random_plans_inside_the_planner_constraints_pass(cfg):
     """Plans that satisfy what gripper_constraints tells the planner (centres in the reach
     regions, yaw candidates, openings, hand distance) get valid trajectories."""
@@ -213,10 +237,10 @@ def test_random_plans_inside_the_planner_constraints_pass(cfg):
         c1 = [c + rng.uniform(-0.04, 0.04, 2) for c in c0]
         if not all(np.all(g["reach_A"] @ c <= g["reach_b"]) for g, c in zip(gs, c1, strict=True)):
             continue
-        if min(np.linalg.norm((1 - s) * (c0[0] - c0[1]) + s * (c1[0] - c1[1]))
-               for s in np.linspace(0, 1, 11)) < data["min_hand_distance"]:
-            continue
         yaws = [rng.choice(g["yaw_candidates"]) for g in gs]
+        if min(_hand_gap(gs, yaws, [(1 - s) * a + s * b for a, b in zip(c0, c1, strict=True)])
+               for s in np.linspace(0, 1, 11)) < data["hand_clearance"]:
+            continue
         widths = [rng.uniform(*g["opening"], size=2) for g in gs]
         waypoints = []
         for s in np.linspace(0.0, 1.0, 5):

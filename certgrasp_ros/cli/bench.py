@@ -33,6 +33,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="per-object planning limit (default 60)")
     parser.add_argument("--plot", default="bench/results/bench.png", metavar="FILE",
                         help="plot file (default bench/results/bench.png; 'none' to skip)")
+    parser.add_argument("--robot", default=None, metavar="NAME",
+                        help="plan with the robot's gripper constraints (config/NAME.yaml); an "
+                             "object counts as certified only with an executable joint "
+                             "trajectory, as in `certgrasp plan --robot`")
     parser.add_argument("--simulate", action="store_true",
                         help=f"also simulate each certified plan from {SIM_TRIALS} initial "
                              "poses in its Q0 (MuJoCo, frictionless) and add the success rate")
@@ -67,31 +71,46 @@ def simulate_row(plan: dict, name: str) -> dict:
 
 
 def run_object(name: str, theta_deg: float, time_limit: float,
-               simulate: bool = False) -> dict:
+               simulate: bool = False, robot: str | None = None) -> dict:
+    """One benchmark row. With a robot the trajectory's IK and checks count in the times:
+    a certified plan the arms cannot execute is no use on that robot."""
+    from certgrasp_ros.cli.plan import add_joint_trajectory, robot_gripper_constraints
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.planner import PlanOptions, plan_grasp
 
     obj = load_object(name)
+    gc = robot_gripper_constraints(robot) if robot else None
     t0 = time.perf_counter()
-    res = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit))
+    res = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit,
+                                      gripper_constraints=gc))
+    certified, reason = bool(res.certified), res.reason
+    plan = res.plan_dict(obj) if certified else None
+    if certified and robot:
+        failure = add_joint_trajectory(plan, robot)
+        if failure:
+            certified = False
+            reason = f"certified plan, but no executable joint trajectory: {failure}"
     total = time.perf_counter() - t0
+    extra = total - res.total_time_s  # IK and trajectory checks (0 without a robot)
     q0 = (res.certificate or {}).get("q0") or {}
     inner = q0.get("inner_box") or None
     row = {
         "object": name,
-        "certified": bool(res.certified),
-        "time_to_certified_s": round(res.time_to_certified_s, 3) if res.certified else None,
+        "certified": certified,
+        "time_to_certified_s": round(res.time_to_certified_s + extra, 3) if certified else None,
         "total_time_s": round(total, 3),
-        "cost": res.solver.get("cost") if res.certified else None,
-        "theta_range_deg": q0.get("theta_range_deg") if res.certified else None,
-        "inner_box": inner if res.certified else None,
+        "cost": res.solver.get("cost") if certified else None,
+        "theta_range_deg": q0.get("theta_range_deg") if certified else None,
+        "inner_box": inner if certified else None,
         "binaries": res.solver.get("binaries"),
         "mip_time_s": res.solver.get("solve_time_s"),
         "candidates_tried": len(res.attempts),
-        "reason": "" if res.certified else res.reason,
+        "reason": "" if certified else reason,
     }
+    if robot:
+        row["robot"] = robot
     if simulate:
-        row["simulation"] = simulate_row(res.plan_dict(obj), name) if res.certified else None
+        row["simulation"] = simulate_row(plan, name) if certified else None
     return row
 
 
@@ -104,16 +123,21 @@ def main(args: argparse.Namespace) -> int:
         n.strip() for n in args.objects.split(",") if n.strip()]
     if not names:
         raise InputError("--objects: no object names given")
+    if args.robot:  # a bad robot name fails before any planning
+        from certgrasp_ros.cli.plan import robot_gripper_constraints
+
+        robot_gripper_constraints(args.robot)
     results = []
     for name in names:
-        row = run_object(name, args.theta, args.time_limit, args.simulate)
+        row = run_object(name, args.theta, args.time_limit, args.simulate, args.robot)
         results.append(row)
         if not args.json:
             print(_row_text(row), flush=True)
     times = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
     median = statistics.median(times)
     worst = max(times)
-    out = {"machine": machine(), "theta_deg": args.theta, "results": results,
+    out = {"machine": machine(), "theta_deg": args.theta, "robot": args.robot,
+           "results": results,
            "median_time_to_certified_s": round(median, 3),
            "worst_time_to_certified_s": round(worst, 3),
            "certified": sum(r["certified"] for r in results), "objects": len(results)}
@@ -123,7 +147,8 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(out))
     else:
         n_ok = out["certified"]
-        print(f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg; time to certified: "
+        on = f" on {args.robot} (with an executable joint trajectory)" if args.robot else ""
+        print(f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg{on}; time to certified: "
               f"median {median:.2f} s, worst {worst:.2f} s"
               + ("" if n_ok == len(results) else " (uncertified objects count their total)"))
         sims = [r["simulation"] for r in results if r.get("simulation")]

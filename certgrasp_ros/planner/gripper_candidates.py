@@ -30,10 +30,12 @@ from certgrasp_ros.planner.candidates import (
     torque_rows,
 )
 from certgrasp_ros.planner.gripper_constraints import (
-    SEPARATING_DIRECTIONS,
     Gripper,
     GripperConstraints,
     check_gripper_constraints,
+    hands_apart,
+    required_separation,
+    separating_directions,
 )
 from certgrasp_ros.planner.object_model import CM, ContactFacet, ObjectModel
 
@@ -115,12 +117,13 @@ def _add_gripper(lp: _RhoLP, g: Gripper, yaw: int) -> None:
         lp.le({a: 0.5 * row, b: 0.5 * row}, float(rhs))
 
 
-def _add_hand_distance(lp: _RhoLP, gc: GripperConstraints, direction: int) -> None:
-    """u_k . (c_2 - c_1) >= d_min for separating direction k (as the MIP linearises it)."""
+def _add_hand_distance(lp: _RhoLP, gc: GripperConstraints, direction: int,
+                       yaws: tuple[float, float]) -> None:
+    """u_k . (c_2 - c_1) >= the footprints' separation along u_k (as the MIP has it)."""
     (a1, b1), (a2, b2) = (g.fingers for g in gc.grippers)
-    ang = 2 * math.pi * direction / SEPARATING_DIRECTIONS
+    ang = separating_directions()[direction]
     u = 0.5 * np.array([math.cos(ang), math.sin(ang)])
-    lp.le({a2: -u, b2: -u, a1: u, b1: u}, -gc.min_hand_distance * CM)
+    lp.le({a2: -u, b2: -u, a1: u, b1: u}, -required_separation(gc, ang, yaws) * CM)
 
 
 def _tau_and_spacing(lp: _RhoLP, facets: list[ContactFacet], tup: tuple[int, ...],
@@ -161,27 +164,31 @@ def contacts(facets: list[ContactFacet], tup: tuple[int, ...], rho: np.ndarray) 
 
 
 def gripper_violation(points_cm: np.ndarray, gc: GripperConstraints) -> float:
-    """Largest violation (cm) of the gripper constraints by final contacts, minimised over
-    each gripper's yaw candidates and the separating directions (0 = satisfied)."""
+    """Largest violation (cm) of the gripper constraints by final contacts, with each
+    gripper's best yaw candidate and the best separating direction (0 = satisfied)."""
     worst = 0.0
-    centres = []
+    centres, yaws = [], []
     for g in gc.grippers:
         a, b = g.fingers
         d = points_cm[b] - points_cm[a]
-        best = math.inf
+        best, best_psi = math.inf, g.yaw_candidates[0]
         for psi in g.yaw_candidates:
             u, nrm = _unit(psi)
-            best = min(best, max(abs(float(nrm @ d)), g.opening[0] * CM - float(u @ d),
-                                 float(u @ d) - g.opening[1] * CM, 0.0))
+            v = max(abs(float(nrm @ d)), g.opening[0] * CM - float(u @ d),
+                    float(u @ d) - g.opening[1] * CM, 0.0)
+            if v < best:
+                best, best_psi = v, psi
         c = 0.5 * (points_cm[a] + points_cm[b])
         reach = np.asarray(g.reach_A, float) @ c - np.asarray(g.reach_b, float) * CM
         worst = max(worst, best, float(np.max(reach, initial=0.0)))
         centres.append(c)
-    if len(centres) == 2 and gc.min_hand_distance > 0:
+        yaws.append(best_psi)
+    if hands_apart(gc):
         diff = centres[1] - centres[0]
-        sep = max(float(np.array([math.cos(a), math.sin(a)]) @ diff) for a in
-                  (2 * math.pi * k / SEPARATING_DIRECTIONS for k in range(SEPARATING_DIRECTIONS)))
-        worst = max(worst, gc.min_hand_distance * CM - sep)
+        short = min(required_separation(gc, a, tuple(yaws)) * CM
+                    - float(np.array([math.cos(a), math.sin(a)]) @ diff)
+                    for a in separating_directions())
+        worst = max(worst, short)
     return worst
 
 
@@ -205,26 +212,27 @@ def _best_for_rotation(facets, tup, gc: GripperConstraints, gap_cm: float,
         if not ok:
             return None
         yaw_options.append(ok)
-    two = len(gc.grippers) == 2 and gc.min_hand_distance > 0
+    two = hands_apart(gc)
     best: GripperGraspCandidate | None = None
     for yaws in itertools.product(*yaw_options):
+        psis = tuple(g.yaw_candidates[k] for g, k in zip(gc.grippers, yaws, strict=True))
         for jp, jn in itertools.permutations(range(len(rays)), 2):
             # Without the hand distance first: adding it cannot raise the margin, so when the
             # answer already keeps the hands apart it is the best over all directions.
-            for direction in (-1, *range(SEPARATING_DIRECTIONS)) if two else (-1,):
+            for direction in (-1, *range(len(separating_directions()))) if two else (-1,):
                 lp = _RhoLP(facets, tup)
                 _tau_and_spacing(lp, facets, tup, rays[jp], rays[jn], gap_cm)
                 for g, k in zip(gc.grippers, yaws, strict=True):
                     _add_gripper(lp, g, k)
                 if direction >= 0:
-                    _add_hand_distance(lp, gc, direction)
+                    _add_hand_distance(lp, gc, direction, psis)
                 got = lp.solve()
                 if got is None:
                     if direction < 0:
                         break  # infeasible without the hand distance: infeasible with it
                     continue
                 if direction < 0 and two:
-                    held = _separating(contacts(facets, tup, got[1]), gc)
+                    held = _separating(contacts(facets, tup, got[1]), gc, psis)
                     if held is None:
                         continue
                     direction = held
@@ -235,13 +243,14 @@ def _best_for_rotation(facets, tup, gc: GripperConstraints, gap_cm: float,
     return best
 
 
-def _separating(points_cm: np.ndarray, gc: GripperConstraints) -> int | None:
-    """A separating direction k with u_k . (c_2 - c_1) >= d_min for these contacts, or None."""
+def _separating(points_cm: np.ndarray, gc: GripperConstraints,
+                yaws: tuple[float, float]) -> int | None:
+    """A separating direction k that keeps the footprints apart at these contacts, or None."""
     (a1, b1), (a2, b2) = (g.fingers for g in gc.grippers)
     diff = 0.5 * (points_cm[a2] + points_cm[b2] - points_cm[a1] - points_cm[b1])
-    for k in range(SEPARATING_DIRECTIONS):
-        ang = 2 * math.pi * k / SEPARATING_DIRECTIONS
-        if math.cos(ang) * diff[0] + math.sin(ang) * diff[1] >= gc.min_hand_distance * CM - 1e-9:
+    for k, ang in enumerate(separating_directions()):
+        if (math.cos(ang) * diff[0] + math.sin(ang) * diff[1]
+                >= required_separation(gc, ang, yaws) * CM - 1e-9):
             return k
     return None
 

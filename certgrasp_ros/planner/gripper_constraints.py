@@ -9,9 +9,18 @@ every waypoint:
 - opening: u(psi) . (p_b - p_a) within `opening` (m; also orders the jaws);
 - reach: the gripper centre c = (p_a + p_b) / 2 satisfies reach_A c <= reach_b (goal frame,
   m; a convex inner approximation of the arm's reach with vertical fingers);
-- hand distance: the two centres at least `min_hand_distance` apart, linearised with a few
-  separating directions (one binary per direction per waypoint): u_k . (c_2 - c_1) >= d
-  implies |c_2 - c_1| >= d, so this is sufficient, never optimistic.
+- hands apart: each gripper's footprint (a rectangle around its centre, `length` along the
+  closing axis, `width` across) keeps `hand_clearance` from the other's, by a separating
+  axis: one of a few fixed directions u_k per segment (a binary each) with
+  u_k . (c_2 - c_1) >= h_1(u_k) + h_2(u_k) + clearance at both ends of the segment, where
+  h(u) = length/2 |u . e(psi)| + width/2 |u . n(psi)| is the footprint's support at the
+  chosen yaw (linear: the yaw is a binary choice among constants). Sufficient, never
+  optimistic; exact for yaws on the directions' grid (rectangles' edge normals are then
+  among the u_k). Holding along the whole segment matters: the centres move on straight
+  lines, so one axis at both ends separates every point in between. Why not a distance
+  between centres: a disc around a 66 x 35 mm gripper asks 80 mm between centres, also
+  for two hands side by side that need 40 mm, and on 10 cm objects that was what made most
+  robot plans infeasible.
 """
 
 from __future__ import annotations
@@ -35,12 +44,38 @@ class Gripper:
     reach_A: np.ndarray  # (m, 2), goal frame, metres
     reach_b: np.ndarray  # (m,)
     name: str = "gripper"
+    footprint: tuple[float, float] = (0.0, 0.0)  # m, (along the closing axis, across)
+
+    def support(self, direction: float, psi: float) -> float:
+        """Extent (m) of the footprint at yaw psi along the unit vector at `direction`."""
+        length, width = self.footprint
+        return (0.5 * length * abs(math.cos(direction - psi))
+                + 0.5 * width * abs(math.sin(direction - psi)))
 
 
 @dataclass(frozen=True, eq=False)
 class GripperConstraints:
     grippers: tuple[Gripper, ...]
-    min_hand_distance: float  # m, between gripper centres
+    hand_clearance: float = 0.0  # m, between the two grippers' footprints
+
+
+def separating_directions() -> list[float]:
+    """The fixed candidate separating axes (rad, goal frame)."""
+    return [2 * math.pi * k / SEPARATING_DIRECTIONS for k in range(SEPARATING_DIRECTIONS)]
+
+
+def hands_apart(gc: GripperConstraints) -> bool:
+    """Whether the two-hand separation applies (two grippers with a footprint)."""
+    return len(gc.grippers) == 2 and (
+        gc.hand_clearance > 0 or any(max(g.footprint) > 0 for g in gc.grippers))
+
+
+def required_separation(gc: GripperConstraints, direction: float,
+                        yaws: tuple[float, float]) -> float:
+    """Least u . (c_2 - c_1) (m) along `direction` that keeps the footprints at these yaws
+    `hand_clearance` apart."""
+    g1, g2 = gc.grippers
+    return g1.support(direction, yaws[0]) + g2.support(direction, yaws[1]) + gc.hand_clearance
 
 
 def check_gripper_constraints(gc: GripperConstraints, fingers: int) -> None:
@@ -61,6 +96,11 @@ def check_gripper_constraints(gc: GripperConstraints, fingers: int) -> None:
             raise InputError(f"gripper '{g.name}': opening {g.opening} must be 0 <= lo < hi (m)")
         if np.asarray(g.reach_A).shape != (len(g.reach_b), 2):
             raise InputError(f"gripper '{g.name}': reach_A must be (m, 2) with m = len(reach_b)")
+        if len(g.footprint) != 2 or min(g.footprint) < 0:
+            raise InputError(f"gripper '{g.name}': footprint {g.footprint} must be two lengths "
+                             ">= 0 (m)")
+    if gc.hand_clearance < 0:
+        raise InputError(f"hand clearance {gc.hand_clearance} must be >= 0 (m)")
 
 
 def add_gripper_constraints(model, gc: GripperConstraints) -> None:
@@ -69,10 +109,11 @@ def add_gripper_constraints(model, gc: GripperConstraints) -> None:
     n = model.p[0].cols
     check_gripper_constraints(gc, n)
     big = 2.0 * model.om.box_radius * 2.0
-    centres = []
+    centres, yaws = [], []
     for gi, g in enumerate(gc.grippers):
         a, b = g.fingers
         yaw = prog.binary(f"robot.yaw[{gi}]", len(g.yaw_candidates))
+        yaws.append(yaw)
         prog.add_eq("robot.one_yaw", total([yaw[k, 0] for k in range(len(g.yaw_candidates))]),
                     1.0)
         lo, hi = g.opening[0] * CM, g.opening[1] * CM
@@ -93,14 +134,27 @@ def add_gripper_constraints(model, gc: GripperConstraints) -> None:
             prog.add_le("robot.reach", reach_a @ centre, reach_b)
             centre_t.append(centre)
         centres.append(centre_t)
-    if len(centres) == 2 and gc.min_hand_distance > 0:
-        dmin = gc.min_hand_distance * CM
-        for t in range(len(model.p)):
-            s = prog.binary(f"robot.hand_separation[{t}]", SEPARATING_DIRECTIONS)
-            prog.add_eq("robot.one_direction",
-                        total([s[k, 0] for k in range(SEPARATING_DIRECTIONS)]), 1.0)
-            diff = centres[1][t] - centres[0][t]
-            for k in range(SEPARATING_DIRECTIONS):
-                ang = 2 * math.pi * k / SEPARATING_DIRECTIONS
-                u = np.array([[math.cos(ang), math.sin(ang)]])
-                prog.add("robot.hand_distance", u @ diff + big * (1 - s[k, 0]), lb=dmin)
+    if hands_apart(gc):
+        _add_hands_apart(prog, gc, centres, yaws, big)
+
+
+def _add_hands_apart(prog, gc: GripperConstraints, centres, yaws, big: float) -> None:
+    """Per segment one separating axis u_k, at both of its ends (see the module notes)."""
+    g1, g2 = gc.grippers
+    dirs = separating_directions()
+    # big-M: the required separation is at most the footprints' half-diagonals + clearance
+    reach = (sum(0.5 * math.hypot(*g.footprint) for g in gc.grippers) + gc.hand_clearance) * CM
+    for k in range(len(centres[0]) - 1):
+        s = prog.binary(f"robot.hand_separation[{k}]", len(dirs))
+        prog.add_eq("robot.one_direction", total([s[d, 0] for d in range(len(dirs))]), 1.0)
+        for d, ang in enumerate(dirs):
+            u = np.array([[math.cos(ang), math.sin(ang)]])
+            need = total([yaws[0][j, 0] * (g1.support(ang, psi) * CM)
+                          for j, psi in enumerate(g1.yaw_candidates)]
+                         + [yaws[1][j, 0] * (g2.support(ang, psi) * CM)
+                            for j, psi in enumerate(g2.yaw_candidates)])
+            for t in (k, k + 1):
+                diff = centres[1][t] - centres[0][t]
+                prog.add("robot.hand_distance",
+                         u @ diff - need + (big + reach) * (1 - s[d, 0]),
+                         lb=gc.hand_clearance * CM)

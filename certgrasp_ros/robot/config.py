@@ -97,7 +97,8 @@ class RobotConfig:
     approach_height: float
     velocity_scale: float
     stream_rate_hz: float
-    min_hand_distance: float
+    gripper_footprint: tuple[float, float]  # m, along the closing axis and across
+    hand_clearance: float  # m, between the two grippers' footprints
     yaw_candidates: tuple[float, ...]
     opening_margin: float
     arms: tuple[ArmConfig, ...]
@@ -252,7 +253,9 @@ def _parse(raw: dict, where: Path) -> RobotConfig:
         approach_height=float(_get(raw, "approach_height", where)),
         velocity_scale=float(_get(raw, "velocity_scale", where)),
         stream_rate_hz=float(_get(raw, "stream_rate_hz", where)),
-        min_hand_distance=float(_get(raw, "min_hand_distance", where)),
+        gripper_footprint=_floats(_get(raw, "gripper_footprint", where), 2,
+                                  "gripper_footprint", where),
+        hand_clearance=float(_get(raw, "hand_clearance", where)),
         yaw_candidates=_floats(_get(raw, "yaw_candidates", where), None, "yaw_candidates", where),
         opening_margin=float(raw.get("opening_margin", 0.0)),
         arms=tuple(arms),

@@ -13,7 +13,8 @@ fresh multi-seed solve only if that fails).
 Nothing is returned unchecked: an independent forward-kinematics pass asserts that every
 point puts every finger within `position_tolerance` of its planned position with the finger
 axes vertical within `vertical_tolerance`, that joint-space midpoints stay on the segments,
-that no joint limit is crossed, that the hands keep `min_hand_distance`, that times increase
+that no joint limit is crossed, that the grippers' footprints keep `hand_clearance` apart
+(computed exactly from the forward-kinematics finger positions), that times increase
 strictly and that no joint exceeds its velocity limit. Any failure raises `KinematicsError`
 naming the waypoint, arm or finger and the size of the error.
 """
@@ -164,7 +165,7 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
                 raise KinematicsError(f"{sample.label}: finger {f} is {err * 1e3:.2f} mm from its "
                                       f"planned position (tolerance "
                                       f"{tr.position_tolerance * 1e3:.1f} mm)")
-        centres = []
+        hands = []
         for arm in robot.arms.values():
             tilt = robot.tool_axis_tilt(arm)
             worst_tilt = max(worst_tilt, tilt)
@@ -173,13 +174,13 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
                                       f"{np.rad2deg(tilt):.2f} deg from vertical (tolerance "
                                       f"{np.rad2deg(tr.vertical_tolerance):.1f} deg)")
             i, j = arm.config.planner_fingers
-            centres.append(0.5 * (fingers[i][:2] + fingers[j][:2]))
-        gap = float(np.linalg.norm(centres[0] - centres[1]))
+            hands.append(footprint(fingers[i][:2], fingers[j][:2], cfg.gripper_footprint))
+        gap = float(hands[0].distance(hands[1]))
         closest = min(closest, gap)
-        if gap < cfg.min_hand_distance - 1e-9:
-            raise KinematicsError(f"{sample.label}: gripper centres are {gap * 1e3:.1f} mm apart, "
-                                  f"less than min_hand_distance "
-                                  f"{cfg.min_hand_distance * 1e3:.1f} mm")
+        if gap < cfg.hand_clearance - 1e-9:
+            raise KinematicsError(f"{sample.label}: the grippers' footprints are "
+                                  f"{gap * 1e3:.1f} mm apart, less than hand_clearance "
+                                  f"{cfg.hand_clearance * 1e3:.1f} mm")
         if k > 0:
             q_mid = robot.q_neutral.copy()
             q_mid[idx] = 0.5 * (qs[k - 1] + q)
@@ -203,8 +204,23 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
         raise KinematicsError(f"{samples[k + 1].label}: joint {names[j]} moves at "
                               f"{speed[k, j]:.3f}, above its limit {v_max[j]:.3f}")
     return {"max_finger_error_m": worst_pos, "max_tilt_deg": float(np.rad2deg(worst_tilt)),
-            "max_interpolation_error_m": worst_mid, "min_hand_distance_m": closest,
+            "max_interpolation_error_m": worst_mid, "min_hand_gap_m": closest,
             "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0}
+
+
+def footprint(finger_a: np.ndarray, finger_b: np.ndarray, size: tuple[float, float]):
+    """A gripper's footprint on the plane (shapely polygon): the rectangle of `size` (along
+    the closing axis, across) around the midpoint of its two fingers, turned with them."""
+    from shapely.geometry import Polygon
+
+    a, b = np.asarray(finger_a, float), np.asarray(finger_b, float)
+    d = b - a
+    u = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else np.array([1.0, 0.0])
+    n = np.array([-u[1], u[0]])
+    c = 0.5 * (a + b)
+    hl, hw = 0.5 * size[0], 0.5 * size[1]
+    return Polygon([c + sl * hl * u + sw * hw * n
+                    for sl, sw in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
 
 
 def check_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:

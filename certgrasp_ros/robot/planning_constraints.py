@@ -4,7 +4,8 @@ Per gripper: which two planner fingers it holds (i, j), the yaw candidates (dire
 finger i to finger j, rad), the opening range |p_j - p_i| (m, inside the stroke by
 `opening_margin`) and the arm's reach region A @ c <= b for the gripper centre
 c = (p_i + p_j) / 2 (goal frame, m), valid with vertical fingers for every yaw candidate on the
-plane and at the approach height. Plus the minimum distance between the two gripper centres.
+plane and at the approach height, and its footprint. Plus the clearance between the two
+grippers' footprints.
 Nothing heavy runs here: reach regions come from the shipped/cached file (see reach.py).
 """
 
@@ -51,8 +52,9 @@ def gripper_constraint_data(cfg: RobotConfig | str, *,
             "opening": (lo + cfg.opening_margin, hi - cfg.opening_margin),
             "reach_A": region.A @ rot,
             "reach_b": region.b - region.A @ np.array([gx, gy]),
+            "footprint": tuple(cfg.gripper_footprint),
         })
-    return {"grippers": grippers, "min_hand_distance": cfg.min_hand_distance}
+    return {"grippers": grippers, "hand_clearance": cfg.hand_clearance}
 
 
 def gripper_constraints(cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0, 0.0, 0.0),
@@ -65,5 +67,6 @@ def gripper_constraints(cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0,
     data = gripper_constraint_data(cfg, goal=goal, compute=compute)
     grippers = tuple(Gripper(fingers=g["fingers"], yaw_candidates=g["yaw_candidates"],
                              opening=g["opening"], reach_A=g["reach_A"], reach_b=g["reach_b"],
-                             name=g["name"]) for g in data["grippers"])
-    return GripperConstraints(grippers=grippers, min_hand_distance=data["min_hand_distance"])
+                             name=g["name"], footprint=g["footprint"])
+                     for g in data["grippers"])
+    return GripperConstraints(grippers=grippers, hand_clearance=data["hand_clearance"])

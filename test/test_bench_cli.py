@@ -1,0 +1,41 @@
+"""`certgrasp bench --robot`: a robot row counts as certified only with an executable
+trajectory, and a bad robot name fails before any planning."""
+
+from __future__ import annotations
+
+import json
+
+from certgrasp_ros.cli.main import main
+
+
+def _bench_json(capsys, *extra: str) -> dict:
+    code = main(["bench", "--objects", "square", "--theta", "10", "--json", "--plot", "none",
+                 *extra])
+    assert code == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_bench_with_robot_certifies_the_square_on_yumi(capsys):
+    out = _bench_json(capsys, "--robot", "yumi")
+    row = out["results"][0]
+    assert out["robot"] == "yumi" and row["robot"] == "yumi"
+    assert row["certified"], row["reason"]
+    assert row["time_to_certified_s"] <= row["total_time_s"]
+    lo, hi = row["theta_range_deg"]
+    assert lo <= -10.0 + 1e-9 and hi >= 10.0 - 1e-9
+
+
+def test_bench_with_robot_refuses_a_plan_without_trajectory(capsys, monkeypatch):
+    import certgrasp_ros.cli.plan as plan_cli
+
+    monkeypatch.setattr(plan_cli, "add_joint_trajectory",
+                        lambda plan, name: "joint yumi_joint_2_r beyond its limit")
+    row = _bench_json(capsys, "--robot", "yumi")["results"][0]
+    assert not row["certified"] and row["time_to_certified_s"] is None
+    assert "no executable joint trajectory: joint yumi_joint_2_r" in row["reason"]
+
+
+def test_bench_rejects_an_unknown_robot_before_planning(capsys):
+    assert main(["bench", "--objects", "square", "--robot", "r2d2", "--plot", "none"]) == 2
+    err = capsys.readouterr().err
+    assert "r2d2" in err and len(err.strip().splitlines()) == 1
