@@ -3,23 +3,23 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 4158856841
+    nanoseconds: 1720067521
   files:
   - duration:
-      nanoseconds: 4158856841
-    message_count: 753
+      nanoseconds: 1720067521
+    message_count: 834
     path: default_plan_joint_states.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797185066087417475
-  message_count: 753
+      nanoseconds_since_epoch: 1797460661191862501
+  message_count: 834
   relative_file_paths:
   - default_plan_joint_states.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797185066087417475
+    nanoseconds_since_epoch: 1797460661191862501
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 362
+  - message_count: 402
     topic_metadata:
       name: /yumi/joint_command
       offered_qos_profiles:
@@ -88,7 +88,7 @@ rosbag2_bagfile_information:
       type: diagnostic_msgs/msg/DiagnosticArray
       type_description_hash: 
         RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-  - message_count: 389
+  - message_count: 430
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
