@@ -136,6 +136,18 @@ def plan_waypoints(plan: dict, source: str = "plan") -> np.ndarray:
     return arr
 
 
+def q0_theta_text(q0: dict) -> str:
+    """"Q0 theta in [a, b] deg", plus the range at the goal position when it is narrower:
+    the two differ when Q0's outer slices hold only poses shifted off the goal, and a user
+    placing the object at the goal with an orientation error needs the second."""
+    lo, hi = (q0.get("theta_range_deg") or [float("nan"), float("nan")])[:2]
+    text = f"Q0 theta in [{lo:.1f}, {hi:.1f}] deg"
+    goal = q0.get("goal_theta_range_deg")
+    if goal and (goal[0] > lo + 1e-9 or goal[1] < hi - 1e-9):
+        text += f" ([{goal[0]:.1f}, {goal[1]:.1f}] at the goal position)"
+    return text
+
+
 def _convex_piece(raw: Any, where: str) -> np.ndarray:
     if not isinstance(raw, list) or len(raw) < 3:
         raise InputError(f"{where} must be a list of at least 3 [x, y] vertices")

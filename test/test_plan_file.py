@@ -108,3 +108,15 @@ def test_missing_file_and_bad_json(tmp_path):
 def test_waypoints_array_shape():
     arr = plan_waypoints(validate_plan(good_plan()))
     assert arr.shape == (2, 2, 2)
+
+
+def test_q0_theta_text_names_the_goal_range_only_when_narrower():
+    from certgrasp_ros.plan_file import q0_theta_text
+
+    same = {"theta_range_deg": [-10.0, 10.0], "goal_theta_range_deg": [-10.0, 10.0]}
+    assert q0_theta_text(same) == "Q0 theta in [-10.0, 10.0] deg"
+    wider = {"theta_range_deg": [-23.5, 23.5], "goal_theta_range_deg": [-15.5, 15.0]}
+    assert q0_theta_text(wider) == ("Q0 theta in [-23.5, 23.5] deg "
+                                    "([-15.5, 15.0] at the goal position)")
+    old_file = {"theta_range_deg": [-5.0, 5.0]}  # plans written before the field existed
+    assert q0_theta_text(old_file) == "Q0 theta in [-5.0, 5.0] deg"

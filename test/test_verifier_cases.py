@@ -115,7 +115,8 @@ def test_cli_exit_codes_and_json(tmp_path, capsys):
     assert ok == 0, out.err
     d = json.loads(out.out)
     assert d["certified"] and d["resolution"]["dtheta_deg"] == 1.0
-    assert set(d["q0"]) == {"theta_range_deg", "area_at_theta0_m2", "inner_box"}
+    assert set(d["q0"]) == {"theta_range_deg", "goal_theta_range_deg", "area_at_theta0_m2",
+                          "inner_box"}
     assert cli(["verify", str(PLANS / "square_pinwheel_far.json")]) == 1
     out = capsys.readouterr().out
     assert "NOT CERTIFIED" in out and "escape" in out
@@ -133,3 +134,21 @@ def test_starting_in_contact_certifies_nothing():
     assert cert.checks["form_closure"] and cert.checks["converges_to_goal"]
     assert not cert.checks["q0_nonempty"] and not cert.certified
     assert "Q0 is empty" in cert.reasons[0]
+
+
+def test_goal_theta_range_stops_where_the_goal_position_leaves_q0():
+    """Q0 slices k = -2..3 (0.5 deg each); at k = 2 and 3 only poses shifted 1 cm off the
+    goal are certified: the set spans [-1, 2] deg, the goal position only [-1, 1] deg."""
+    import math
+
+    from shapely.geometry import box
+
+    from certgrasp_ros.verifier.initial_set import InitialSet
+
+    d = math.radians(0.5)
+    near, off = box(-0.002, -0.002, 0.002, 0.002), box(0.008, -0.002, 0.012, 0.002)
+    q0 = InitialSet(dtheta=d, regions={-2: [near], -1: [near], 0: [near], 1: [near],
+                                       2: [off], 3: [near, off]})
+    assert q0.theta_range() == (-2 * d, 4 * d)
+    assert q0.goal_theta_range() == (-2 * d, 2 * d)
+    assert InitialSet(dtheta=d, regions={0: [off]}).goal_theta_range() == (0.0, 0.0)

@@ -101,6 +101,7 @@ def run_object(name: str, theta_deg: float, time_limit: float,
         "total_time_s": round(total, 3),
         "cost": res.solver.get("cost") if certified else None,
         "theta_range_deg": q0.get("theta_range_deg") if certified else None,
+        "goal_theta_range_deg": q0.get("goal_theta_range_deg") if certified else None,
         "inner_box": inner if certified else None,
         "binaries": res.solver.get("binaries"),
         "mip_time_s": res.solver.get("solve_time_s"),
@@ -167,6 +168,8 @@ def _row_text(r: dict) -> str:
         return (f"{r['object']:>10}  NOT certified  total {r['total_time_s']:6.2f} s  "
                 f"({r['reason']})")
     lo, hi = r["theta_range_deg"]
+    g_lo, g_hi = r.get("goal_theta_range_deg") or (lo, hi)
+    at_goal = f" (goal [{g_lo:.1f}, {g_hi:.1f}])" if (g_lo, g_hi) != (lo, hi) else ""
     box = r["inner_box"]
     size = (f"{1e3 * (box['x'][1] - box['x'][0]):.1f} x {1e3 * (box['y'][1] - box['y'][0]):.1f}"
             f" mm x {box['theta_deg'][1] - box['theta_deg'][0]:.0f} deg" if box else "-")
@@ -174,8 +177,8 @@ def _row_text(r: dict) -> str:
     sim_text = (f"  simulated {sim['success_rate'] * 100:.0f}% of {sim['trials']}" if sim
                 else "")
     return (f"{r['object']:>10}  certified  {r['time_to_certified_s']:6.2f} s  total "
-            f"{r['total_time_s']:6.2f} s  cost {r['cost']:.2e}  Q0 theta [{lo:.1f}, {hi:.1f}]  "
-            f"box {size}  binaries {r['binaries']}{sim_text}")
+            f"{r['total_time_s']:6.2f} s  cost {r['cost']:.2e}  Q0 theta [{lo:.1f}, {hi:.1f}]"
+            f"{at_goal}  box {size}  binaries {r['binaries']}{sim_text}")
 
 
 def write_plot(results: list[dict], path: str, theta: float) -> None:

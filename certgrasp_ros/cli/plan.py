@@ -126,12 +126,12 @@ def main(args: argparse.Namespace) -> int:
                                         "time_s": round(a.solve_time_s, 3)}
                                        for a in result.attempts]}, indent=2))
     elif certified:
-        c = result.certificate
-        lo, hi = c["q0"]["theta_range_deg"]
+        from certgrasp_ros.plan_file import q0_theta_text
+
         print(f"{obj.name}: CERTIFIED in {result.total_time_s:.2f} s "
               f"(MIP {result.solver['solve_time_s']:.2f} s, {result.solver['binaries']} "
               f"binaries, {result.solver['constraints']} constraints; cost "
-              f"{result.solver['cost']:.3e} m^2); Q0 theta in [{lo:.1f}, {hi:.1f}] deg"
+              f"{result.solver['cost']:.3e} m^2); {q0_theta_text(result.certificate['q0'])}"
               + (f"; wrote {args.out}" if args.out else ""))
     if not certified:
         if not args.json:

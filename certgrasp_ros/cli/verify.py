@@ -47,6 +47,8 @@ def summary(cert: Certificate, name: str = "plan") -> str:
     lo, hi = q0["theta_range_deg"]
     lines.append(f"  Q0: θ in [{lo:.1f}°, {hi:.1f}°], area at θ = 0: "
                  f"{1e4 * q0['area_at_theta0_m2']:.2f} cm²")
+    g_lo, g_hi = q0["goal_theta_range_deg"]
+    lines.append(f"  goal position in Q0 for θ in [{g_lo:.1f}°, {g_hi:.1f}°]")
     if q0["inner_box"]:
         b = q0["inner_box"]
         lines.append(f"  Q0 inner box: x [{1e3 * b['x'][0]:.1f}, {1e3 * b['x'][1]:.1f}] mm, "

@@ -164,9 +164,10 @@ def _save(plan: dict, request: PlanRequest, name: str) -> Path:
 
 
 def _summary(plan: dict, path: Path, elapsed: float, loaded: bool = False) -> str:
+    from certgrasp_ros.plan_file import q0_theta_text
+
     cert = plan.get("certificate") or {}
     q0 = cert.get("q0") or {}
-    lo, hi = (q0.get("theta_range_deg") or [float("nan"), float("nan")])[:2]
     solve = (plan.get("solver") or {}).get("solve_time_s")
     how = (
         f"loaded and re-verified in {elapsed:.1f} s"
@@ -179,7 +180,7 @@ def _summary(plan: dict, path: Path, elapsed: float, loaded: bool = False) -> st
     )
     return (
         f"certified grasp of {(plan.get('object') or {}).get('name', '?')}: {how}, "
-        f"Q0 theta in [{lo:.1f}, {hi:.1f}] deg, plan {path}"
+        f"{q0_theta_text(q0)}, plan {path}"
     )
 
 

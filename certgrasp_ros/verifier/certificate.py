@@ -285,8 +285,10 @@ def _q0_dict(q0: InitialSet) -> dict:
         (x1, x2), (y1, y2), (t1, t2) = q0.inner_box
         box = {"x": [float(x1), float(x2)], "y": [float(y1), float(y2)],
                "theta_deg": [math.degrees(t1), math.degrees(t2)]}
+    g_lo, g_hi = q0.goal_theta_range()
     return {
         "theta_range_deg": [math.degrees(lo), math.degrees(hi)],
+        "goal_theta_range_deg": [math.degrees(g_lo), math.degrees(g_hi)],
         "area_at_theta0_m2": float(q0.area_at_theta0),
         "inner_box": box,
     }

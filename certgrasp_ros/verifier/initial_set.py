@@ -42,6 +42,25 @@ class InitialSet:
         ks = sorted(self.regions)
         return ks[0] * self.dtheta, (ks[-1] + 1) * self.dtheta
 
+    def goal_theta_range(self) -> tuple[float, float]:
+        """The orientations at which the goal POSITION itself is in Q0 (contiguous around 0).
+
+        `theta_range` is the extent of the whole set, whose slices far from θ = 0 may hold
+        only poses shifted away from the goal; this is what a user placing the object at
+        the goal position with an orientation error can rely on."""
+        def holds(k: int) -> bool:
+            return any(r.covers(ORIGIN) for r in self.regions.get(k, []))
+
+        hi = 0
+        while holds(hi):
+            hi += 1
+        lo = -1
+        while holds(lo):
+            lo -= 1
+        if hi == 0 and lo == -1:
+            return (0.0, 0.0)
+        return (lo + 1) * self.dtheta, hi * self.dtheta
+
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """n poses (x, y, θ) drawn uniformly (by area × Δθ) from Q0, by rejection."""
         if self.empty or n <= 0:
