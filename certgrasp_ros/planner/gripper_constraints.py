@@ -143,7 +143,7 @@ def _add_hands_apart(prog, gc: GripperConstraints, centres, yaws, big: float) ->
     g1, g2 = gc.grippers
     dirs = separating_directions()
     # big-M: the required separation is at most the footprints' half-diagonals + clearance
-    reach = (sum(0.5 * math.hypot(*g.footprint) for g in gc.grippers) + gc.hand_clearance) * CM
+    most = (sum(0.5 * math.hypot(*g.footprint) for g in gc.grippers) + gc.hand_clearance) * CM
     for k in range(len(centres[0]) - 1):
         s = prog.binary(f"robot.hand_separation[{k}]", len(dirs))
         prog.add_eq("robot.one_direction", total([s[d, 0] for d in range(len(dirs))]), 1.0)
@@ -156,5 +156,5 @@ def _add_hands_apart(prog, gc: GripperConstraints, centres, yaws, big: float) ->
             for t in (k, k + 1):
                 diff = centres[1][t] - centres[0][t]
                 prog.add("robot.hand_distance",
-                         u @ diff - need + (big + reach) * (1 - s[d, 0]),
+                         u @ diff - need + (big + most) * (1 - s[d, 0]),
                          lb=gc.hand_clearance * CM)
