@@ -31,11 +31,11 @@ from shapely.geometry import Point, Polygon
 
 from certgrasp_ros.geometry.objects import load_object
 from certgrasp_ros.planner.candidates import grasp_candidates
-from certgrasp_ros.planner.gripper_candidates import contacts, gripper_grasp_candidates
-from certgrasp_ros.planner.gripper_constraints import (
-    hands_apart,
-    required_separation,
-    separating_directions,
+from certgrasp_ros.planner.gripper_candidates import (
+    FEASIBILITY_TOL,
+    contacts,
+    gripper_grasp_candidates,
+    gripper_violation,
 )
 from certgrasp_ros.planner.object_model import CM, build_object_model
 from certgrasp_ros.verifier.certificate import DEFAULTS
@@ -122,18 +122,10 @@ class Grippers:
         return w
 
     def feasible(self, x: np.ndarray, radius: float) -> bool:
-        for g, (cx, cy, o) in zip(self.gc.grippers, x, strict=True):
-            if not g.opening[0] <= o <= g.opening[1]:
-                return False
-            if np.any(np.asarray(g.reach_A) @ (cx, cy) > np.asarray(g.reach_b)):
-                return False
-        if hands_apart(self.gc):
-            yaws = tuple(math.atan2(u[1], u[0]) for u in self.axes)
-            diff = np.asarray(x[1][:2]) - np.asarray(x[0][:2])
-            if not any(math.cos(a) * diff[0] + math.sin(a) * diff[1]
-                       >= required_separation(self.gc, a, yaws) for a in separating_directions()):
-                return False
-        return all(self.body.distance(Point(*p)) >= radius for p in self.fingers(x))
+        w = self.fingers(x)
+        if gripper_violation(w * CM, self.gc) > FEASIBILITY_TOL:  # the planner's own rules
+            return False
+        return all(self.body.distance(Point(*p)) >= radius for p in w)
 
 
 def climb(space, score: Scorer, iters: int, rng: np.random.Generator,
