@@ -57,8 +57,6 @@ class InitialSet:
         lo = -1
         while holds(lo):
             lo -= 1
-        if hi == 0 and lo == -1:
-            return (0.0, 0.0)
         return (lo + 1) * self.dtheta, hi * self.dtheta
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
