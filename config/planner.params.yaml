@@ -11,6 +11,7 @@ certgrasp_planner:
     detected_pose_timeout_s: 5.0
     steps: 5                     # time steps N_T of the finger trajectory
     theta_range_deg: 22.5        # requested rotational range of Q0 (+-)
+    q0_box: ""                   # "x1,x2,y1,y2,th1,th2" (m, deg): poses Q0 must hold; "" none
     solver: highs                # highs | gurobi | bonmin
     time_limit_s: 60.0           # planner time limit per call
     time_limit_grace_s: 30.0     # extra for verification + IK before the call is ended

@@ -94,11 +94,34 @@ def test_fingers_too_fat_to_fit_fail_with_a_reason():
     assert "contacts do not fit" in proc.stderr
 
 
+BOX = (-0.005, 0.005, -0.005, 0.005, -15.0, 15.0)  # m, m, m, m, deg, deg
+
+
+def test_a_requested_q0_box_is_planned_for_and_verified(square_plan, tmp_path):
+    """±5 mm × ±15°: the plain plan's Q0 does not hold it, the plan asked for it does."""
+    _, plain = square_plan
+    plan = load_plan(plain)
+    assert not verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"],
+                           q0_box=BOX).certified
+    out = tmp_path / "boxed.json"
+    proc = run("plan", "square", "--theta", "15", "--q0=" + ",".join(map(str, BOX)),
+               "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    cert = load_plan(out)["certificate"]
+    assert cert["q0_holds_box"] is True
+    assert cert["q0"]["required_box"] == {"x": [-0.005, 0.005], "y": [-0.005, 0.005],
+                                          "theta_deg": [-15.0, 15.0]}
+    boxed = load_plan(out)
+    assert verify_plan(boxed["object"]["pieces"], boxed["finger_radius"], boxed["waypoints"],
+                       q0_box=BOX).certified
+
+
 @pytest.mark.parametrize("args", [
     ("plan", "no_such_object"),
     ("plan", "square", "--theta", "-5"),
     ("plan", "square", "--finger-radius", "-0.01"),
     ("plan", "square", "--q0", "1,2,3"),
+    ("plan", "square", "--q0=-0.001,0.001,-0.001,0.001,-20,5", "--theta", "15"),
     ("plan", "square", "--solver", "cplex"),
     ("plan", "square", "--fingers", "40"),  # (N-1)! loop orders: would run for hours
 ])

@@ -69,6 +69,8 @@ def test_malformed_parameters_are_rejected_with_a_reason(probe, node_procs, plan
             "plan_file /nonexistent/plan.json does not exist",
         ),
         ({"robot": "baxter"}, "read-only"),
+        ({"q0_box": "0.01,0.02"}, "q0_box: --q0 '0.01,0.02': expected six numbers"),
+        ({"q0_box": "0.001,0.002,-0.001,0.001,-1,1"}, "q0_box: the Q0 box must contain the goal"),
     ]
     for values, needle in cases:
         (result,) = set_remote_parameters(probe, NODE, values)

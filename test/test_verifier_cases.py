@@ -152,3 +152,51 @@ def test_goal_theta_range_stops_where_the_goal_position_leaves_q0():
     assert q0.theta_range() == (-2 * d, 4 * d)
     assert q0.goal_theta_range() == (-2 * d, 2 * d)
     assert InitialSet(dtheta=d, regions={0: [off]}).goal_theta_range() == (0.0, 0.0)
+
+
+def test_holds_box_needs_the_rectangle_in_every_orientation_interval_it_meets():
+    """Q0 slices k = -2..1 (0.5 deg each), 4 mm squares, and k = 1 only half of it."""
+    import math
+
+    from shapely.geometry import box
+
+    from certgrasp_ros.verifier.initial_set import InitialSet
+
+    d = math.radians(0.5)
+    full, half = box(-0.002, -0.002, 0.002, 0.002), box(-0.002, -0.002, 0.0, 0.002)
+    q0 = InitialSet(dtheta=d, regions={-2: [full], -1: [full], 0: [full], 1: [half]})
+    assert q0.holds_box((-0.002, 0.002, -0.002, 0.002, -2 * d, d))  # k = -2..0
+    assert not q0.holds_box((-0.002, 0.002, -0.002, 0.002, -2 * d, 1.5 * d))  # k = 1: half
+    assert q0.holds_box((-0.002, 0.0, -0.001, 0.001, -2 * d, 2 * d))  # the half, k = -2..1
+    assert not q0.holds_box((-0.002, 0.0, -0.001, 0.001, -2 * d, 2.5 * d))  # k = 2 missing
+    assert not q0.holds_box((-0.002, 0.0, -0.001, 0.001, -2.5 * d, 0.0))  # k = -3 missing
+    assert not q0.holds_box((-0.003, 0.002, -0.002, 0.002, 0.0, 0.0))  # wider than the slice
+    assert q0.holds_box((0.0, 0.0, 0.0, 0.0, 0.0, 0.0))  # the goal itself, a point
+
+
+def test_a_requested_box_is_a_check_of_its_own(pinwheel):
+    """The same plan certifies a box inside its Q0 and refuses one that is not, saying so."""
+    plan = json.loads((PLANS / "square_pinwheel.json").read_text())
+    args = (plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"])
+    lo, hi = pinwheel.q0["goal_theta_range_deg"]
+    inside = verify_plan(*args, q0_box=(-0.0005, 0.0005, -0.0005, 0.0005, lo / 2, hi / 2))
+    assert inside.certified and inside.checks["q0_holds_box"]
+    assert inside.q0["required_box"]["theta_deg"] == [lo / 2, hi / 2]
+    outside = verify_plan(*args, q0_box=(-0.0005, 0.0005, -0.0005, 0.0005, lo - 5, hi))
+    assert not outside.certified and not outside.checks["q0_holds_box"]
+    assert outside.reasons == [
+        f"the certified initial set Q0 does not contain the requested box x [-0.5, 0.5] mm, "
+        f"y [-0.5, 0.5] mm, θ [{lo - 5:g}, {hi:g}]°"]
+    with pytest.raises(ValueError, match="must contain the goal"):
+        verify_plan(*args, q0_box=(0.001, 0.002, -0.001, 0.001, -1, 1))
+
+
+def test_verify_cli_checks_a_box_when_asked(capsys):
+    plan = str(PLANS / "square_pinwheel.json")
+    assert cli(["verify", plan, "--q0=-0.0005,0.0005,-0.0005,0.0005,-1,1"]) == 0
+    assert "Q0 holds the requested box x [-0.5, 0.5] mm" in capsys.readouterr().out
+    assert cli(["verify", plan, "--q0=-0.0005,0.0005,-0.0005,0.0005,-60,1"]) == 1
+    assert "Q0 does NOT hold the requested box" in capsys.readouterr().out
+    assert cli(["verify", plan, "--q0=1,2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "expected six numbers" in err

@@ -24,8 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--finger-radius", type=float, default=None, metavar="M",
                         help="finger radius in metres (default: the object's, else 0.004)")
     parser.add_argument("--q0", default=None, metavar="x1,x2,y1,y2,th1,th2",
-                        help="required inner box of Q0 (m, m, m, m, deg, deg): checked on "
-                             "the verifier's certified set")
+                        help="initial poses to certify, a box (m, m, m, m, deg, deg): "
+                             "modelled in the MIP, and the verifier's Q0 must contain it")
     parser.add_argument("--solver", default="highs", choices=("highs", "gurobi", "bonmin"))
     parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
                         help="wall-clock limit for the whole planning call (default 60)")
@@ -37,31 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_q0(text: str | None) -> tuple[float, ...] | None:
-    if text is None:
-        return None
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise InputError(f"--q0 '{text}': expected six numbers x1,x2,y1,y2,th1,th2") from None
-    if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"--q0 '{text}': expected six finite numbers x1,x2,y1,y2,th1,th2")
-    x1, x2, y1, y2, t1, t2 = vals
-    if not (x1 <= 0 <= x2 and y1 <= 0 <= y2 and t1 <= 0 <= t2):
-        raise InputError("--q0 must contain the goal (x1 <= 0 <= x2, y1 <= 0 <= y2, "
-                         "th1 <= 0 <= th2)")
-    return vals
+    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in rad), or InputError."""
+    from certgrasp_ros.cli.verify import parse_q0 as parse_box
 
-
-def q0_contains(certificate: dict, box: tuple[float, ...]) -> bool:
-    """Whether the verifier's certified Q0 (inner box and θ range) holds the requested box."""
-    q0 = (certificate or {}).get("q0") or {}
-    inner = q0.get("inner_box")
-    if not inner:
-        return False
-    x1, x2, y1, y2, t1, t2 = box
-    return (inner["x"][0] <= x1 and x2 <= inner["x"][1] and inner["y"][0] <= y1
-            and y2 <= inner["y"][1] and inner["theta_deg"][0] <= t1
-            and t2 <= inner["theta_deg"][1])
+    box = parse_box(text)
+    return None if box is None else (*box[:4], math.radians(box[4]), math.radians(box[5]))
 
 
 def robot_gripper_constraints(name: str):
@@ -98,15 +78,11 @@ def main(args: argparse.Namespace) -> int:
     options = PlanOptions(fingers=args.fingers, steps=args.steps,
                           theta=math.radians(args.theta), finger_radius=args.finger_radius,
                           solver=args.solver, time_limit=args.time_limit,
-                          gripper_constraints=gc)
+                          q0_box=q0, gripper_constraints=gc)
     result = plan_grasp(obj, options)
     certified = result.certified
     reason = result.reason
     plan = result.plan_dict(obj)
-    if certified and q0 is not None and not q0_contains(result.certificate, q0):
-        certified = False
-        reason = (f"the certified Q0 ({json.dumps(result.certificate.get('q0'))}) does not "
-                  f"contain the requested box {args.q0}")
     if certified and args.robot:
         failure = add_joint_trajectory(plan, args.robot)
         if failure:

@@ -10,7 +10,9 @@ import argparse
 import json
 import math
 
+from certgrasp_ros.errors import InputError
 from certgrasp_ros.verifier import DEFAULTS, Certificate, verify_plan_file
+from certgrasp_ros.verifier.certificate import box_text, check_q0_box
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,11 +23,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-finger-step", type=float, default=DEFAULTS["max_finger_step"],
                         metavar="M", help="largest finger motion per time cell in metres "
                         "(default %(default)s)")
+    parser.add_argument("--q0", default=None, metavar="x1,x2,y1,y2,th1,th2",
+                        help="also require Q0 to contain this box of initial poses (m, m, m, "
+                             "m, deg, deg)")
+
+
+def parse_q0(text: str | None) -> tuple[float, ...] | None:
+    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in degrees), or InputError."""
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 6:
+        raise InputError(f"--q0 '{text}': expected six numbers x1,x2,y1,y2,th1,th2")
+    return check_q0_box(vals)
 
 
 def main(args: argparse.Namespace) -> int:
     cert = verify_plan_file(args.plan, dtheta_deg=args.dtheta,
-                            max_finger_step=args.max_finger_step)
+                            max_finger_step=args.max_finger_step, q0_box=parse_q0(args.q0))
     if args.json:
         print(json.dumps(cert.to_dict(), indent=2))
     else:
@@ -54,6 +72,11 @@ def summary(cert: Certificate, name: str = "plan") -> str:
         lines.append(f"  Q0 inner box: x [{1e3 * b['x'][0]:.1f}, {1e3 * b['x'][1]:.1f}] mm, "
                      f"y [{1e3 * b['y'][0]:.1f}, {1e3 * b['y'][1]:.1f}] mm, "
                      f"θ [{b['theta_deg'][0]:.1f}°, {b['theta_deg'][1]:.1f}°]")
+    if "required_box" in q0:
+        b = q0["required_box"]
+        held = "holds" if cert.checks.get("q0_holds_box") else "does NOT hold"
+        lines.append(f"  Q0 {held} the requested box "
+                     f"{box_text((*b['x'], *b['y'], *b['theta_deg']))}")
     lims = ", ".join("-" if x is None else f"[{x[0]:.1f}, {x[1]:.1f}]"
                      for x in d["limit_orientations_deg"])
     lines.append(f"  limit orientations per waypoint (deg): {lims}")

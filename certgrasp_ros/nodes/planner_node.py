@@ -77,6 +77,13 @@ class PlannerNode(Node):
             low=1.0,
             high=59.0,
         )
+        declare(
+            self,
+            "q0_box",
+            "",
+            "Initial poses the plan must certify, 'x1,x2,y1,y2,th1,th2' (m, deg) around the "
+            "goal; '' for none",
+        )
         declare(self, "solver", "highs", "MILP solver", constraints="one of: " + ", ".join(SOLVERS))
         declare(self, "time_limit_s", 60.0, "Planner time limit per call (s)", low=1.0, high=3600.0)
         declare(
@@ -123,13 +130,20 @@ class PlannerNode(Node):
         self.get_logger().info("ready: call /plan_grasp (std_srvs/srv/Trigger)")
 
     # --- parameters -------------------------------------------------------------------
-    _checked = ("object", "solver", "output_dir", "plan_file")
+    _checked = ("object", "solver", "output_dir", "plan_file", "q0_box")
 
     @staticmethod
     def _check(values: dict) -> str:
         """Why these parameter values are unusable ('' if fine). Ranges are in descriptors."""
         if "solver" in values and values["solver"] not in SOLVERS:
             return f"solver must be one of {', '.join(SOLVERS)}, got '{values['solver']}'"
+        if values.get("q0_box"):
+            from certgrasp_ros.cli.verify import parse_q0
+
+            try:
+                parse_q0(values["q0_box"])
+            except InputError as exc:
+                return f"q0_box: {exc}"
         if "output_dir" in values and not str(values["output_dir"]).strip():
             return "output_dir must not be empty"
         if values.get("plan_file") and not Path(values["plan_file"]).is_file():
@@ -188,6 +202,7 @@ class PlannerNode(Node):
             goal=self._goal(),
             steps=int(value("steps")),
             theta_range_deg=float(value("theta_range_deg")),
+            q0_box=value("q0_box"),
             solver=value("solver"),
             time_limit_s=float(value("time_limit_s")),
             output_dir=value("output_dir"),

@@ -35,6 +35,7 @@ class PlanRequest:
     goal: tuple[float, float, float] = (0.0, 0.0, 0.0)  # x, y (m), yaw (rad) in the grasp frame
     steps: int = 5
     theta_range_deg: float = 22.5
+    q0_box: str = ""  # "x1,x2,y1,y2,th1,th2" (m, deg) around the goal, as `plan --q0`
     solver: str = "highs"
     time_limit_s: float = 60.0
     output_dir: str = "out/plans"
@@ -86,7 +87,7 @@ def run_job(request: PlanRequest) -> dict:
 def _plan(request: PlanRequest) -> dict:
     """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.cli.plan),
     with the goal pose in the grasp frame handed to the robot constraints and trajectory."""
-    from certgrasp_ros.cli.plan import add_joint_trajectory
+    from certgrasp_ros.cli.plan import add_joint_trajectory, parse_q0
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.planner import PlanOptions, plan_grasp
     from certgrasp_ros.robot.planning_constraints import gripper_constraints
@@ -96,6 +97,7 @@ def _plan(request: PlanRequest) -> dict:
     options = PlanOptions(
         steps=request.steps,
         theta=math.radians(request.theta_range_deg),
+        q0_box=parse_q0(request.q0_box or None),
         solver=request.solver,
         time_limit=request.time_limit_s,
         gripper_constraints=gripper_constraints(request.robot, goal=request.goal),

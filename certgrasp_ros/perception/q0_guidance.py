@@ -69,10 +69,14 @@ class Q0Box:
 
     @classmethod
     def from_certificate(cls, certificate: Mapping) -> Q0Box:
-        """From a certificate dict (plan file `certificate` or `Certificate.to_dict()`)."""
+        """From a certificate dict (plan file `certificate` or `Certificate.to_dict()`): the
+        box the plan was asked to certify (`plan --q0`) when the verifier holds it, since its
+        user sized it to their placement; else the verifier's own inner box."""
         if not certificate.get("certified", False):
             raise NotCertifiedError("the plan is not certified: it has no Q0 for the object")
-        box = (certificate.get("q0") or {}).get("inner_box")
+        q0 = certificate.get("q0") or {}
+        box = q0.get("required_box") if certificate.get("q0_holds_box") else None
+        box = box or q0.get("inner_box")
         if box is None:
             raise InputError("the certificate has no q0.inner_box")
         return cls.from_inner_box(box)
@@ -82,16 +86,17 @@ class Q0Box:
         """From the flattened key/values of the latched certificate DiagnosticArray."""
         if values.get(f"{prefix}certified") != "true":
             raise NotCertifiedError("the published plan is not certified: no Q0")
+        name = "required_box" if values.get(f"{prefix}q0_holds_box") == "true" else "inner_box"
         box = {}
         for key in ("x", "y", "theta_deg"):
-            raw = values.get(f"{prefix}q0.inner_box.{key}")
+            raw = values.get(f"{prefix}q0.{name}.{key}")
             if raw is None:
-                raise InputError(f"certificate has no {prefix}q0.inner_box.{key}")
+                raise InputError(f"certificate has no {prefix}q0.{name}.{key}")
             try:
                 box[key] = json.loads(raw)
             except json.JSONDecodeError:
                 raise InputError(
-                    f"certificate {prefix}q0.inner_box.{key} is not JSON: {raw!r}"
+                    f"certificate {prefix}q0.{name}.{key} is not JSON: {raw!r}"
                 ) from None
         return cls.from_inner_box(box)
 

@@ -18,6 +18,7 @@ function; each adds named constraint groups (see `LinearProgram`):
                          goal is compact with limit orientations inside the schedule's range;
 - `add_non_penetration`  each finger's segment in one convex free region (binaries per
                          finger per segment), at every free slice of the step;
+- `add_initial_box`      optionally, every pose of a requested box Q0 free at t = 1;
 - `add_smoothness`       |p''| <= a_max and the paper's cost sum ||p''||^2.
 
 Why the loops make a cage (the argument the margins serve): witnesses with the same pieces
@@ -48,6 +49,7 @@ BASE_MARGIN = 0.01  # cm, numerical room on every membership
 CAP_MARGIN = 0.01  # cm, depth of the fingers inside the object at a cap
 CONTACT_CLEARANCE = 1e-4  # cm: final contacts 1 µm outside O_r (verifier: touch, no overlap)
 ACCEL_MAX = 4.0  # cm per step^2 (|p''|_inf)
+BOX_SLICE_STEP = math.radians(8.0)  # between the orientations at which Q0's box is kept free
 
 
 @dataclass
@@ -72,6 +74,9 @@ class ModelOptions:
     # one piece per segment (exit piece = entry piece): a restriction of the junction model,
     # which HiGHS's presolve shrinks (the T at +-15 deg needs a junction at one finger only).
     junction_fingers: tuple[int, ...] | None = None
+    # The paper's robust inner box Q0 = [x1,x2] x [y1,y2] x [th1,th2] (cm, cm, cm, cm, rad,
+    # rad): every pose of it is kept free at the first waypoint (see `add_initial_box`).
+    q0_box: tuple[float, ...] | None = None
 
 
 @dataclass
@@ -475,6 +480,38 @@ def add_non_penetration(model: Miqp1, options: ModelOptions) -> None:
                         member(prog, "non_penetration.free_region", regions[r], theta,
                                model.p[t].col(i), margin,
                                z[r, i] if len(allowed[i]) > 1 else None, radius)
+        if k == 0 and options.q0_box is not None:
+            add_initial_box(model, options.q0_box, z, allowed)
+
+
+def add_initial_box(model: Miqp1, box: tuple[float, ...], z: VariableMatrix,
+                    allowed: list[list[int]]) -> None:
+    """The paper's robust inner box: the object at every pose of [x1,x2]x[y1,y2]x[th1,th2]
+    (cm, rad) misses every finger at t = 1, each finger in its first segment's free region.
+
+    Why that is all the box needs: the box's poses at one orientation form a convex set
+    containing the goal position, and it is free, so it cannot meet the caging loop, which
+    lies in the C-obstacles; the loop's winding number around the goal (one) is then its
+    winding number around the whole box, and the free box is connected to the free goal
+    axis. So the box lies in the caged component at t = 1, i.e. in Q0. A finger misses the
+    object at every translation of the box at one orientation when its position relative to
+    the 4 corners lies in one convex free region (those 4 points span the set); between the
+    sampled orientations the arcs stay inside with the sagitta margin.
+    """
+    prog, om = model.program, model.om
+    x1, x2, y1, y2, th1, th2 = box
+    corners = {(x, y) for x in (x1, x2) for y in (y1, y2)}
+    slices = np.linspace(th1, th2, max(2, math.ceil((th2 - th1) / BOX_SLICE_STEP) + 1))
+    delta = (th2 - th1) / (len(slices) - 1)
+    for c in sorted(corners):
+        reach = om.box_radius + math.hypot(*c)
+        margin = BASE_MARGIN + reach * (1.0 - math.cos(delta / 2.0))
+        for theta in slices:
+            for i in range(model.p[0].cols):
+                for r in allowed[i]:
+                    member(prog, "initial_box.free_region", om.regions[r], float(theta),
+                           model.p[0].col(i) - np.asarray(c), margin,
+                           z[r, i] if len(allowed[i]) > 1 else None, reach)
 
 
 # -- smoothness and cost -----------------------------------------------------------------------

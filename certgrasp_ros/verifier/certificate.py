@@ -97,11 +97,15 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
                 max_finger_step: float | None = None, theta_max_deg: float | None = None,
                 eps_xy: float | None = None, eps_theta_deg: float | None = None,
                 contact_tol: float | None = None, penetration_tol: float | None = None,
-                disc_step_deg: float | None = None) -> Certificate:
+                disc_step_deg: float | None = None,
+                q0_box: tuple[float, ...] | None = None) -> Certificate:
     """Certify (or refuse) a plan. pieces: convex CCW (k,2) arrays in metres (object frame =
-    goal frame); waypoints: (N_T, N, 2) finger centres. Options default to DEFAULTS."""
+    goal frame); waypoints: (N_T, N, 2) finger centres. Options default to DEFAULTS.
+    q0_box (x1, x2, y1, y2 in m, θ1, θ2 in degrees): a box of initial poses the plan is asked
+    to certify; then Q0 must contain it (check `q0_holds_box`)."""
     t_start = time.perf_counter()
     opt = _options(locals())
+    box = check_q0_box(q0_box)
     # Same validation as plan files: convex pieces made CCW (the half-plane geometry
     # relies on it), finite waypoints of one finger count, radius >= 0.
     from certgrasp_ros.plan_file import plan_finger_radius, plan_pieces, plan_waypoints
@@ -181,6 +185,14 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
     if res.start is not None and q0.empty:
         reasons.append("the certified initial set Q0 is empty: no pose with any slack around "
                        "the goal is guaranteed (the fingers start in contact)")
+    if box is not None:
+        x1, x2, y1, y2, t1, t2 = box
+        q0_dict["required_box"] = {"x": [x1, x2], "y": [y1, y2], "theta_deg": [t1, t2]}
+        checks["q0_holds_box"] = q0.holds_box((x1, x2, y1, y2, math.radians(t1),
+                                               math.radians(t2)))
+        if not checks["q0_holds_box"]:
+            reasons.append(f"the certified initial set Q0 does not contain the requested box "
+                           f"{box_text(box)}")
 
     certified = all(checks.values())
     if certified and reasons:  # defensive: a reason always means not certified
@@ -241,6 +253,32 @@ def _options(given: dict) -> dict:
     if opt["max_finger_step"] > 0.1:
         raise InputError(f"max finger step {opt['max_finger_step']} m is too coarse")
     return opt
+
+
+def check_q0_box(q0_box) -> tuple[float, ...] | None:
+    """The box as six floats (m, m, m, m, deg, deg), or InputError; None stays None."""
+    if q0_box is None:
+        return None
+    try:
+        box = tuple(float(v) for v in q0_box)
+    except (TypeError, ValueError):
+        raise InputError(f"q0_box must be six numbers x1,x2,y1,y2,th1,th2, got {q0_box!r}") \
+            from None
+    if len(box) != 6 or not all(math.isfinite(v) for v in box):
+        raise InputError(f"q0_box must be six finite numbers x1,x2,y1,y2,th1,th2, got "
+                         f"{q0_box!r}")
+    x1, x2, y1, y2, t1, t2 = box
+    if not (x1 <= 0 <= x2 and y1 <= 0 <= y2 and t1 <= 0 <= t2):
+        raise InputError("the Q0 box must contain the goal (x1 <= 0 <= x2, y1 <= 0 <= y2, "
+                         "th1 <= 0 <= th2)")
+    return box
+
+
+def box_text(box: tuple[float, ...]) -> str:
+    """x [a, b] mm, y [c, d] mm, θ [e, f]° for a box in m, m, m, m, deg, deg."""
+    x1, x2, y1, y2, t1, t2 = box
+    return (f"x [{x1 * 1e3:g}, {x2 * 1e3:g}] mm, y [{y1 * 1e3:g}, {y2 * 1e3:g}] mm, "
+            f"θ [{t1:g}, {t2:g}]°")
 
 
 def _goal_free(obj, radius: float, wp: np.ndarray, tol: float) -> list[str]:

@@ -9,6 +9,7 @@ q*, hence lie inside the caging component: every pose in Q0 is truly caged at τ
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,6 +59,23 @@ class InitialSet:
         while holds(lo):
             lo -= 1
         return (lo + 1) * self.dtheta, hi * self.dtheta
+
+    def holds_box(self, box: tuple[float, ...]) -> bool:
+        """Whether every pose of the box (x1, x2, y1, y2 in m, θ1, θ2 in rad) is in Q0.
+
+        Exact for this under-approximation: the box's rectangle must lie in the certified
+        parts of every orientation interval the box's θ range meets."""
+        x1, x2, y1, y2, t1, t2 = box
+        if self.empty or x1 > x2 or y1 > y2 or t1 > t2:
+            return False
+        rect = shapely.MultiPoint([(x1, y1), (x2, y2)]).envelope  # a point or line if flat
+        k_lo = math.floor(t1 / self.dtheta + 1e-9)
+        k_hi = max(k_lo, math.ceil(t2 / self.dtheta - 1e-9) - 1)
+        for k in range(k_lo, k_hi + 1):
+            parts = self.regions.get(k)
+            if not parts or not shapely.union_all(parts).covers(rect):
+                return False
+        return True
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """n poses (x, y, θ) drawn uniformly (by area × Δθ) from Q0, by rejection."""
