@@ -136,6 +136,16 @@ def plan_waypoints(plan: dict, source: str = "plan") -> np.ndarray:
     return arr
 
 
+def certified_box(certificate: dict) -> dict | None:
+    """The box of initial poses to show and to place objects in: the box the plan was asked
+    to certify (`plan --q0`) when the verifier holds it, since its user sized it to their
+    placement; else the verifier's own inner box ({x, y, theta_deg}, or None)."""
+    q0 = (certificate or {}).get("q0") or {}
+    if certificate.get("q0_holds_box") and q0.get("required_box"):
+        return q0["required_box"]
+    return q0.get("inner_box")
+
+
 def q0_theta_text(q0: dict) -> str:
     """"Q0 theta in [a, b] deg", plus the range at the goal position when it is narrower:
     the two differ when Q0's outer slices hold only poses shifted off the goal, and a user
@@ -145,6 +155,11 @@ def q0_theta_text(q0: dict) -> str:
     goal = q0.get("goal_theta_range_deg")
     if goal and (goal[0] > lo + 1e-9 or goal[1] < hi - 1e-9):
         text += f" ([{goal[0]:.1f}, {goal[1]:.1f}] at the goal position)"
+    box = q0.get("required_box")
+    if box:  # only certified plans are described here, and their Q0 holds the box
+        from certgrasp_ros.verifier.certificate import box_text
+
+        text += f", holding the requested box {box_text((*box['x'], *box['y'], *box['theta_deg']))}"
     return text
 
 

@@ -23,6 +23,7 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from certgrasp_ros.execution.trajectory import JointTrajectory, validate_trajectory
+from certgrasp_ros.plan_file import certified_box
 from certgrasp_ros.rotations import rotation_from_rpy
 
 CERTIFICATE_STATUS_NAME = "certgrasp/certificate"
@@ -226,7 +227,7 @@ def markers_msg(plan: Mapping, stamp: Time) -> MarkerArray:
                     False,
                 )
             )
-    box = ((plan.get("certificate") or {}).get("q0") or {}).get("inner_box") or {}
+    box = certified_box(plan.get("certificate") or {}) or {}
     if "x" in box and "y" in box:
         (x1, x2), (y1, y2) = box["x"], box["y"]
         corners = np.array([[x1, y1], [x2, y1], [x2, y2], [x1, y2]])

@@ -118,5 +118,9 @@ def test_q0_theta_text_names_the_goal_range_only_when_narrower():
     wider = {"theta_range_deg": [-23.5, 23.5], "goal_theta_range_deg": [-15.5, 15.0]}
     assert q0_theta_text(wider) == ("Q0 theta in [-23.5, 23.5] deg "
                                     "([-15.5, 15.0] at the goal position)")
+    boxed = {**same, "required_box": {"x": [-0.002, 0.002], "y": [-0.001, 0.003],
+                                      "theta_deg": [-10.0, 10.0]}}
+    assert q0_theta_text(boxed) == ("Q0 theta in [-10.0, 10.0] deg, holding the requested box "
+                                    "x [-2, 2] mm, y [-1, 3] mm, θ [-10, 10]°")
     old_file = {"theta_range_deg": [-5.0, 5.0]}  # plans written before the field existed
     assert q0_theta_text(old_file) == "Q0 theta in [-5.0, 5.0] deg"

@@ -44,6 +44,21 @@ def test_plan_file_is_reverified_and_published_latched(probe, node_procs, plan_f
     assert {"object", "finger_paths", "q0"} <= spaces
     assert markers.markers[1].header.frame_id == "yumi_base_link"
 
+    # a box of initial poses (q0_box) is checked on the loaded plan's Q0 too
+    box = "-0.0002,0.0002,-0.0002,0.0002,-1,1"
+    assert set_remote_parameters(probe, NODE, {"q0_box": box})[0].successful
+    held = probe.call(Trigger, "/plan_grasp", timeout=120)
+    assert held.success, held.message
+    assert "holding the requested box x [-0.2, 0.2] mm, y [-0.2, 0.2] mm, θ [-1, 1]°" in (
+        held.message)
+    assert set_remote_parameters(probe, NODE, {"q0_box": "-0.02,0.02,-0.02,0.02,-1,1"})[
+        0].successful
+    missed = probe.call(Trigger, "/plan_grasp", timeout=120)
+    assert not missed.success
+    assert missed.message.endswith("the certified initial set Q0 does not contain the "
+                                   "requested box x [-20, 20] mm, y [-20, 20] mm, θ [-1, 1]°")
+    assert set_remote_parameters(probe, NODE, {"q0_box": ""})[0].successful
+
     # an uncertified plan file: refused with the verifier's reason, nothing new latched
     results = set_remote_parameters(probe, NODE, {"plan_file": str(plan_files["uncertified"])})
     assert results[0].successful

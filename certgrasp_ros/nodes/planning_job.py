@@ -130,6 +130,7 @@ def _plan(request: PlanRequest) -> dict:
 
 
 def _load_and_verify(request: PlanRequest) -> dict:
+    from certgrasp_ros.cli.verify import parse_q0
     from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
     from certgrasp_ros.verifier import verify_plan
 
@@ -139,7 +140,8 @@ def _load_and_verify(request: PlanRequest) -> dict:
         raise InputError(
             f"plan file {request.plan_file} has no joint_trajectory (plan it with --robot yumi)"
         )
-    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan))
+    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
+                       q0_box=parse_q0(request.q0_box or None))
     plan["certificate"] = cert.to_dict()
     if not cert.certified:
         return {

@@ -69,14 +69,13 @@ class Q0Box:
 
     @classmethod
     def from_certificate(cls, certificate: Mapping) -> Q0Box:
-        """From a certificate dict (plan file `certificate` or `Certificate.to_dict()`): the
-        box the plan was asked to certify (`plan --q0`) when the verifier holds it, since its
-        user sized it to their placement; else the verifier's own inner box."""
+        """From a certificate dict (plan file `certificate` or `Certificate.to_dict()`), with
+        `plan_file.certified_box`'s choice of box."""
+        from certgrasp_ros.plan_file import certified_box
+
         if not certificate.get("certified", False):
             raise NotCertifiedError("the plan is not certified: it has no Q0 for the object")
-        q0 = certificate.get("q0") or {}
-        box = q0.get("required_box") if certificate.get("q0_holds_box") else None
-        box = box or q0.get("inner_box")
+        box = certified_box(certificate)
         if box is None:
             raise InputError("the certificate has no q0.inner_box")
         return cls.from_inner_box(box)
