@@ -235,7 +235,7 @@ def advise_placement(
         if narrow:
             sentence += (
                 f" Q0 is narrower than the placement margin in {', '.join(narrow)} "
-                f"({box.describe()}): aim for its centre, or re-plan for a larger Q0."
+                f"({box.describe()}): aim for its centre, or re-plan for a larger Q0 (plan --q0)."
             )
     return PlacementAdvice(
         inside=inside,
