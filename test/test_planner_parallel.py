@@ -31,7 +31,7 @@ def test_parallel_attempts_cover_the_same_search_as_sequential():
     par, par_attempts = _attempted(2)
     assert not seq.certified and not par.certified
     assert len(seq_attempts) >= 2 and par_attempts == seq_attempts
-    assert "MIPs infeasible" in par.reason
+    assert "all infeasible: a smaller rotation range than ±10° may be feasible" in par.reason
 
 
 def test_parallel_plan_is_verified():

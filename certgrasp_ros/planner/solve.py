@@ -508,8 +508,15 @@ def _summary(attempts: list[Attempt], options: PlanOptions, elapsed: float) -> s
         return f"time limit of {options.time_limit:g} s reached before any MIP was solved"
     rejected = [a for a in attempts if a.reason.startswith("verifier")]
     infeasible = [a for a in attempts if a.status.lower().startswith("infeasible")]
-    parts = [f"{len(attempts)} final-grasp candidates tried in {elapsed:.1f} s"]
-    if infeasible:
+    grasps = len({a.candidate for a in attempts})
+    parts = [f"{len(attempts)} MIPs over {grasps} final grasp{'s' if grasps > 1 else ''} "
+             f"tried in {elapsed:.1f} s"]
+    if len(infeasible) == len(attempts):
+        # Every model level is a sound MIQP1: a smaller range or a box is a smaller demand.
+        what = "Q0 box or " if options.q0_box is not None else ""
+        parts.append(f"all infeasible: a smaller {what}rotation range than "
+                     f"±{math.degrees(options.theta):g}° may be feasible")
+    elif infeasible:
         parts.append(f"{len(infeasible)} MIPs infeasible")
     if rejected:
         parts.append(f"{len(rejected)} rejected by the verifier (last: {rejected[-1].reason})")
