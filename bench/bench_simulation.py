@@ -2,7 +2,7 @@
 
 Run: .venv/bin/python bench/bench_simulation.py [--trials N] [--seeds K] [--replan]
 Plans: config/example_plan.json (the hand-made certified T), then the planner's plans in
-bench/results/simulation_plans/ (T at +-10 deg, rpg01..rpg12 at +-15 deg; made with
+bench/results/simulation_plans/ (the T and rpg01..rpg12 at +-15 deg; made with
 `certgrasp plan NAME --theta DEG --out ...` when missing or with --replan). For every plan
 the verifier certifies: N trials from its Q0, frictionless (timed: sampling, re-verification
 and the trials), then the same poses with finger friction 0.2 and 0.5. For both T plans:
@@ -37,7 +37,7 @@ from certgrasp_ros.simulation.figure import write_benchmark_figure, write_compar
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANS = ROOT / "bench" / "results" / "simulation_plans"
-PLANNED = [("T", 10.0)] + [(f"rpg{i:02d}", 15.0) for i in range(1, 13)]
+PLANNED = [("T", 15.0)] + [(f"rpg{i:02d}", 15.0) for i in range(1, 13)]
 FRICTIONS = (0.2, 0.5)
 
 
