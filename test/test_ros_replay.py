@@ -112,6 +112,9 @@ def test_main_job_runs_on_the_recording(tmp_path):
     # the camera step comes between planning and execution (truth: x 2 mm, y -1 mm, θ 2°)
     out = run.stdout
     assert "apriltag_pose:  IN Q0 - The object is inside Q0" in out
+    # the placement check uses the box the demo plan was asked to certify (--q0)
+    assert "Q0: x -3.0…+3.0 mm, y -3.0…+3.0 mm, θ -6.0…+6.0°" in out
+    assert "holding the requested box x [-3, 3] mm, y [-3, 3] mm, θ [-6, 6]°" in out
     assert out.index("/plan_grasp:") < out.index("apriltag_pose:") < out.index("/execute_grasp:")
     placed = re.search(r"object: +square at x (\S+) m, y (\S+) m, theta (\S+) deg", out)
     assert placed, out

@@ -25,8 +25,11 @@ from certgrasp_ros.errors import InputError, NotCertifiedError
 from certgrasp_ros.paths import config_path, share_dir
 
 DEFAULT_BAG = "default_plan_joint_states"  # test/data/bags/<this>: mirror run of the default plan
-# The default plan: `certgrasp plan square --robot yumi --steps 4 --theta 10` (deterministic)
+# The default plan: `certgrasp plan square --robot yumi --steps 4 --theta 10
+# --q0=-0.003,0.003,-0.003,0.003,-6,6` (deterministic). The box doubles the orientation
+# error the placement check accepts (the plan's own inner box without it: +-3 deg).
 DEMO_OBJECT, DEMO_STEPS, DEMO_THETA_DEG = "square", 4, 10.0
+DEMO_Q0_BOX = "-0.003,0.003,-0.003,0.003,-6,6"
 SHIPPED_TOPICS = [
     "/joint_states",
     "/yumi/joint_command",
@@ -78,6 +81,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=DEMO_THETA_DEG,
         help=f"rotational range +-deg for --plan live (default {DEMO_THETA_DEG:g})",
+    )
+    parser.add_argument(
+        "--q0",
+        default=DEMO_Q0_BOX,
+        metavar="x1,x2,y1,y2,th1,th2",
+        help="box of initial poses the --plan live plan must certify (m, deg; '' for none; "
+        f"default {DEMO_Q0_BOX})",
     )
     parser.add_argument(
         "--hardware",
@@ -260,12 +270,20 @@ def main(args: argparse.Namespace) -> int:
         raise InputError(f"bag output {bag_out} already exists")
     if args.plan_file and not Path(args.plan_file).is_file():
         raise InputError(f"plan file {args.plan_file} does not exist")
+    if args.q0:
+        from certgrasp_ros.cli.verify import parse_q0
+
+        *_, th1, th2 = parse_q0(args.q0)
+        if th1 < -args.theta or th2 > args.theta:
+            raise InputError(f"--q0 θ range [{th1:g}, {th2:g}]° must lie within ±{args.theta:g}°"
+                             " (--theta)")
     squeeze = args.plan == "squeeze" and not args.plan_file
     live = args.plan == "live" and not args.plan_file
-    default_plan = live and (args.object, args.steps, args.theta) == (
+    default_plan = live and (args.object, args.steps, args.theta, args.q0) == (
         DEMO_OBJECT,
         DEMO_STEPS,
         DEMO_THETA_DEG,
+        DEMO_Q0_BOX,
     )
     hardware = args.hardware
     if hardware == "auto":
@@ -312,6 +330,8 @@ def main(args: argparse.Namespace) -> int:
                 "theta_range_deg": repr(float(args.theta)),
             }
         )
+        if args.q0:
+            planner["q0_box"] = args.q0
     graph.start("mock_hardware", config_path("mock_hardware.params.yaml"), mock)
     graph.start("planner", config_path("planner.params.yaml"), planner)
     graph.start("executor", config_path("executor.params.yaml"), {})

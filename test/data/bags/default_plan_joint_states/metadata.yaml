@@ -3,25 +3,48 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1720067521
+    nanoseconds: 1703540372
   files:
   - duration:
-      nanoseconds: 1720067521
-    message_count: 834
+      nanoseconds: 1703540372
+    message_count: 830
     path: default_plan_joint_states.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797460661191862501
-  message_count: 834
+      nanoseconds_since_epoch: 1797467651979462222
+  message_count: 830
   relative_file_paths:
   - default_plan_joint_states.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797460661191862501
+    nanoseconds_since_epoch: 1797467651979462222
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 402
+  - message_count: 403
     topic_metadata:
       name: /yumi/joint_command
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 10
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 425
+    topic_metadata:
+      name: /joint_states
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -88,27 +111,4 @@ rosbag2_bagfile_information:
       type: diagnostic_msgs/msg/DiagnosticArray
       type_description_hash: 
         RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-  - message_count: 430
-    topic_metadata:
-      name: /joint_states
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 4294967295
-          sec: 2147483647
-        depth: 10
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 4294967295
-          sec: 2147483647
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 4294967295
-          sec: 2147483647
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/JointState
-      type_description_hash: 
-        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
   version: 9
