@@ -53,6 +53,15 @@ def test_initial_poses_stay_in_the_q0_box():
     assert poses[:, 1].mean() > 0.0005  # not centred on zero: the box is used, not a default
 
 
+def test_a_held_requested_box_is_sampled_instead_of_the_inner_box():
+    data = _plan([GRASP + 0.02 * NORMALS, GRASP])
+    data["certificate"]["q0_holds_box"] = True
+    data["certificate"]["q0"]["required_box"] = {"x": [-0.004, -0.003], "y": [0.0, 0.001],
+                                                 "theta_deg": [-1, 1]}
+    poses = sample_initial_poses(plan_from_dict(data), 50, np.random.default_rng(1), q0="box")
+    assert poses[:, 0].max() <= -0.003 and np.abs(poses[:, 2]).max() <= np.deg2rad(1) + 1e-12
+
+
 def test_pose_errors_are_the_papers_l1_in_mm_plus_degrees_with_wrapped_angles():
     e = pose_errors(np.array([[0.001, -0.002, 2 * np.pi - np.deg2rad(0.5)]]))
     assert e["dtheta_deg"][0] == pytest.approx(0.5)

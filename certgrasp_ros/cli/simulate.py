@@ -37,7 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_simulation_arguments(parser)
     parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
                         help="sample the re-verified exact Q0 (default) or the plan "
-                             "certificate's stored q0.inner_box (for edited plans)")
+                             "certificate's stored box: a held --q0 box, else q0.inner_box (for "
+                             "edited plans)")
 
 
 def check_simulation_arguments(args: argparse.Namespace) -> None:

@@ -67,9 +67,12 @@ def load_plan(path: str | Path) -> PlanForSimulation:
 
 
 def q0_box(certificate: dict) -> np.ndarray:
-    """The certificate's inner box of Q0 as [[x1,x2],[y1,y2],[t1,t2]] (metres, radians)."""
+    """The certificate's box of Q0 (`plan_file.certified_box`: a held `--q0` box, else the
+    inner box) as [[x1,x2],[y1,y2],[t1,t2]] (metres, radians)."""
+    from certgrasp_ros.plan_file import certified_box
+
     q0 = certificate.get("q0") if isinstance(certificate, dict) else None
-    box = q0.get("inner_box") if isinstance(q0, dict) else None
+    box = certified_box(certificate) if isinstance(q0, dict) else None
     try:
         out = np.array([box["x"], box["y"], np.deg2rad(box["theta_deg"])], dtype=float)
     except (TypeError, KeyError, ValueError) as exc:
