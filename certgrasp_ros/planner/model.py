@@ -388,7 +388,12 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     (w_{i-1}, w_i, T., T.) each inside one convex piece, and the polygon of the T's lies
     inside the hub's piece: every point the loop winds around is inside a C-obstacle.
     Physically: for each fan triangle one pose of the object at theta = cap holds those
-    three fingers. One binary per cap picks the hub.
+    three fingers. One binary per cap picks the hub, at each end of the segment. Where both
+    ends pick the same hub the cover rows are linear in (finger positions, cap points)
+    under the same active rows, so the interpolated cap covers the interpolated loop all
+    along the segment; where they differ the model proves the cap at the ends only, and
+    the verifier decides in between. (Tying the two ends' hubs lost rpg03 at +-15 deg in
+    the benchmark, 2026-12-17, so it is not required.)
     """
     prog, om, sch = model.program, model.om, model.schedule
     radius = om.box_radius + om.object_radius
