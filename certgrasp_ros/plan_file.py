@@ -140,7 +140,8 @@ def certified_box(certificate: dict) -> dict | None:
     """The box of initial poses to show and to place objects in: the box the plan was asked
     to certify (`plan --q0`) when the verifier holds it, since its user sized it to their
     placement; else the verifier's own inner box ({x, y, theta_deg}, or None)."""
-    q0 = (certificate or {}).get("q0") or {}
+    certificate = certificate or {}
+    q0 = certificate.get("q0") or {}
     if certificate.get("q0_holds_box") and q0.get("required_box"):
         return q0["required_box"]
     return q0.get("inner_box")
