@@ -74,7 +74,9 @@ def draw_plan(plan: dict, pieces, radius: float, wp: np.ndarray, out: Path, n_sa
 
 
 def _box_samples(cert: dict, n: int, rng: np.random.Generator) -> np.ndarray:
-    box = (cert.get("q0") or {}).get("inner_box")
+    from certgrasp_ros.plan_file import certified_box
+
+    box = certified_box(cert)
     if not box or n == 0:
         return np.zeros((0, 3))
     return np.column_stack([rng.uniform(*box["x"], n), rng.uniform(*box["y"], n),

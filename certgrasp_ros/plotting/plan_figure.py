@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from certgrasp_ros.plan_file import certified_box
+
 
 def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.ndarray,
                 cert: dict, samples: np.ndarray, slice_data: dict | None = None,
@@ -73,7 +75,7 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
             pad = max(x1 - x0, y1 - y0) * 1.2 + 2e-3
             ax.set_xlim(x0 - pad, x1 + pad)
             ax.set_ylim(y0 - pad, y1 + pad)
-        box = cert.get("q0", {}).get("inner_box")
+        box = certified_box(cert)
         if box:
             (bx0, bx1), (by0, by1) = box["x"], box["y"]
             ax.plot([bx0, bx1, bx1, bx0, bx0], [by0, by0, by1, by1, by0], "k--", lw=1,
