@@ -79,6 +79,16 @@ def test_compare_json_has_both_strategies_from_the_same_poses(plan_file, tmp_pat
     assert fig.stat().st_size > 10_000
 
 
+def test_compare_can_sample_the_certificates_box(plan_file, capsys):
+    assert main(["compare", "--plan", str(plan_file), "--trials", "2", "--speed", "20",
+                 "--q0", "box", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["q0_sampler"] == "box" and out["certified"]["trials"] == 2
+    assert main(["compare", "--plan", str(plan_file), "--trials", "1", "--speed", "20",
+                 "--q0", "box"]) == 0
+    assert "1 initial poses from the certificate's Q0 box" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize(
     "argv_tail, text",
     [

@@ -69,7 +69,7 @@ def main(args: argparse.Namespace) -> int:
     else:
         plan = plan_object(args.object, args.theta, args.time_limit)
     poses, outcomes = compare_strategies(plan, args.trials, args.seed, friction=args.friction,
-                                         baseline_grasp=args.baseline_grasp,
+                                         baseline_grasp=args.baseline_grasp, q0=args.q0,
                                          trial_options=trial_options(args))
     certified, baseline = (o.summary() for o in outcomes)
     if args.output:
@@ -80,10 +80,12 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         json.dump({"certified": certified, "baseline": baseline, "object": plan.name,
                    "plan": args.plan, "seed": args.seed,
-                   "baseline_grasp": args.baseline_grasp}, sys.stdout, indent=2)
+                   "baseline_grasp": args.baseline_grasp, "q0_sampler": args.q0}, sys.stdout,
+                  indent=2)
         print()
     else:
-        print(f"{plan.name}: {args.trials} initial poses from the verifier's Q0 "
+        where = "the verifier's Q0" if args.q0 == "verifier" else "the certificate's Q0 box"
+        print(f"{plan.name}: {args.trials} initial poses from {where} "
               f"(seed {args.seed}), fingers at {args.speed:g} mm/s")
         print(format_summary(certified))
         print(format_summary(baseline))

@@ -27,6 +27,10 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--speed", type=float, default=10.0, metavar="MM_S",
                         help="finger speed along the waypoints [mm/s] (default 10)")
+    parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
+                        help="sample the re-verified exact Q0 (default) or uniformly the "
+                             "plan certificate's stored box: a held --q0 box, else "
+                             "q0.inner_box (the paper's Q0 when it is a box; edited plans)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("-o", "--output", metavar="FIG.png", default=None,
                         help="write a figure (.png, .pdf or .svg)")
@@ -35,10 +39,6 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("plan", metavar="PLAN.json", help="plan file (certgrasp-plan/1)")
     add_simulation_arguments(parser)
-    parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
-                        help="sample the re-verified exact Q0 (default) or the plan "
-                             "certificate's stored box: a held --q0 box, else q0.inner_box (for "
-                             "edited plans)")
 
 
 def check_simulation_arguments(args: argparse.Namespace) -> None:
