@@ -1,5 +1,6 @@
 """`certgrasp bench --robot`: a robot row counts as certified only with an executable
-trajectory, and a bad robot name fails before any planning."""
+trajectory, and a bad robot name fails before any planning; `--q0` plans every object for
+a box."""
 
 from __future__ import annotations
 
@@ -39,3 +40,14 @@ def test_bench_rejects_an_unknown_robot_before_planning(capsys):
     assert main(["bench", "--objects", "square", "--robot", "r2d2", "--plot", "none"]) == 2
     err = capsys.readouterr().err
     assert "r2d2" in err and len(err.strip().splitlines()) == 1
+
+
+def test_bench_with_a_q0_box_plans_for_it(capsys):
+    out = _bench_json(capsys, "--q0=-0.002,0.002,-0.002,0.002,-10,10")
+    row = out["results"][0]
+    assert out["q0"] == "-0.002,0.002,-0.002,0.002,-10,10"
+    assert row["certified"], row["reason"]
+    assert main(["bench", "--objects", "square", "--theta", "10", "--plot", "none",
+                 "--q0=-0.002,0.002,-0.002,0.002,-15,15"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "within the certified range ±10°" in err

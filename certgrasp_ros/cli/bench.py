@@ -37,6 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="plan with the robot's gripper constraints (config/NAME.yaml); an "
                              "object counts as certified only with an executable joint "
                              "trajectory, as in `certgrasp plan --robot`")
+    parser.add_argument("--q0", default=None, metavar="x1,x2,y1,y2,th1,th2",
+                        help="plan every object for this box of initial poses (m, deg), as "
+                             "`certgrasp plan --q0`: certified only if the verifier's Q0 "
+                             "holds it")
     parser.add_argument("--simulate", action="store_true",
                         help=f"also simulate each certified plan from {SIM_TRIALS} initial "
                              "poses in its Q0 (MuJoCo, frictionless) and add the success rate")
@@ -71,7 +75,8 @@ def simulate_row(plan: dict, name: str) -> dict:
 
 
 def run_object(name: str, theta_deg: float, time_limit: float,
-               simulate: bool = False, robot: str | None = None) -> dict:
+               simulate: bool = False, robot: str | None = None,
+               q0_box: tuple[float, ...] | None = None) -> dict:
     """One benchmark row. With a robot the trajectory's IK and checks count in the times:
     a certified plan the arms cannot execute is no use on that robot."""
     from certgrasp_ros.cli.plan import add_joint_trajectory, robot_gripper_constraints
@@ -82,7 +87,7 @@ def run_object(name: str, theta_deg: float, time_limit: float,
     gc = robot_gripper_constraints(robot) if robot else None
     t0 = time.perf_counter()
     res = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit,
-                                      gripper_constraints=gc))
+                                      q0_box=q0_box, gripper_constraints=gc))
     certified, reason = bool(res.certified), res.reason
     plan = res.plan_dict(obj) if certified else None
     if certified and robot:
@@ -116,10 +121,12 @@ def run_object(name: str, theta_deg: float, time_limit: float,
 
 
 def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.cli.plan import parse_q0
     from certgrasp_ros.geometry.objects import benchmark_names
 
     if not (0 < args.theta < 60):
         raise InputError("--theta must be in (0, 60) degrees")
+    q0_box = parse_q0(args.q0, args.theta)
     names = benchmark_names() if not args.objects else [
         n.strip() for n in args.objects.split(",") if n.strip()]
     if not names:
@@ -130,14 +137,14 @@ def main(args: argparse.Namespace) -> int:
         robot_gripper_constraints(args.robot)
     results = []
     for name in names:
-        row = run_object(name, args.theta, args.time_limit, args.simulate, args.robot)
+        row = run_object(name, args.theta, args.time_limit, args.simulate, args.robot, q0_box)
         results.append(row)
         if not args.json:
             print(_row_text(row), flush=True)
     times = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
     median = statistics.median(times)
     worst = max(times)
-    out = {"machine": machine(), "theta_deg": args.theta, "robot": args.robot,
+    out = {"machine": machine(), "theta_deg": args.theta, "robot": args.robot, "q0": args.q0,
            "results": results,
            "median_time_to_certified_s": round(median, 3),
            "worst_time_to_certified_s": round(worst, 3),
@@ -149,6 +156,7 @@ def main(args: argparse.Namespace) -> int:
     else:
         n_ok = out["certified"]
         on = f" on {args.robot} (with an executable joint trajectory)" if args.robot else ""
+        on += f", Q0 holding the box {args.q0}" if args.q0 else ""
         print(f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg{on}; time to certified: "
               f"median {median:.2f} s, worst {worst:.2f} s"
               + ("" if n_ok == len(results) else " (uncertified objects count their total)"))

@@ -273,10 +273,7 @@ def main(args: argparse.Namespace) -> int:
     if args.q0:
         from certgrasp_ros.cli.verify import parse_q0
 
-        *_, th1, th2 = parse_q0(args.q0)
-        if th1 < -args.theta or th2 > args.theta:
-            raise InputError(f"--q0 θ range [{th1:g}, {th2:g}]° must lie within ±{args.theta:g}°"
-                             " (--theta)")
+        parse_q0(args.q0, args.theta)  # a bad box exits 2 before any node starts
     squeeze = args.plan == "squeeze" and not args.plan_file
     live = args.plan == "live" and not args.plan_file
     default_plan = live and (args.object, args.steps, args.theta, args.q0) == (

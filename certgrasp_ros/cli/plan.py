@@ -36,11 +36,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
-def parse_q0(text: str | None) -> tuple[float, ...] | None:
-    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in rad), or InputError."""
+def parse_q0(text: str | None, theta: float | None = None) -> tuple[float, ...] | None:
+    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in rad), or InputError (see verify.parse_q0;
+    `theta` in degrees)."""
     from certgrasp_ros.cli.verify import parse_q0 as parse_box
 
-    box = parse_box(text)
+    box = parse_box(text, theta)
     return None if box is None else (*box[:4], math.radians(box[4]), math.radians(box[5]))
 
 
@@ -71,7 +72,7 @@ def main(args: argparse.Namespace) -> int:
     from certgrasp_ros.planner import PlanOptions, plan_grasp
 
     obj = load_object(args.object)
-    q0 = parse_q0(args.q0)
+    q0 = parse_q0(args.q0, args.theta)
     if args.fingers < 1:
         raise InputError(f"--fingers must be a positive integer (got {args.fingers})")
     gc = robot_gripper_constraints(args.robot) if args.robot else None

@@ -28,8 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "m, deg, deg)")
 
 
-def parse_q0(text: str | None) -> tuple[float, ...] | None:
-    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in degrees), or InputError."""
+def parse_q0(text: str | None, theta: float | None = None) -> tuple[float, ...] | None:
+    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in degrees), or InputError; with `theta`
+    (deg) its θ range must also lie within ±theta, the range a plan certifies."""
     if text is None:
         return None
     try:
@@ -38,7 +39,7 @@ def parse_q0(text: str | None) -> tuple[float, ...] | None:
         vals = ()
     if len(vals) != 6:
         raise InputError(f"--q0 '{text}': expected six numbers x1,x2,y1,y2,th1,th2")
-    return check_q0_box(vals)
+    return check_q0_box(vals, theta)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -162,10 +162,7 @@ def check_request(obj, options: PlanOptions) -> float:
     if options.q0_box is not None:
         from certgrasp_ros.verifier.certificate import check_q0_box
 
-        *_, th1, th2 = check_q0_box(_verifier_box(options.q0_box))
-        if th1 < -math.degrees(options.theta) - 1e-9 or th2 > math.degrees(options.theta) + 1e-9:
-            raise InputError(f"--q0 θ range [{th1:g}, {th2:g}]° must lie within the certified "
-                             f"range ±{math.degrees(options.theta):g}° (--theta)")
+        check_q0_box(_verifier_box(options.q0_box), math.degrees(options.theta))
     radius = options.finger_radius
     if radius is None:
         radius = obj.finger_radius if obj.finger_radius is not None else DEFAULT_FINGER_RADIUS

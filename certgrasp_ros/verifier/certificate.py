@@ -255,8 +255,9 @@ def _options(given: dict) -> dict:
     return opt
 
 
-def check_q0_box(q0_box) -> tuple[float, ...] | None:
-    """The box as six floats (m, m, m, m, deg, deg), or InputError; None stays None."""
+def check_q0_box(q0_box, theta: float | None = None) -> tuple[float, ...] | None:
+    """The box as six floats (m, m, m, m, deg, deg), or InputError; None stays None. With
+    `theta` (deg) its θ range must also lie within ±theta, the range a plan certifies."""
     if q0_box is None:
         return None
     try:
@@ -271,6 +272,9 @@ def check_q0_box(q0_box) -> tuple[float, ...] | None:
     if not (x1 <= 0 <= x2 and y1 <= 0 <= y2 and t1 <= 0 <= t2):
         raise InputError("the Q0 box must contain the goal (x1 <= 0 <= x2, y1 <= 0 <= y2, "
                          "th1 <= 0 <= th2)")
+    if theta is not None and (t1 < -theta - 1e-9 or t2 > theta + 1e-9):
+        raise InputError(f"--q0 θ range [{t1:g}, {t2:g}]° must lie within the certified "
+                         f"range ±{theta:g}° (--theta)")
     return box
 
 
