@@ -121,7 +121,7 @@ def run_object(name: str, theta_deg: float, time_limit: float,
 
 
 def main(args: argparse.Namespace) -> int:
-    from certgrasp_ros.cli.plan import parse_q0
+    from certgrasp_ros.cli.verify import parse_q0
     from certgrasp_ros.geometry.objects import benchmark_names
 
     if not (0 < args.theta < 60):

@@ -36,15 +36,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
-def parse_q0(text: str | None, theta: float | None = None) -> tuple[float, ...] | None:
-    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in rad), or InputError (see verify.parse_q0;
-    `theta` in degrees)."""
-    from certgrasp_ros.cli.verify import parse_q0 as parse_box
-
-    box = parse_box(text, theta)
-    return None if box is None else (*box[:4], math.radians(box[4]), math.radians(box[5]))
-
-
 def robot_gripper_constraints(name: str):
     """The robot's planar gripper constraints (robot package), or InputError."""
     try:
@@ -68,6 +59,7 @@ def add_joint_trajectory(plan: dict, name: str) -> str | None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.cli.verify import parse_q0
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.planner import PlanOptions, plan_grasp
 

@@ -87,7 +87,8 @@ def run_job(request: PlanRequest) -> dict:
 def _plan(request: PlanRequest) -> dict:
     """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.cli.plan),
     with the goal pose in the grasp frame handed to the robot constraints and trajectory."""
-    from certgrasp_ros.cli.plan import add_joint_trajectory, parse_q0
+    from certgrasp_ros.cli.plan import add_joint_trajectory
+    from certgrasp_ros.cli.verify import parse_q0
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.planner import PlanOptions, plan_grasp
     from certgrasp_ros.robot.planning_constraints import gripper_constraints

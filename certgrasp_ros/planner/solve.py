@@ -96,8 +96,9 @@ class PlanOptions:
     solver: str = "highs"
     time_limit: float = 60.0  # s, whole planning call
     max_candidates: int = 12
-    # The paper's robust inner box Q0 (x1, x2, y1, y2 in m, th1, th2 in rad) the plan must
-    # certify: modelled in the MIP, and the verifier's Q0 must contain it.
+    # The paper's robust inner box Q0 (x1, x2, y1, y2 in m, th1, th2 in deg: the verifier's
+    # and `--q0`'s units) the plan must certify: modelled in the MIP, and the verifier's Q0
+    # must contain it.
     q0_box: tuple[float, ...] | None = None
     gripper_constraints: object | None = None  # planner.gripper_constraints.GripperConstraints
     verify: bool = True
@@ -162,7 +163,7 @@ def check_request(obj, options: PlanOptions) -> float:
     if options.q0_box is not None:
         from certgrasp_ros.verifier.certificate import check_q0_box
 
-        check_q0_box(_verifier_box(options.q0_box), math.degrees(options.theta))
+        check_q0_box(options.q0_box, math.degrees(options.theta))
     radius = options.finger_radius
     if radius is None:
         radius = obj.finger_radius if obj.finger_radius is not None else DEFAULT_FINGER_RADIUS
@@ -254,7 +255,7 @@ def _run_attempt(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ..
     settings, schedule_settings, _ = LEVELS[level]
     schedule = make_schedule(options.theta, options.steps, **schedule_settings)
     box_cm = None if options.q0_box is None else tuple(
-        v * CM for v in options.q0_box[:4]) + tuple(options.q0_box[4:])
+        v * CM for v in options.q0_box[:4]) + tuple(math.radians(t) for t in options.q0_box[4:])
     model_options = ModelOptions(fingers=options.fingers, q0_box=box_cm, **settings, **variant)
     attempt, result = _try_candidate(obj, om, schedule, cand, loop, options, time_limit,
                                      radius, model_options)
@@ -489,15 +490,8 @@ def _verify(obj, radius, waypoints, options) -> dict:
     from certgrasp_ros.verifier import verify_plan
 
     cert = verify_plan([np.asarray(p) for p in obj.pieces], radius, waypoints.tolist(),
-                       q0_box=_verifier_box(options.q0_box), **options.verify_options)
+                       q0_box=options.q0_box, **options.verify_options)
     return cert.to_dict()
-
-
-def _verifier_box(box: tuple[float, ...] | None) -> tuple[float, ...] | None:
-    """PlanOptions' box (m, rad) in the verifier's units (m, degrees)."""
-    if box is None:
-        return None
-    return tuple(box[:4]) + tuple(round(math.degrees(t), 9) for t in box[4:])
 
 
 def _summary(attempts: list[Attempt], options: PlanOptions, elapsed: float) -> str:
