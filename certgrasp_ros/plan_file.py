@@ -136,7 +136,7 @@ def plan_waypoints(plan: dict, source: str = "plan") -> np.ndarray:
     return arr
 
 
-def certified_box(certificate: dict) -> dict | None:
+def certified_box(certificate: dict | None) -> dict | None:
     """The box of initial poses to show and to place objects in: the box the plan was asked
     to certify (`plan --q0`) when the verifier holds it, since its user sized it to their
     placement; else the verifier's own inner box ({x, y, theta_deg}, or None)."""

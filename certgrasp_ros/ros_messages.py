@@ -227,7 +227,7 @@ def markers_msg(plan: Mapping, stamp: Time) -> MarkerArray:
                     False,
                 )
             )
-    box = certified_box(plan.get("certificate") or {}) or {}
+    box = certified_box(plan.get("certificate")) or {}
     if "x" in box and "y" in box:
         (x1, x2), (y1, y2) = box["x"], box["y"]
         corners = np.array([[x1, y1], [x2, y1], [x2, y2], [x1, y2]])

@@ -130,13 +130,19 @@ def segment_ends(k: int, schedule: Schedule, last_start: bool = True) -> tuple[i
     return (0, 1)
 
 
+def sagitta_margin(radius: float, delta: float) -> float:
+    """Membership margin that keeps a point within `radius` of the origin inside a convex
+    set between two orientations `delta` apart at which it is inside: its arc leaves the
+    chord by at most the sagitta."""
+    return BASE_MARGIN + radius * (1.0 - math.cos(delta / 2.0))
+
+
 def interpolation_margin(slices, object_radius: float) -> float:
     """Membership margin that keeps bilinearly interpolated witnesses inside their pieces."""
     if len(slices) < 2:
         return BASE_MARGIN
     delta = max(b - a for a, b in zip(slices[:-1], slices[1:], strict=False))
-    sagitta = object_radius * (1.0 - math.cos(delta / 2.0))
-    return BASE_MARGIN + sagitta + delta / 4.0 * math.sqrt(2.0) * WITNESS_STEP
+    return sagitta_margin(object_radius, delta) + delta / 4.0 * math.sqrt(2.0) * WITNESS_STEP
 
 
 def build_miqp1(om: ObjectModel, schedule: Schedule, candidate: GraspCandidate,
@@ -478,8 +484,7 @@ def add_non_penetration(model: Miqp1, options: ModelOptions) -> None:
                         default=0.0)
             for theta in slices:
                 is_contact = t == sch.steps - 1 and abs(theta) < 1e-12
-                margin = 0.0 if is_contact else (
-                    BASE_MARGIN + radius * (1.0 - math.cos(delta / 2.0)))
+                margin = 0.0 if is_contact else sagitta_margin(radius, delta)
                 for i in range(n):
                     for r in allowed[i]:
                         member(prog, "non_penetration.free_region", regions[r], theta,
@@ -510,7 +515,7 @@ def add_initial_box(model: Miqp1, box: tuple[float, ...], z: VariableMatrix,
     delta = (th2 - th1) / (len(slices) - 1)
     for c in sorted(corners):
         reach = om.box_radius + math.hypot(*c)
-        margin = BASE_MARGIN + reach * (1.0 - math.cos(delta / 2.0))
+        margin = sagitta_margin(reach, delta)
         for theta in slices:
             for i in range(model.p[0].cols):
                 for r in allowed[i]:
