@@ -122,15 +122,51 @@ def test_form_closure_quality_separates_closure_from_same_sense_torques():
 def test_searched_grasp_is_form_closure_in_contact_and_deterministic():
     from certgrasp_ros.simulation.force_closure_baseline import search_form_closure_grasp
 
-    rng = np.random.default_rng(5)
-    centres, normals, quality = search_form_closure_grasp(SQUARE, R, 4, rng, samples=300)
+    centres, normals, quality = search_form_closure_grasp(SQUARE, R, 4)
     assert quality > 0.0
     d = np.max(np.abs(centres), axis=1)  # square: distance to the nearest face plane
     assert np.allclose(d, A + R)
-    again = search_form_closure_grasp(SQUARE, R, 4, np.random.default_rng(5), samples=300)
+    again = search_form_closure_grasp(SQUARE, R, 4)
     assert np.array_equal(centres, again[0])
     with pytest.raises(InputError, match="4 fingers"):
-        search_form_closure_grasp(SQUARE, R, 3, rng)
+        search_form_closure_grasp(SQUARE, R, 3)
+
+
+def test_searched_grasp_beats_every_sampled_contact_set_and_the_closed_form_is_the_hull():
+    from certgrasp_ros.simulation.force_closure_baseline import (
+        boundary_samples,
+        form_closure_quality,
+        search_form_closure_grasp,
+        tetrahedron_quality,
+    )
+    from certgrasp_ros.simulation.mass_properties import mass_properties
+
+    t_shape = [[[-0.0165, -0.075], [0.0165, -0.075], [0.0165, 0.0075], [-0.0165, 0.0075]],
+               [[-0.0515, 0.0075], [0.0515, 0.0075], [0.0515, 0.043], [-0.0515, 0.043]]]
+    _, _, best = search_form_closure_grasp(t_shape, R, 4)
+    points, normals, centres = boundary_samples(t_shape, R)
+    props = mass_properties(t_shape)
+    rng = np.random.default_rng(3)
+    closures = 0
+    for _ in range(400):
+        idx = rng.choice(len(points), 4, replace=False)
+        hull = form_closure_quality(points[idx], normals[idx], props.centroid,
+                                    props.radius_of_gyration)
+        f, arm = -normals[idx], points[idx] - props.centroid
+        w = np.column_stack([f, (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])
+                             / props.radius_of_gyration])
+        closed = tetrahedron_quality(w[None])[0]
+        if hull > 0:
+            closures += 1
+            assert closed == pytest.approx(hull, abs=1e-9)
+        else:
+            assert closed <= 1e-12
+        gaps = np.linalg.norm(centres[idx, None] - centres[None, idx], axis=2) + np.eye(4)
+        if gaps.min() >= 2 * R + 1e-4:
+            assert hull <= best + 1e-12
+    assert closures > 10  # the sample did contain form-closure sets to compare against
+    _, _, six = search_form_closure_grasp(t_shape, R, 6)
+    assert six >= best  # more contacts never shrink the wrench hull
 
 
 def test_baseline_start_is_pushed_out_until_no_finger_starts_on_the_object():

@@ -200,7 +200,7 @@ def compare_strategies(plan: PlanForSimulation, trials: int, seed: int = 0, *,
     poses, certified = simulate_plan(plan, trials, seed, friction=friction, q0=q0,
                                      trial_options=trial_options)
     naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
-                                   grasp=baseline_grasp, seed=seed, clear_of=poses)
+                                   grasp=baseline_grasp, clear_of=poses)
     baseline = run_strategy("force-closure baseline", plan, naive, poses, friction,
                             trial_options)
     return poses, [certified, baseline]

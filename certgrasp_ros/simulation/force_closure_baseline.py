@@ -40,7 +40,6 @@ def force_closure_baseline(
     *,
     separation: float | None = None,
     grasp: str = "plan",
-    seed: int = 0,
     clear_of: np.ndarray | None = None,
 ) -> np.ndarray:
     """Naive waypoints (N_T, N, 2): each finger moves straight along its contact normal.
@@ -58,8 +57,7 @@ def force_closure_baseline(
         final = wp[-1]
         normals = contact_normals(pieces, finger_radius, final)
     elif grasp == "search":
-        final, normals, _ = search_form_closure_grasp(
-            pieces, finger_radius, wp.shape[1], np.random.default_rng(seed))
+        final, normals, _ = search_form_closure_grasp(pieces, finger_radius, wp.shape[1])
     else:
         raise InputError(f"unknown baseline grasp {grasp!r} (use 'plan' or 'search')")
     if separation is None:
@@ -154,30 +152,82 @@ def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.n
     return float(np.min(-hull.equations[:, 3]))
 
 
-def search_form_closure_grasp(pieces: list, finger_radius: float, n_fingers: int,
-                              rng: np.random.Generator, samples: int = 3000):
-    """Best-quality frictionless form-closure grasp among random contact sets on the boundary.
+MAX_COMBINATIONS = 3_000_000  # contact 4-sets scored exhaustively (about 2 s)
 
-    Returns finger centres (N,2), outward normals (N,2) and the quality. Fingers are kept at
-    least one finger diameter apart so they can coexist.
+
+def tetrahedron_quality(w: np.ndarray) -> np.ndarray:
+    """Ferrari-Canny quality of 4-wrench sets (K, 4, 3): the origin's distance to the
+    nearest face of their tetrahedron, negative (or -1 if flat) when it lies outside.
+
+    Closed form of `form_closure_quality` for four contacts, vectorised so that every
+    contact set of the boundary grid can be scored rather than a random sample of them.
     """
-    if n_fingers < 4:
-        raise InputError("a frictionless planar form-closure grasp needs at least 4 fingers")
-    points, normals, centres = boundary_samples(pieces, finger_radius)
+    w = np.asarray(w, dtype=float)
+    q = np.full(w.shape[0], np.inf)
+    for k in range(4):
+        a, b, c = (w[:, j] for j in range(4) if j != k)
+        n = np.cross(b - a, c - a)
+        side = np.einsum("ij,ij->i", n, w[:, k] - a)  # the opposite vertex: inside
+        norm = np.linalg.norm(n, axis=1)
+        flat = np.abs(side) <= 1e-12 * np.maximum(norm, 1e-300)
+        dist = -np.sign(side) * np.einsum("ij,ij->i", n, a) / np.maximum(norm, 1e-300)
+        q = np.minimum(q, np.where(flat, -1.0, dist))
+    return q
+
+
+def _grid_samples(pieces: list, finger_radius: float, n_fingers: int):
+    """The finest boundary grid (<= 9 points per facet) whose 4-sets fit MAX_COMBINATIONS."""
+    from math import comb
+
+    for per_facet in range(9, 0, -1):
+        points, normals, centres = boundary_samples(pieces, finger_radius, per_facet)
+        if comb(len(points), 4) <= MAX_COMBINATIONS:
+            break
     if len(points) < n_fingers:
         raise InputError("object boundary too small for a baseline grasp")
+    return points, normals, centres
+
+
+def search_form_closure_grasp(pieces: list, finger_radius: float, n_fingers: int):
+    """The best-quality frictionless form-closure grasp on a grid of boundary contacts.
+
+    Returns finger centres (N,2), outward normals (N,2) and the quality. The paper's naive
+    baseline is "a force close grasp" that "optimizes some criteria of grasp quality", so
+    every 4-set of the grid is scored (a random sample found grasps 5-17 % below the best
+    on the T, a different one per seed). More than 4 fingers: the best 4-set, then each
+    further finger where it raises the quality most. Fingers stay one diameter apart so
+    they can coexist. Deterministic: ties go to the first set in grid order.
+    """
+    from itertools import combinations
+
+    if n_fingers < 4:
+        raise InputError("a frictionless planar form-closure grasp needs at least 4 fingers")
+    points, normals, centres = _grid_samples(pieces, finger_radius, n_fingers)
     props = mass_properties(pieces)
+    f = -normals
+    arm = points - props.centroid
+    wrench = np.column_stack([f, (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])
+                              / props.radius_of_gyration])
+    apart = np.linalg.norm(centres[:, None] - centres[None], axis=2) >= (
+        2.0 * finger_radius + 1e-4)
+    n = len(points)
+    sets = np.fromiter(combinations(range(n), 4), dtype=np.dtype((np.int32, 4)))
     best, best_q = None, 0.0
-    for _ in range(samples):
-        idx = rng.choice(len(points), size=n_fingers, replace=False)
-        c = centres[idx]
-        gaps = np.linalg.norm(c[:, None] - c[None], axis=2) + np.eye(n_fingers)
-        if gaps.min() < 2.0 * finger_radius + 1e-4:
-            continue
-        q = form_closure_quality(points[idx], normals[idx], props.centroid,
-                                 props.radius_of_gyration)
-        if q > best_q:
-            best, best_q = idx, q
+    for chunk in np.array_split(sets, max(1, len(sets) // 200_000)):
+        ok = np.all([apart[chunk[:, i], chunk[:, j]]
+                     for i, j in combinations(range(4), 2)], axis=0)
+        q = np.where(ok, tetrahedron_quality(wrench[chunk]), -1.0)
+        k = int(np.argmax(q))
+        if q[k] > best_q:
+            best, best_q = list(chunk[k]), float(q[k])
     if best is None:
         raise InputError("no form-closure grasp found for the baseline")
+    while len(best) < n_fingers:
+        free = [i for i in range(n) if all(apart[i, j] for j in best)]
+        if not free:
+            raise InputError(f"no room on the object for {n_fingers} baseline fingers")
+        gains = [form_closure_quality(points[best + [i]], normals[best + [i]],
+                                      props.centroid, props.radius_of_gyration) for i in free]
+        k = int(np.argmax(gains))
+        best, best_q = best + [free[k]], float(gains[k])
     return centres[best], normals[best], best_q
