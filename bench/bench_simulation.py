@@ -6,9 +6,10 @@ bench/results/simulation_plans/ (the T and rpg01..rpg12 at +-15 deg; made with
 `certgrasp plan NAME --theta DEG --out ...` when missing or with --replan). For every plan
 the verifier certifies: N trials from its Q0, frictionless (timed: sampling, re-verification
 and the trials), then the same poses with finger friction 0.2 and 0.5. For both T plans:
-certified vs. the force-closure baseline for K seeds (each seed: new poses and a new
-searched grasp). Writes bench/results/simulation.json, docs/simulation.png (fig. 13),
-docs/simulation_benchmark.png (fig. 12) and docs/simulation_friction.png; prints tables.
+certified vs. the force-closure baseline for K seeds (each seed: new poses; the baseline
+grasp, the best-quality one, is the same for all). Writes bench/results/simulation.json,
+docs/simulation.png (fig. 13), docs/simulation_benchmark.png (fig. 12) and
+docs/simulation_friction.png; prints tables.
 """
 
 from __future__ import annotations
