@@ -77,6 +77,10 @@ def test_compare_json_has_both_strategies_from_the_same_poses(plan_file, tmp_pat
     assert out["certified"]["trials"] == out["baseline"]["trials"] == 2
     assert out["certified"]["success_rate"] == 1.0
     assert fig.stat().st_size > 10_000
+    fingers = out["baseline_fingers_m"]  # the searched grasp, not the plan's own contacts
+    plan = json.loads(plan_file.read_text())
+    assert len(fingers) == len(plan["waypoints"][-1])
+    assert not np.allclose(sorted(fingers), sorted(plan["waypoints"][-1]), atol=1e-3)
 
 
 def test_compare_can_sample_the_certificates_box(plan_file, capsys):
@@ -86,7 +90,9 @@ def test_compare_can_sample_the_certificates_box(plan_file, capsys):
     assert out["q0_sampler"] == "box" and out["certified"]["trials"] == 2
     assert main(["compare", "--plan", str(plan_file), "--trials", "1", "--speed", "20",
                  "--q0", "box"]) == 0
-    assert "1 initial poses from the certificate's Q0 box" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "1 initial poses from the certificate's Q0 box" in text
+    assert "baseline final fingers (mm): (" in text
 
 
 @pytest.mark.parametrize(

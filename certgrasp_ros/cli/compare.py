@@ -72,6 +72,9 @@ def main(args: argparse.Namespace) -> int:
                                          baseline_grasp=args.baseline_grasp, q0=args.q0,
                                          trial_options=trial_options(args))
     certified, baseline = (o.summary() for o in outcomes)
+    # Which naive grasp was reached: a symmetric object has tied best grasps (mirror
+    # images) that can fare differently, so the comparison names the one it used.
+    contacts = [[round(float(v), 6) for v in p] for p in outcomes[1].waypoints[-1]]
     if args.output:
         from certgrasp_ros.simulation.figure import write_comparison_figure
 
@@ -80,7 +83,8 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         json.dump({"certified": certified, "baseline": baseline, "object": plan.name,
                    "plan": args.plan, "seed": args.seed,
-                   "baseline_grasp": args.baseline_grasp, "q0_sampler": args.q0}, sys.stdout,
+                   "baseline_grasp": args.baseline_grasp, "baseline_fingers_m": contacts,
+                   "q0_sampler": args.q0}, sys.stdout,
                   indent=2)
         print()
     else:
@@ -89,6 +93,8 @@ def main(args: argparse.Namespace) -> int:
               f"(seed {args.seed}), fingers at {args.speed:g} mm/s")
         print(format_summary(certified))
         print(format_summary(baseline))
+        print("baseline final fingers (mm): "
+              + ", ".join(f"({x * 1e3:.1f}, {y * 1e3:.1f})" for x, y in contacts))
         if args.output:
             print(f"figure: {args.output}")
     return 0
