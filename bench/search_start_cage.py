@@ -8,8 +8,9 @@ the goal's rotation axis {(0, 0, theta) : |theta| <= alpha} is free of the finge
 cage of +-alpha is necessary for any certified plan of +-alpha, so the best score found is
 evidence (not proof: a local search) of the largest range a plan could certify.
 
-    python bench/search_start_cage.py OBJECT [--robot NAME] [--fingers N] [--from PLAN.json]
-                                      [--iters N] [--seed S] [--finger-radius M] [--json]
+    python bench/search_start_cage.py OBJECT [--robot NAME [--free-yaw]] [--fingers N]
+                                      [--from PLAN.json] [--iters N] [--seed S]
+                                      [--finger-radius M] [--json]
 
 Without --from, every final-grasp candidate the planner would use (the robot's, with
 --robot) is a seed: its contacts pushed off the object. With --robot the search moves
@@ -128,14 +129,53 @@ class Grippers:
         return all(self.body.distance(Point(*p)) >= radius for p in w)
 
 
+class FreeYawGrippers(Grippers):
+    """As Grippers, but each gripper's yaw is a search coordinate too (any angle, fixed for
+    the plan): the ceiling a finer yaw set could reach. Opening and reach as the planner's
+    rules; the hands' footprints are kept apart by their exact polygon distance (the
+    trajectory check's rule), since the planner's separating axes assume grid yaws."""
+
+    def __init__(self, start: np.ndarray, gc, body) -> None:
+        super().__init__(start, gc, body)
+        psi = [math.atan2(u[1], u[0]) for u in self.axes]
+        self.x0 = np.column_stack([self.x0, psi])
+
+    def fingers(self, x: np.ndarray) -> np.ndarray:
+        w = np.zeros((self.n, 2))
+        for g, (cx, cy, o, psi) in zip(self.gc.grippers, x, strict=True):
+            a, b = g.fingers
+            u = np.array([math.cos(psi), math.sin(psi)])
+            w[a] = (cx, cy) - 0.5 * o * u
+            w[b] = (cx, cy) + 0.5 * o * u
+        return w
+
+    def feasible(self, x: np.ndarray, radius: float) -> bool:
+        from certgrasp_ros.robot.joint_trajectory import footprint
+
+        w = self.fingers(x)
+        hands = []
+        for g, row in zip(self.gc.grippers, x, strict=True):
+            lo, hi = g.opening
+            c = row[:2]
+            if not lo <= row[2] <= hi or np.any(np.asarray(g.reach_A) @ c > g.reach_b):
+                return False
+            hands.append(footprint(w[g.fingers[0]], w[g.fingers[1]], g.footprint))
+        if len(hands) == 2 and hands[0].distance(hands[1]) < self.gc.hand_clearance:
+            return False
+        return all(self.body.distance(Point(*p)) >= radius for p in w)
+
+
 def climb(space, score: Scorer, iters: int, rng: np.random.Generator,
           radius: float) -> tuple[float, np.ndarray]:
     """Accept-if-not-worse random steps of 0.3, 1 or 3 mm on half the coordinates."""
     x = space.x0
     best = score(space.fingers(x)) if space.feasible(x, radius) else -1.0
     for _ in range(iters):
-        step = rng.choice([0.3e-3, 1e-3, 3e-3])
-        x2 = x + rng.normal(0.0, step, x.shape) * (rng.random(x.shape) < 0.5)
+        step = rng.choice([0.3e-3, 1e-3, 3e-3])  # m; a yaw coordinate moves step * 30 rad
+        scale = np.ones(x.shape)
+        if isinstance(space, FreeYawGrippers):
+            scale[:, 3] = 30.0
+        x2 = x + scale * rng.normal(0.0, step, x.shape) * (rng.random(x.shape) < 0.5)
         if not space.feasible(x2, radius):
             continue
         s = score(space.fingers(x2))
@@ -163,6 +203,8 @@ def main() -> None:
     ap.add_argument("--from", dest="plan", default=None, help="seed: a plan's first waypoint")
     ap.add_argument("--iters", type=int, default=1000, help="verifier calls per seed")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--free-yaw", action="store_true",
+                    help="with --robot: search each gripper's yaw too (any fixed angle)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     obj = load_object(args.object)
@@ -175,7 +217,9 @@ def main() -> None:
         gc = gripper_constraints(args.robot)
 
     def space_of(w):
-        return Grippers(w, gc, body) if gc is not None else FreeFingers(w, body)
+        if gc is None:
+            return FreeFingers(w, body)
+        return FreeYawGrippers(w, gc, body) if args.free_yaw else Grippers(w, gc, body)
 
     seeds: list[tuple[str, np.ndarray]] = []
     if args.plan:
