@@ -108,7 +108,11 @@ class Grippers:
         for g in gc.grippers:
             a, b = g.fingers
             d = w[b] - w[a]
-            u = d / np.linalg.norm(d)
+            # the yaw candidate nearest to the seed's direction (a pushed-off seed is a few
+            # degrees off its grasp's yaw; off the grid every step would be infeasible)
+            psi = min(g.yaw_candidates, key=lambda p: -float(np.dot(d, (math.cos(p),
+                                                                        math.sin(p)))))
+            u = np.array([math.cos(psi), math.sin(psi)])
             self.axes.append(u)
             x.append([*(0.5 * (w[a] + w[b])), float(u @ d)])
         self.x0 = np.array(x)
