@@ -152,7 +152,7 @@ def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.n
     return float(np.min(-hull.equations[:, 3]))
 
 
-MAX_COMBINATIONS = 3_000_000  # contact 4-sets scored exhaustively (about 2 s)
+MAX_COMBINATIONS = 3_000_000  # contact 4-sets scored exhaustively (about 3 s; the T: 1 M, 1 s)
 
 
 def tetrahedron_quality(w: np.ndarray) -> np.ndarray:
