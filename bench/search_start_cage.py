@@ -24,6 +24,7 @@ import argparse
 import json
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 import shapely
@@ -108,15 +109,18 @@ class Grippers:
         for g in gc.grippers:
             a, b = g.fingers
             d = w[b] - w[a]
-            # the yaw candidate nearest to the seed's direction (a pushed-off seed is a few
-            # degrees off its grasp's yaw; off the grid every step would be infeasible)
-            psi = min(g.yaw_candidates, key=lambda p: -float(np.dot(d, (math.cos(p),
-                                                                        math.sin(p)))))
-            u = np.array([math.cos(psi), math.sin(psi)])
+            u = self.axis(g, d)
             self.axes.append(u)
             x.append([*(0.5 * (w[a] + w[b])), float(u @ d)])
         self.x0 = np.array(x)
         self.n = len(w)
+
+    @staticmethod
+    def axis(g, d: np.ndarray) -> np.ndarray:
+        """The yaw candidate nearest to the seed's direction d (a pushed-off seed is a few
+        degrees off its grasp's yaw; off the grid every step would be infeasible)."""
+        psi = min(g.yaw_candidates, key=lambda p: -float(np.dot(d, (math.cos(p), math.sin(p)))))
+        return np.array([math.cos(psi), math.sin(psi)])
 
     def fingers(self, x: np.ndarray) -> np.ndarray:
         w = np.zeros((self.n, 2))
@@ -144,6 +148,11 @@ class FreeYawGrippers(Grippers):
         psi = [math.atan2(u[1], u[0]) for u in self.axes]
         self.x0 = np.column_stack([self.x0, psi])
 
+    @staticmethod
+    def axis(g, d: np.ndarray) -> np.ndarray:
+        """The seed's own direction: the yaw is searched from there."""
+        return d / np.linalg.norm(d)
+
     def fingers(self, x: np.ndarray) -> np.ndarray:
         w = np.zeros((self.n, 2))
         for g, (cx, cy, o, psi) in zip(self.gc.grippers, x, strict=True):
@@ -157,13 +166,15 @@ class FreeYawGrippers(Grippers):
         from certgrasp_ros.robot.joint_trajectory import footprint
 
         w = self.fingers(x)
-        hands = []
-        for g, row in zip(self.gc.grippers, x, strict=True):
-            lo, hi = g.opening
-            c = row[:2]
-            if not lo <= row[2] <= hi or np.any(np.asarray(g.reach_A) @ c > g.reach_b):
-                return False
-            hands.append(footprint(w[g.fingers[0]], w[g.fingers[1]], g.footprint))
+        # opening and reach by the planner's own rule, each gripper at its searched yaw;
+        # the hands' distance below, exactly
+        at_yaw = replace(self.gc, hand_clearance=0.0, grippers=tuple(
+            replace(g, yaw_candidates=(float(row[3]),), footprint=(0.0, 0.0))
+            for g, row in zip(self.gc.grippers, x, strict=True)))
+        if gripper_violation(w * CM, at_yaw) > FEASIBILITY_TOL:
+            return False
+        hands = [footprint(w[g.fingers[0]], w[g.fingers[1]], g.footprint)
+                 for g in self.gc.grippers]
         if len(hands) == 2 and hands[0].distance(hands[1]) < self.gc.hand_clearance:
             return False
         return all(self.body.distance(Point(*p)) >= radius for p in w)
