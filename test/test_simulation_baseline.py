@@ -135,6 +135,7 @@ def test_searched_grasp_is_form_closure_in_contact_and_deterministic():
 def test_searched_grasp_beats_every_sampled_contact_set_and_the_closed_form_is_the_hull():
     from certgrasp_ros.simulation.force_closure_baseline import (
         boundary_samples,
+        contact_wrenches,
         form_closure_quality,
         search_form_closure_grasp,
         tetrahedron_quality,
@@ -152,9 +153,8 @@ def test_searched_grasp_beats_every_sampled_contact_set_and_the_closed_form_is_t
         idx = rng.choice(len(points), 4, replace=False)
         hull = form_closure_quality(points[idx], normals[idx], props.centroid,
                                     props.radius_of_gyration)
-        f, arm = -normals[idx], points[idx] - props.centroid
-        w = np.column_stack([f, (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])
-                             / props.radius_of_gyration])
+        w = contact_wrenches(points[idx], normals[idx], props.centroid,
+                             props.radius_of_gyration)
         closed = tetrahedron_quality(w[None])[0]
         if hull > 0:
             closures += 1

@@ -128,6 +128,15 @@ def boundary_samples(pieces: list, finger_radius: float, per_facet: int = 9):
     return points[keep], normals[keep], centres[keep]
 
 
+def contact_wrenches(points: np.ndarray, normals: np.ndarray, centroid: np.ndarray,
+                     char_length: float) -> np.ndarray:
+    """Unit frictionless contact wrenches (M, 3): force -n, torque about the centroid
+    divided by the characteristic length, so that force and torque weigh alike."""
+    f = -np.asarray(normals, dtype=float)
+    arm = np.asarray(points, dtype=float) - centroid
+    return np.column_stack([f, (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0]) / char_length])
+
+
 def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.ndarray,
                          char_length: float) -> float:
     """Frictionless grasp quality: distance from the origin to the boundary of the convex
@@ -138,10 +147,7 @@ def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.n
     """
     from scipy.spatial import ConvexHull, QhullError
 
-    f = -normals
-    arm = points - centroid
-    torque = (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0]) / char_length
-    w = np.column_stack([f, torque])
+    w = contact_wrenches(points, normals, centroid, char_length)
     if np.linalg.matrix_rank(w, tol=1e-9) < 3:
         return -1.0
     try:
@@ -152,7 +158,7 @@ def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.n
     return float(np.min(-hull.equations[:, 3]))
 
 
-MAX_COMBINATIONS = 3_000_000  # contact 4-sets scored exhaustively (about 3 s; the T: 1 M, 1 s)
+MAX_COMBINATIONS = 3_000_000  # 4-sets scored exhaustively (the T has 1 M: 1.0 s, 2026-12-17)
 
 
 def tetrahedron_quality(w: np.ndarray) -> np.ndarray:
@@ -204,10 +210,7 @@ def search_form_closure_grasp(pieces: list, finger_radius: float, n_fingers: int
         raise InputError("a frictionless planar form-closure grasp needs at least 4 fingers")
     points, normals, centres = _grid_samples(pieces, finger_radius, n_fingers)
     props = mass_properties(pieces)
-    f = -normals
-    arm = points - props.centroid
-    wrench = np.column_stack([f, (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])
-                              / props.radius_of_gyration])
+    wrench = contact_wrenches(points, normals, props.centroid, props.radius_of_gyration)
     apart = np.linalg.norm(centres[:, None] - centres[None], axis=2) >= (
         2.0 * finger_radius + 1e-4)
     n = len(points)
