@@ -87,6 +87,8 @@ class Scorer:
 class FreeFingers:
     """Each finger moves on its own; it only has to stay out of the object."""
 
+    step_scale = 1.0  # per coordinate, times the climb's step in metres
+
     def __init__(self, start: np.ndarray, body) -> None:
         self.x0 = np.asarray(start, float).copy()
         self.body = body
@@ -100,6 +102,8 @@ class FreeFingers:
 
 class Grippers:
     """Per gripper centre and opening along its fixed yaw, inside its robot limits."""
+
+    step_scale = 1.0
 
     def __init__(self, start: np.ndarray, gc, body) -> None:
         w = np.asarray(start, float)
@@ -123,8 +127,12 @@ class Grippers:
         return np.array([math.cos(psi), math.sin(psi)])
 
     def fingers(self, x: np.ndarray) -> np.ndarray:
+        return self.place(x, self.axes)
+
+    def place(self, x: np.ndarray, axes) -> np.ndarray:
+        """Finger positions from each gripper's (centre x, centre y, opening) and axis."""
         w = np.zeros((self.n, 2))
-        for g, u, (cx, cy, o) in zip(self.gc.grippers, self.axes, x, strict=True):
+        for g, u, (cx, cy, o) in zip(self.gc.grippers, axes, x[:, :3], strict=True):
             a, b = g.fingers
             w[a] = (cx, cy) - 0.5 * o * u
             w[b] = (cx, cy) + 0.5 * o * u
@@ -147,6 +155,8 @@ class FreeYawGrippers(Grippers):
         super().__init__(start, gc, body)
         psi = [math.atan2(u[1], u[0]) for u in self.axes]
         self.x0 = np.column_stack([self.x0, psi])
+        self.step_scale = np.ones(self.x0.shape)
+        self.step_scale[:, 3] = 30.0  # a yaw step is 30 rad per metre of the climb's step
 
     @staticmethod
     def axis(g, d: np.ndarray) -> np.ndarray:
@@ -154,13 +164,7 @@ class FreeYawGrippers(Grippers):
         return d / np.linalg.norm(d)
 
     def fingers(self, x: np.ndarray) -> np.ndarray:
-        w = np.zeros((self.n, 2))
-        for g, (cx, cy, o, psi) in zip(self.gc.grippers, x, strict=True):
-            a, b = g.fingers
-            u = np.array([math.cos(psi), math.sin(psi)])
-            w[a] = (cx, cy) - 0.5 * o * u
-            w[b] = (cx, cy) + 0.5 * o * u
-        return w
+        return self.place(x, [np.array([math.cos(p), math.sin(p)]) for p in x[:, 3]])
 
     def feasible(self, x: np.ndarray, radius: float) -> bool:
         from certgrasp_ros.robot.joint_trajectory import footprint
@@ -186,11 +190,8 @@ def climb(space, score: Scorer, iters: int, rng: np.random.Generator,
     x = space.x0
     best = score(space.fingers(x)) if space.feasible(x, radius) else -1.0
     for _ in range(iters):
-        step = rng.choice([0.3e-3, 1e-3, 3e-3])  # m; a yaw coordinate moves step * 30 rad
-        scale = np.ones(x.shape)
-        if isinstance(space, FreeYawGrippers):
-            scale[:, 3] = 30.0
-        x2 = x + scale * rng.normal(0.0, step, x.shape) * (rng.random(x.shape) < 0.5)
+        step = rng.choice([0.3e-3, 1e-3, 3e-3])  # m
+        x2 = x + space.step_scale * rng.normal(0.0, step, x.shape) * (rng.random(x.shape) < 0.5)
         if not space.feasible(x2, radius):
             continue
         s = score(space.fingers(x2))
