@@ -31,9 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "--plan")
     parser.add_argument("--plan", metavar="PLAN.json", default=None,
                         help="use this certified plan instead of planning OBJECT")
-    parser.add_argument("--theta", type=float, default=15.0, metavar="DEG",
-                        help="certified rotation range +-DEG when planning (default 15, the "
-                             "paper's simulations)")
+    parser.add_argument("--theta", type=float, default=22.5, metavar="DEG",
+                        help="certified rotation range +-DEG when planning (default 22.5, as "
+                             "`certgrasp plan`)")
     parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
                         help="planning time limit (default 60)")
     parser.add_argument("--baseline-grasp", choices=["search", "plan"], default="search",

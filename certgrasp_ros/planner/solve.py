@@ -452,16 +452,15 @@ def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidat
     qp_solver = "highs" if options.solver == "bonmin" else options.solver
     qp = solve(prog, solver=qp_solver, time_limit=max(time_limit - milp.solve_time_s, 1.0),
                fixed=fixed, quadratic=True)
-    x = qp.x if qp.success else milp.x
-    waypoints = model.waypoints_cm(x) / CM
-    cost = trajectory_cost(waypoints)
+    waypoints = model.waypoints_cm(qp.x if qp.success else milp.x) / CM
     stats = {
         "solver": options.solver, "status": milp.status,
         "qp_solver": qp.stats.get("polish_solver", qp_solver), "qp_status": qp.status,
         "solve_time_s": round(milp.solve_time_s + qp.solve_time_s, 4),
         "milp_time_s": round(milp.solve_time_s, 4), "qp_time_s": round(qp.solve_time_s, 4),
         "binaries": prog.num_binaries, "constraints": prog.num_constraints,
-        "variables": prog.num_variables, "cost": cost,
+        "variables": prog.num_variables, "cost": trajectory_cost(waypoints),
+        "trajectory": "qp" if qp.success else "milp",
         "final_facets": list(cand.facets), "loop_order": list(loop),
         "form_closure_lp_margin_cm": cand.margin,
     }
@@ -471,6 +470,16 @@ def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidat
     if options.verify:
         certificate = _verify(obj, radius, waypoints, options)
         certified = bool(certificate.get("certified"))
+        if not certified and qp.success:
+            # The polish moves the trajectory inside the MIP's polytope for these binaries;
+            # the verifier also looks between the slices, where the MIP does not, so the
+            # MILP's own answer may pass where the polished one fails (rpg05 at +-15 deg: 1
+            # of 4 rejected polished answers, 2026-12-17). A verifier call is ~0.6 s.
+            raw = model.waypoints_cm(milp.x) / CM
+            raw_certificate = _verify(obj, radius, raw, options)
+            if raw_certificate.get("certified"):
+                waypoints, certificate, certified = raw, raw_certificate, True
+                stats.update(cost=trajectory_cost(raw), trajectory="milp")
         if not certified:
             reason = "verifier rejected the plan: " + "; ".join(
                 certificate.get("reasons") or ["no reason given"])
