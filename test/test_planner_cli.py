@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from certgrasp_ros.cli.plan import WIDEST_FIRST
 from certgrasp_ros.plan_file import load_plan
 from certgrasp_ros.planner import trajectory_cost
 from certgrasp_ros.verifier import verify_plan
@@ -84,6 +85,36 @@ def test_two_fingers_cannot_give_form_closure():
     proc = run("plan", "square", "--fingers", "2")
     assert proc.returncode == 1
     assert "at least 4 fingers" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1  # no narrower range tried: no MIP was
+
+
+def test_without_theta_the_widest_range_that_certifies_is_planned(tmp_path):
+    """The square on YuMi with 4 steps: +-22.5 deg is infeasible for its grippers, so a
+    narrower range of WIDEST_FIRST is planned and the wider ones are named with reasons."""
+    out = tmp_path / "square_yumi.json"
+    proc = run("plan", "square", "--robot", "yumi", "--steps", "4", "--out", str(out),
+               "--json")
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    theta = report["theta_deg"]
+    wider = report["wider_ranges_not_certified"]
+    assert [w["theta_deg"] for w in wider] == [t for t in WIDEST_FIRST if t > theta]
+    assert wider and all(w["reason"] for w in wider)
+    plan = load_plan(out)
+    lo, hi = plan["certificate"]["q0"]["theta_range_deg"]
+    assert lo <= -theta + 1e-6 and hi >= theta - 1e-6
+    assert plan["joint_trajectory"]["points"]
+    assert verify_plan(plan["object"]["pieces"], plan["finger_radius"],
+                       plan["waypoints"]).certified
+
+
+def test_an_explicit_theta_is_the_only_range_planned():
+    proc = run("plan", "square", "--robot", "yumi", "--steps", "4", "--theta", "22.5",
+               "--json")
+    assert proc.returncode == 1
+    report = json.loads(proc.stdout)
+    assert report["theta_deg"] == 22.5 and report["wider_ranges_not_certified"] == []
+    assert not report["certified"] and report["reason"]
 
 
 def test_fingers_too_fat_to_fit_fail_with_a_reason():

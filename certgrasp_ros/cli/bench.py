@@ -121,12 +121,12 @@ def run_object(name: str, theta_deg: float, time_limit: float,
 
 
 def main(args: argparse.Namespace) -> int:
-    from certgrasp_ros.cli.verify import parse_q0
     from certgrasp_ros.geometry.objects import benchmark_names
+    from certgrasp_ros.verifier.certificate import parse_q0_box
 
     if not (0 < args.theta < 60):
         raise InputError("--theta must be in (0, 60) degrees")
-    q0_box = parse_q0(args.q0, args.theta)
+    q0_box = parse_q0_box(args.q0, args.theta)
     names = benchmark_names() if not args.objects else [
         n.strip() for n in args.objects.split(",") if n.strip()]
     if not names:

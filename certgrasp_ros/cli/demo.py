@@ -271,9 +271,9 @@ def main(args: argparse.Namespace) -> int:
     if args.plan_file and not Path(args.plan_file).is_file():
         raise InputError(f"plan file {args.plan_file} does not exist")
     if args.q0:
-        from certgrasp_ros.cli.verify import parse_q0
+        from certgrasp_ros.verifier.certificate import parse_q0_box
 
-        parse_q0(args.q0, args.theta)  # a bad box exits 2 before any node starts
+        parse_q0_box(args.q0, args.theta)  # a bad box exits 2 before any node starts
     squeeze = args.plan == "squeeze" and not args.plan_file
     live = args.plan == "live" and not args.plan_file
     default_plan = live and (args.object, args.steps, args.theta, args.q0) == (

@@ -10,9 +10,8 @@ import argparse
 import json
 import math
 
-from certgrasp_ros.errors import InputError
 from certgrasp_ros.verifier import DEFAULTS, Certificate, verify_plan_file
-from certgrasp_ros.verifier.certificate import box_text, check_q0_box
+from certgrasp_ros.verifier.certificate import box_text, parse_q0_box
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,23 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "m, deg, deg)")
 
 
-def parse_q0(text: str | None, theta: float | None = None) -> tuple[float, ...] | None:
-    """--q0 as (x1, x2, y1, y2 in m, th1, th2 in degrees), or InputError; with `theta`
-    (deg) its θ range must also lie within ±theta, the range a plan certifies."""
-    if text is None:
-        return None
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) != 6:
-        raise InputError(f"--q0 '{text}': expected six numbers x1,x2,y1,y2,th1,th2")
-    return check_q0_box(vals, theta)
-
-
 def main(args: argparse.Namespace) -> int:
     cert = verify_plan_file(args.plan, dtheta_deg=args.dtheta,
-                            max_finger_step=args.max_finger_step, q0_box=parse_q0(args.q0))
+                            max_finger_step=args.max_finger_step, q0_box=parse_q0_box(args.q0))
     if args.json:
         print(json.dumps(cert.to_dict(), indent=2))
     else:

@@ -138,10 +138,10 @@ class PlannerNode(Node):
         if "solver" in values and values["solver"] not in SOLVERS:
             return f"solver must be one of {', '.join(SOLVERS)}, got '{values['solver']}'"
         if values.get("q0_box"):
-            from certgrasp_ros.cli.verify import parse_q0
+            from certgrasp_ros.verifier.certificate import parse_q0_box
 
             try:
-                parse_q0(values["q0_box"])
+                parse_q0_box(values["q0_box"])
             except InputError as exc:
                 return f"q0_box: {exc}"
         if "output_dir" in values and not str(values["output_dir"]).strip():

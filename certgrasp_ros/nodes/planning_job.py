@@ -88,17 +88,17 @@ def _plan(request: PlanRequest) -> dict:
     """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.cli.plan),
     with the goal pose in the grasp frame handed to the robot constraints and trajectory."""
     from certgrasp_ros.cli.plan import add_joint_trajectory
-    from certgrasp_ros.cli.verify import parse_q0
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.planner import PlanOptions, plan_grasp
     from certgrasp_ros.robot.planning_constraints import gripper_constraints
+    from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
     obj = load_object(request.object)
     options = PlanOptions(
         steps=request.steps,
         theta=math.radians(request.theta_range_deg),
-        q0_box=parse_q0(request.q0_box or None),
+        q0_box=parse_q0_box(request.q0_box or None),
         solver=request.solver,
         time_limit=request.time_limit_s,
         gripper_constraints=gripper_constraints(request.robot, goal=request.goal),
@@ -131,9 +131,9 @@ def _plan(request: PlanRequest) -> dict:
 
 
 def _load_and_verify(request: PlanRequest) -> dict:
-    from certgrasp_ros.cli.verify import parse_q0
     from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
     from certgrasp_ros.verifier import verify_plan
+    from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
     plan = load_plan(request.plan_file)
@@ -142,7 +142,7 @@ def _load_and_verify(request: PlanRequest) -> dict:
             f"plan file {request.plan_file} has no joint_trajectory (plan it with --robot yumi)"
         )
     cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
-                       q0_box=parse_q0(request.q0_box or None))
+                       q0_box=parse_q0_box(request.q0_box or None))
     plan["certificate"] = cert.to_dict()
     if not cert.certified:
         return {

@@ -278,6 +278,21 @@ def check_q0_box(q0_box, theta: float | None = None) -> tuple[float, ...] | None
     return box
 
 
+def parse_q0_box(text: str | None, theta: float | None = None) -> tuple[float, ...] | None:
+    """A --q0 / q0_box text as (x1, x2, y1, y2 in m, th1, th2 in degrees), or InputError;
+    here, not in a CLI module, because the nodes parse the same text. With `theta` (deg)
+    its θ range must also lie within ±theta, the range a plan certifies."""
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 6:
+        raise InputError(f"--q0 '{text}': expected six numbers x1,x2,y1,y2,th1,th2")
+    return check_q0_box(vals, theta)
+
+
 def box_text(box: tuple[float, ...]) -> str:
     """x [a, b] mm, y [c, d] mm, θ [e, f]° for a box in m, m, m, m, deg, deg."""
     x1, x2, y1, y2, t1, t2 = box
