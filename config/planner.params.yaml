@@ -10,7 +10,8 @@ certgrasp_planner:
     use_detected_pose: false     # true: goal from the latest /object_pose
     detected_pose_timeout_s: 5.0
     steps: 5                     # time steps N_T of the finger trajectory
-    theta_range_deg: 22.5        # requested rotational range of Q0 (+-)
+    theta_range_deg: 0.0         # requested rotational range of Q0 (+-deg); 0: the widest of
+                                 # 22.5, 17.5, 12.5, 7.5 that certifies (each with time_limit_s)
     q0_box: ""                   # "x1,x2,y1,y2,th1,th2" (m, deg): poses Q0 must hold; "" none
     solver: highs                # highs | gurobi | bonmin
     time_limit_s: 60.0           # planner time limit per call

@@ -73,3 +73,20 @@ def test_worker_answers_and_stays_warm_after_a_plan(tmp_path):
         assert worker.pid == pid  # the same warm process answered both
     finally:
         worker.stop()
+
+
+def test_a_request_without_a_range_plans_the_widest_that_certifies(tmp_path):
+    """theta_range_deg 0 (the node's default), as `plan` without --theta: the square on
+    YuMi with 4 steps is not certifiable at +-22.5 deg, a narrower range is planned."""
+    worker = PlanWorker()
+    try:
+        request = PlanRequest(object="square", steps=4, time_limit_s=60.0,
+                              output_dir=str(tmp_path), robot="yumi")
+        assert request.theta_range_deg == 0.0
+        answer = worker.run(request, timeout_s=300.0)
+        assert answer["ok"] and answer["certified"], answer.get("message")
+        assert "not certified at ±22.5°" in answer["message"]
+        lo, hi = answer["plan"]["certificate"]["q0"]["theta_range_deg"]
+        assert -lo >= 7.5 - 1e-6 and hi >= 7.5 - 1e-6
+    finally:
+        worker.stop()

@@ -4,10 +4,8 @@ Exit 0 only when the independent verifier certifies the plan; 1 with a plain rea
 certified plan was found (infeasible, time limit, or the verifier rejected every MIP
 answer); 2 for bad input. OBJECT is a name from config/objects.yaml or an object file.
 
-Without --theta the widest range of WIDEST_FIRST that certifies is planned, each range with
-the whole --time-limit: the paper's ±22.5° is more than some object and gripper pairs allow
-(the T with YuMi's 50 mm stroke), and a user who did not ask for a range wants a plan, told
-which range it certifies and why the wider ones failed. --theta asks for one range only.
+Without --theta the widest range of plan_ranges.WIDEST_FIRST that certifies is planned,
+each range with the whole --time-limit; --theta asks for one range only.
 """
 
 from __future__ import annotations
@@ -19,10 +17,7 @@ import sys
 import time
 
 from certgrasp_ros.errors import InputError, NotCertifiedError
-
-# Ranges tried in turn without --theta (deg): the paper's robot range first, then 5° less
-# each time; the T on YuMi fails at 22.5 and 17.5 in about 30 s each and certifies at 12.5.
-WIDEST_FIRST = (22.5, 17.5, 12.5, 7.5)
+from certgrasp_ros.plan_ranges import WIDEST_FIRST, RangeOutcome, plan_widest, ranges_to_try
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -71,37 +66,31 @@ def add_joint_trajectory(plan: dict, name: str) -> str | None:
 
 def main(args: argparse.Namespace) -> int:
     from certgrasp_ros.geometry.objects import load_object
+    from certgrasp_ros.planner import PlanOptions
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
     obj = load_object(args.object)
     if args.fingers < 1:
         raise InputError(f"--fingers must be a positive integer (got {args.fingers})")
-    if args.theta is not None:
-        ranges = [args.theta]
-        q0 = parse_q0_box(args.q0, args.theta)
-    else:
-        q0 = parse_q0_box(args.q0, WIDEST_FIRST[0])
-        # a box is asked for as it is: ranges narrower than its θ extent cannot hold it
-        ranges = [t for t in WIDEST_FIRST if q0 is None or -t <= q0[4] and q0[5] <= t]
+    q0 = parse_q0_box(args.q0, WIDEST_FIRST[0] if args.theta is None else args.theta)
     gc = robot_gripper_constraints(args.robot) if args.robot else None
-    narrower: list[dict] = []  # ranges that gave no plan, and why
-    for theta in ranges:
-        result, plan, certified, reason = _plan_range(obj, args, theta, q0, gc)
-        if certified:
-            break
-        narrower.append({"theta_deg": theta, "reason": reason})
-        if not result.attempts:  # no MIP was posed (too few fingers, no contacts fit):
-            break                # a narrower range asks the same of the object
+    options = lambda theta: PlanOptions(  # noqa: E731
+        fingers=args.fingers, steps=args.steps, theta=math.radians(theta),
+        finger_radius=args.finger_radius, solver=args.solver, time_limit=args.time_limit,
+        q0_box=q0, gripper_constraints=gc)
+    outcome = plan_widest(lambda theta: plan_range(obj, options(theta), args.robot),
+                          ranges_to_try(args.theta, q0))
+    result, plan = outcome.payload
+    certified, reason, theta = outcome.certified, outcome.reason, outcome.theta_deg
+    elapsed = time.perf_counter() - t0  # every range tried
     if args.out and result.waypoints is not None:
         from certgrasp_ros.plan_file import save_plan
 
         save_plan(plan, args.out)
-    wider = narrower if certified else narrower[:-1]
-    elapsed = time.perf_counter() - t0  # every range tried
     if args.json:
         print(json.dumps({"certified": certified, "reason": reason, "theta_deg": theta,
-                          "wider_ranges_not_certified": wider,
+                          "wider_ranges_not_certified": outcome.wider_failures,
                           "solver": result.solver, "certificate": result.certificate,
                           "time_to_certified_s": elapsed if certified else None,
                           "total_time_s": elapsed, "out": args.out,
@@ -117,31 +106,35 @@ def main(args: argparse.Namespace) -> int:
               f"binaries, {result.solver['constraints']} constraints; cost "
               f"{result.solver['cost']:.3e} m^2); {q0_theta_text(result.certificate['q0'])}"
               + (f"; wrote {args.out}" if args.out else ""))
-        for failed in wider:
+        for failed in outcome.wider_failures:
             print(f"  not certified at ±{failed['theta_deg']:g}°: {failed['reason']}")
     if not certified:
         if not args.json:
-            for failed in narrower:
+            for failed in outcome.wider_failures:
                 print(f"certgrasp plan: not certified at ±{failed['theta_deg']:g}°: "
                       f"{failed['reason']}", file=sys.stderr)
+            at = f" at ±{theta:g}°" if outcome.posed_a_mip else ""  # else no range was tried
+            print(f"certgrasp plan: not certified{at}: {reason}", file=sys.stderr)
         return 1
     return 0
 
 
-def _plan_range(obj, args: argparse.Namespace, theta: float, q0, gc):
-    """(planner result, plan dict, certified and executable, reason) for one range."""
-    from certgrasp_ros.planner import PlanOptions, plan_grasp
+def plan_range(obj, options, robot: str | None = None,
+               goal: tuple[float, float, float] | None = None) -> RangeOutcome:
+    """One range: plan and verify and, for a robot, add the joint trajectory (a certified
+    plan without one is not usable); payload (planner result, plan dict). Shared with the
+    planner node's job."""
+    from certgrasp_ros.planner import plan_grasp
 
-    options = PlanOptions(fingers=args.fingers, steps=args.steps,
-                          theta=math.radians(theta), finger_radius=args.finger_radius,
-                          solver=args.solver, time_limit=args.time_limit,
-                          q0_box=q0, gripper_constraints=gc)
     result = plan_grasp(obj, options)
     certified, reason = result.certified, result.reason
     plan = result.plan_dict(obj)
-    if certified and args.robot:
-        failure = add_joint_trajectory(plan, args.robot)
+    if goal is not None:
+        plan["goal"] = list(goal)
+    if certified and robot:
+        failure = add_joint_trajectory(plan, robot)
         if failure:
             certified = False
             reason = f"certified plan, but no executable joint trajectory: {failure}"
-    return result, plan, certified, reason
+    return RangeOutcome(round(math.degrees(options.theta), 9), certified, reason,
+                        bool(result.attempts), (result, plan))

@@ -8,7 +8,8 @@ and `/certified_grasp/certificate` (diagnostic_msgs/DiagnosticArray, key/values)
 
 Planning runs in a worker process (planning_job.PlanWorker), so this node keeps answering:
 a request during planning is refused with "busy" at once, parameters stay settable, and a
-call that overruns `time_limit_s` + `time_limit_grace_s` is ended by killing the worker.
+call that overruns `time_limit_s` (times the ranges tried, see `theta_range_deg`) +
+`time_limit_grace_s` is ended by killing the worker.
 """
 
 from __future__ import annotations
@@ -30,7 +31,13 @@ from visualization_msgs.msg import MarkerArray
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution import TrajectoryError, trajectory_from_plan
 from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare, run_node
-from certgrasp_ros.nodes.planning_job import PlanRequest, PlanWorker, planar_pose_in_grasp_frame
+from certgrasp_ros.nodes.planning_job import (
+    PlanRequest,
+    PlanWorker,
+    planar_pose_in_grasp_frame,
+    request_ranges,
+)
+from certgrasp_ros.plan_ranges import WIDEST_FIRST
 from certgrasp_ros.ros_messages import certificate_msg, joint_trajectory_msg, markers_msg
 
 SOLVERS = ("highs", "gurobi", "bonmin")  # certgrasp_ros.planner.program.SOLVERS
@@ -72,9 +79,11 @@ class PlannerNode(Node):
         declare(
             self,
             "theta_range_deg",
-            22.5,
-            "Requested rotational range +-theta of Q0 (deg)",
-            low=1.0,
+            0.0,
+            "Requested rotational range +-theta of Q0 (deg); 0: the widest of "
+            + ", ".join(f"{t:g}" for t in WIDEST_FIRST)
+            + " that certifies, each with time_limit_s",
+            low=0.0,
             high=59.0,
         )
         declare(
@@ -232,11 +241,16 @@ class PlannerNode(Node):
         return response
 
     def _plan(self) -> tuple[bool, str]:
+        from certgrasp_ros.verifier.certificate import parse_q0_box
+
         try:
             req = self._request()
+            box = parse_q0_box(req.q0_box or None)
+            ranges = [req.theta_range_deg] if req.plan_file else request_ranges(req, box)
         except InputError as exc:
             return False, str(exc)
-        limit = req.time_limit_s + float(self.get_parameter("time_limit_grace_s").value)
+        grace = float(self.get_parameter("time_limit_grace_s").value)
+        limit = req.time_limit_s * len(ranges) + grace
         if req.plan_file:
             self.get_logger().info(f"loading {req.plan_file} (its certificate is recomputed)")
         else:

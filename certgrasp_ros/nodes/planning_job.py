@@ -34,7 +34,7 @@ class PlanRequest:
     object: str = "T"
     goal: tuple[float, float, float] = (0.0, 0.0, 0.0)  # x, y (m), yaw (rad) in the grasp frame
     steps: int = 5
-    theta_range_deg: float = 22.5
+    theta_range_deg: float = 0.0  # deg; 0: the widest of plan_ranges.WIDEST_FIRST that works
     q0_box: str = ""  # "x1,x2,y1,y2,th1,th2" (m, deg) around the goal, as `plan --q0`
     solver: str = "highs"
     time_limit_s: float = 60.0
@@ -86,48 +86,52 @@ def run_job(request: PlanRequest) -> dict:
 
 def _plan(request: PlanRequest) -> dict:
     """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.cli.plan),
-    with the goal pose in the grasp frame handed to the robot constraints and trajectory."""
-    from certgrasp_ros.cli.plan import add_joint_trajectory
+    with the goal pose in the grasp frame handed to the robot constraints and trajectory;
+    theta_range_deg 0 plans the widest range that certifies, as `plan` without --theta."""
+    from certgrasp_ros.cli.plan import plan_range
     from certgrasp_ros.geometry.objects import load_object
-    from certgrasp_ros.planner import PlanOptions, plan_grasp
+    from certgrasp_ros.plan_ranges import plan_widest
+    from certgrasp_ros.planner import PlanOptions
     from certgrasp_ros.robot.planning_constraints import gripper_constraints
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
     obj = load_object(request.object)
-    options = PlanOptions(
-        steps=request.steps,
-        theta=math.radians(request.theta_range_deg),
-        q0_box=parse_q0_box(request.q0_box or None),
-        solver=request.solver,
-        time_limit=request.time_limit_s,
-        gripper_constraints=gripper_constraints(request.robot, goal=request.goal),
+    q0 = parse_q0_box(request.q0_box or None)
+    gc = gripper_constraints(request.robot, goal=request.goal)
+    options = lambda theta: PlanOptions(  # noqa: E731
+        steps=request.steps, theta=math.radians(theta), q0_box=q0, solver=request.solver,
+        time_limit=request.time_limit_s, gripper_constraints=gc)
+    outcome = plan_widest(
+        lambda theta: plan_range(obj, options(theta), request.robot, request.goal),
+        request_ranges(request, q0),
     )
-    result = plan_grasp(obj, options)
-    plan = result.plan_dict(obj)
-    plan["goal"] = list(request.goal)
-    if not result.certified:
+    _, plan = outcome.payload
+    wider = "".join(f"; not certified at ±{f['theta_deg']:g}°: {f['reason']}"
+                    for f in outcome.wider_failures)
+    if not outcome.certified:
         return {
             "certified": False,
             "plan": plan,
             "plan_path": "",
-            "message": f"not certified: {result.reason}",
-        }
-    failure = add_joint_trajectory(plan, request.robot)
-    if failure:
-        return {
-            "certified": False,
-            "plan": plan,
-            "plan_path": "",
-            "message": f"certified plan, but no executable joint trajectory: {failure}",
+            "message": (wider + f"; not certified at ±{outcome.theta_deg:g}°: "
+                        f"{outcome.reason}")[2:],
         }
     path = _save(plan, request, obj.name)
     return {
         "certified": True,
         "plan": plan,
         "plan_path": str(path),
-        "message": _summary(plan, path, time.perf_counter() - t0),
+        "message": _summary(plan, path, time.perf_counter() - t0) + wider,
     }
+
+
+def request_ranges(request: PlanRequest, q0_box=None) -> list[float]:
+    """The rotation ranges (deg) a request tries: its own, or with 0 the widest-first list
+    (the node bounds a call by the time limit times their number)."""
+    from certgrasp_ros.plan_ranges import ranges_to_try
+
+    return ranges_to_try(request.theta_range_deg or None, q0_box)
 
 
 def _load_and_verify(request: PlanRequest) -> dict:
