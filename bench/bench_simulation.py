@@ -2,10 +2,10 @@
 
 Run: .venv/bin/python bench/bench_simulation.py [--trials N] [--seeds K] [--replan]
 Plans: config/example_plan.json (the hand-made certified T), then the planner's plans in
-bench/results/simulation_plans/ (the T and rpg01..rpg12 at +-15 deg; made with
+bench/results/simulation_plans/ (the T at +-15 and +-22.5 deg, rpg01..rpg12 at +-15 deg; made with
 `certgrasp plan NAME --theta DEG --out ...` when missing or with --replan). For every plan
 the verifier certifies: N trials from its Q0, frictionless (timed: sampling, re-verification
-and the trials), then the same poses with finger friction 0.2 and 0.5. For both T plans:
+and the trials), then the same poses with finger friction 0.2 and 0.5. For the three T plans:
 certified vs. the force-closure baseline for K seeds (each seed: new poses; the baseline
 grasp, the best-quality one, is the same for all). Writes bench/results/simulation.json,
 docs/simulation.png (fig. 13), docs/simulation_benchmark.png (fig. 12) and
@@ -38,7 +38,8 @@ from certgrasp_ros.simulation.figure import write_benchmark_figure, write_compar
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANS = ROOT / "bench" / "results" / "simulation_plans"
-PLANNED = [("T", 15.0)] + [(f"rpg{i:02d}", 15.0) for i in range(1, 13)]
+# The T also at +-22.5 deg: what `certgrasp compare T` plans by default.
+PLANNED = [("T", 15.0), ("T", 22.5)] + [(f"rpg{i:02d}", 15.0) for i in range(1, 13)]
 FRICTIONS = (0.2, 0.5)
 
 
@@ -129,7 +130,7 @@ def main() -> None:
               f"{f['jammed']}, {seconds:.1f} s | " + " | ".join(texts), flush=True)
     print("\nT: certified vs force-closure baseline (searched grasp), seed: certified "
           "median L1 | baseline success, median, p90, max | median ratio")
-    for label, path in plans[:2]:
+    for label, path in [(label, path) for label, path in plans if label.startswith("T ")]:
         plan = load_plan(path)
         for seed in range(args.seeds):
             t0 = time.perf_counter()
