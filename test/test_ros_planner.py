@@ -131,10 +131,11 @@ def test_bad_startup_parameters_exit_with_one_line(node_procs, tmp_path):
 
 
 def test_time_limit_bounds_a_real_planning_call(probe, node_procs):
-    """Real planning of T with a 1 s limit + 1 s grace: the call returns (refused or not
-    certified), the node stays up, and the next call is served again."""
+    """Real planning of T at one range with a 1 s limit + 1 s grace: the call returns
+    (refused or not certified), the node stays up, and the next call is served again."""
     planner = node_procs(
-        "planner_node", {"object": "T", "time_limit_s": 1.0, "time_limit_grace_s": 1.0}
+        "planner_node",
+        {"object": "T", "theta_range_deg": 22.5, "time_limit_s": 1.0, "time_limit_grace_s": 1.0},
     )
     answer = probe.call(Trigger, "/plan_grasp", timeout=120)
     assert not answer.success
@@ -144,3 +145,13 @@ def test_time_limit_bounds_a_real_planning_call(probe, node_procs):
     assert planner.alive()
     again = probe.call(Trigger, "/plan_grasp", timeout=120)
     assert not again.success and not again.message.startswith("busy")
+
+
+def test_default_range_plans_the_widest_that_certifies(probe, node_procs, tmp_path):
+    """theta_range_deg is 0 by default: the square on YuMi with 4 steps is infeasible at
+    +-22.5 deg, so the answer is a narrower certified plan that names the wider failures."""
+    node_procs("planner_node", {"object": "square", "steps": 4, "output_dir": str(tmp_path)})
+    answer = probe.call(Trigger, "/plan_grasp", timeout=300)
+    assert answer.success, answer.message
+    assert answer.message.startswith("certified grasp of square")
+    assert "not certified at ±22.5°" in answer.message
