@@ -86,6 +86,7 @@ def test_a_request_without_a_range_plans_the_widest_that_certifies(tmp_path):
         answer = worker.run(request, timeout_s=300.0)
         assert answer["ok"] and answer["certified"], answer.get("message")
         assert "not certified at ±22.5°" in answer["message"]
+        assert "; planned at ±" in answer["message"]
         lo, hi = answer["plan"]["certificate"]["q0"]["theta_range_deg"]
         assert -lo >= 7.5 - 1e-6 and hi >= 7.5 - 1e-6
     finally:

@@ -122,7 +122,8 @@ def _plan(request: PlanRequest) -> dict:
         "certified": True,
         "plan": plan,
         "plan_path": str(path),
-        "message": _summary(plan, path, time.perf_counter() - t0) + wider,
+        "message": _summary(plan, path, time.perf_counter() - t0)
+        + (f"; planned at ±{outcome.theta_deg:g}°{wider}" if wider else ""),
     }
 
 
