@@ -4,8 +4,8 @@ Exit 0 only when the independent verifier certifies the plan; 1 with a plain rea
 certified plan was found (infeasible, time limit, or the verifier rejected every MIP
 answer); 2 for bad input. OBJECT is a name from config/objects.yaml or an object file.
 
-Without --theta the widest range of plan_ranges.WIDEST_FIRST that certifies is planned,
-each range with the whole --time-limit; --theta asks for one range only.
+Without --theta the widest range that certifies is planned (the ranges are listed under
+--theta), each range with the whole --time-limit; --theta asks for one range only.
 """
 
 from __future__ import annotations
