@@ -79,22 +79,17 @@ def run_object(name: str, theta_deg: float, time_limit: float,
                q0_box: tuple[float, ...] | None = None) -> dict:
     """One benchmark row. With a robot the trajectory's IK and checks count in the times:
     a certified plan the arms cannot execute is no use on that robot."""
-    from certgrasp_ros.cli.plan import add_joint_trajectory, robot_gripper_constraints
     from certgrasp_ros.geometry.objects import load_object
-    from certgrasp_ros.planner import PlanOptions, plan_grasp
+    from certgrasp_ros.planner import PlanOptions
+    from certgrasp_ros.planning import plan_range, robot_gripper_constraints
 
     obj = load_object(name)
     gc = robot_gripper_constraints(robot) if robot else None
     t0 = time.perf_counter()
-    res = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit,
-                                      q0_box=q0_box, gripper_constraints=gc))
-    certified, reason = bool(res.certified), res.reason
-    plan = res.plan_dict(obj) if certified else None
-    if certified and robot:
-        failure = add_joint_trajectory(plan, robot)
-        if failure:
-            certified = False
-            reason = f"certified plan, but no executable joint trajectory: {failure}"
+    outcome = plan_range(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit,
+                                          q0_box=q0_box, gripper_constraints=gc), robot)
+    res, plan = outcome.payload
+    certified, reason = outcome.certified, outcome.reason
     total = time.perf_counter() - t0
     extra = total - res.total_time_s  # IK and trajectory checks (0 without a robot)
     q0 = (res.certificate or {}).get("q0") or {}
@@ -132,7 +127,7 @@ def main(args: argparse.Namespace) -> int:
     if not names:
         raise InputError("--objects: no object names given")
     if args.robot:  # a bad robot name fails before any planning
-        from certgrasp_ros.cli.plan import robot_gripper_constraints
+        from certgrasp_ros.planning import robot_gripper_constraints
 
         robot_gripper_constraints(args.robot)
     results = []

@@ -16,8 +16,9 @@ import math
 import sys
 import time
 
-from certgrasp_ros.errors import InputError, NotCertifiedError
-from certgrasp_ros.plan_ranges import WIDEST_FIRST, RangeOutcome, plan_widest, ranges_to_try
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.plan_ranges import WIDEST_FIRST, plan_widest, ranges_to_try
+from certgrasp_ros.planning import plan_range, robot_gripper_constraints
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,28 +41,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "compute its joint trajectory")
     parser.add_argument("--out", default=None, metavar="PLAN.json", help="plan file to write")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-
-
-def robot_gripper_constraints(name: str):
-    """The robot's planar gripper constraints (robot package), or InputError."""
-    try:
-        from certgrasp_ros.robot.planning_constraints import gripper_constraints
-    except ImportError as exc:  # the robot package is optional for free-finger plans
-        raise InputError(f"--robot {name}: robot support is not installed ({exc})") from None
-    return gripper_constraints(name)
-
-
-def add_joint_trajectory(plan: dict, name: str) -> str | None:
-    """Add the joint trajectory to a certified plan; returns a reason when it fails."""
-    from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
-
-    try:
-        extra = plan_joint_trajectory(plan, name)
-    except (InputError, NotCertifiedError, RuntimeError, ValueError) as exc:
-        return str(exc)
-    plan.update(extra)
-    plan["robot"] = name
-    return None
 
 
 def main(args: argparse.Namespace) -> int:
@@ -117,24 +96,3 @@ def main(args: argparse.Namespace) -> int:
             print(f"certgrasp plan: not certified{at}: {reason}", file=sys.stderr)
         return 1
     return 0
-
-
-def plan_range(obj, options, robot: str | None = None,
-               goal: tuple[float, float, float] | None = None) -> RangeOutcome:
-    """One range: plan and verify and, for a robot, add the joint trajectory (a certified
-    plan without one is not usable); payload (planner result, plan dict). Shared with the
-    planner node's job."""
-    from certgrasp_ros.planner import plan_grasp
-
-    result = plan_grasp(obj, options)
-    certified, reason = result.certified, result.reason
-    plan = result.plan_dict(obj)
-    if goal is not None:
-        plan["goal"] = list(goal)
-    if certified and robot:
-        failure = add_joint_trajectory(plan, robot)
-        if failure:
-            certified = False
-            reason = f"certified plan, but no executable joint trajectory: {failure}"
-    return RangeOutcome(round(math.degrees(options.theta), 9), certified, reason,
-                        bool(result.attempts), (result, plan))

@@ -85,13 +85,13 @@ def run_job(request: PlanRequest) -> dict:
 
 
 def _plan(request: PlanRequest) -> dict:
-    """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.cli.plan),
+    """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.planning),
     with the goal pose in the grasp frame handed to the robot constraints and trajectory;
     theta_range_deg 0 plans the widest range that certifies, as `plan` without --theta."""
-    from certgrasp_ros.cli.plan import plan_range
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.plan_ranges import plan_widest
     from certgrasp_ros.planner import PlanOptions
+    from certgrasp_ros.planning import plan_range
     from certgrasp_ros.robot.planning_constraints import gripper_constraints
     from certgrasp_ros.verifier.certificate import parse_q0_box
 

@@ -1,0 +1,54 @@
+"""One planning request as `certgrasp plan`, `certgrasp bench` and the planner node run it:
+plan and verify and, for a robot, its gripper constraints and the joint trajectory. Plain
+Python, so the node does not import a CLI module; imports stay lazy, as the CLI's help and
+bad-input errors must not wait for CasADi or Pinocchio.
+"""
+
+from __future__ import annotations
+
+import math
+
+from certgrasp_ros.errors import InputError, NotCertifiedError
+from certgrasp_ros.plan_ranges import RangeOutcome
+
+
+def robot_gripper_constraints(name: str):
+    """The robot's planar gripper constraints (robot package), or InputError."""
+    try:
+        from certgrasp_ros.robot.planning_constraints import gripper_constraints
+    except ImportError as exc:  # the robot package is optional for free-finger plans
+        raise InputError(f"--robot {name}: robot support is not installed ({exc})") from None
+    return gripper_constraints(name)
+
+
+def add_joint_trajectory(plan: dict, name: str) -> str | None:
+    """Add the joint trajectory to a certified plan; returns a reason when it fails."""
+    from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
+
+    try:
+        extra = plan_joint_trajectory(plan, name)
+    except (InputError, NotCertifiedError, RuntimeError, ValueError) as exc:
+        return str(exc)
+    plan.update(extra)
+    plan["robot"] = name
+    return None
+
+
+def plan_range(obj, options, robot: str | None = None,
+               goal: tuple[float, float, float] | None = None) -> RangeOutcome:
+    """One range: plan and verify and, for a robot, add the joint trajectory (a certified
+    plan without one is not usable); payload (planner result, plan dict)."""
+    from certgrasp_ros.planner import plan_grasp
+
+    result = plan_grasp(obj, options)
+    certified, reason = result.certified, result.reason
+    plan = result.plan_dict(obj)
+    if goal is not None:
+        plan["goal"] = list(goal)
+    if certified and robot:
+        failure = add_joint_trajectory(plan, robot)
+        if failure:
+            certified = False
+            reason = f"certified plan, but no executable joint trajectory: {failure}"
+    return RangeOutcome(round(math.degrees(options.theta), 9), certified, reason,
+                        bool(result.attempts), (result, plan))
