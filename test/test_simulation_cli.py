@@ -148,3 +148,25 @@ def test_bench_simulate_row_reports_the_success_rate(plan_file, monkeypatch):
                             "total_time_s": 1.0, "cost": 1e-4, "theta_range_deg": [-10, 10],
                             "inner_box": None, "binaries": 10, "simulation": row})
     assert text.endswith("simulated 100% of 2")
+
+
+def test_compare_plans_the_object_as_plan_does_at_22_5_deg_by_default(capsys, monkeypatch):
+    """OBJECT is planned at plan's first range, +-22.5 deg, unless --theta says otherwise;
+    a plan the planner does not certify ends the comparison with its reason (exit 1)."""
+    import math
+
+    import certgrasp_ros.planner as planner
+
+    asked = []
+
+    def plan_grasp(obj, options):
+        asked.append(math.degrees(options.theta))
+        return planner.PlanResult(False, None, [], None, {}, [], "no plan (test)", None, 0.0,
+                                  0.004)
+
+    monkeypatch.setattr(planner, "plan_grasp", plan_grasp)
+    assert main(["compare", "square"]) == 1
+    assert main(["compare", "square", "--theta", "15"]) == 1
+    assert asked == pytest.approx([22.5, 15.0])
+    err = capsys.readouterr().err
+    assert "square at +-22.5 deg: no plan (test)" in err
