@@ -36,11 +36,12 @@ def ranges_to_try(theta_deg: float | None, q0_box: tuple[float, ...] | None = No
 class RangeOutcome:
     """One range's answer: certified means usable (a robot plan also needs its trajectory)."""
 
-    theta_deg: float
     certified: bool
     reason: str
     posed_a_mip: bool  # False: refused before any MIP (a narrower range asks the same)
     payload: object = None  # whatever the caller needs back (planner result, plan dict)
+    # set by plan_widest: the range this answer is for, and the wider ones that failed
+    theta_deg: float | None = None
     wider_failures: list[dict] = field(default_factory=list)  # [{"theta_deg", "reason"}]
 
 
@@ -52,7 +53,7 @@ def plan_widest(plan_range: Callable[[float], RangeOutcome], ranges: list[float]
     for theta in ranges:
         outcome = plan_range(theta)
         if outcome.certified or not outcome.posed_a_mip or theta == ranges[-1]:
-            outcome.wider_failures = failures
+            outcome.theta_deg, outcome.wider_failures = theta, failures
             return outcome
         failures.append({"theta_deg": theta, "reason": outcome.reason})
     raise ValueError("no range to try")

@@ -6,8 +6,6 @@ bad-input errors must not wait for CasADi or Pinocchio.
 
 from __future__ import annotations
 
-import math
-
 from certgrasp_ros.errors import InputError, NotCertifiedError
 from certgrasp_ros.plan_ranges import RangeOutcome
 
@@ -50,5 +48,4 @@ def plan_range(obj, options, robot: str | None = None,
         if failure:
             certified = False
             reason = f"certified plan, but no executable joint trajectory: {failure}"
-    return RangeOutcome(round(math.degrees(options.theta), 9), certified, reason,
-                        bool(result.attempts), (result, plan))
+    return RangeOutcome(certified, reason, bool(result.attempts), (result, plan))

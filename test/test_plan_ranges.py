@@ -29,7 +29,7 @@ def fake_planner(certifies_at: float | None = None, mip_posed: bool = True):
     def plan_range(theta: float) -> RangeOutcome:
         asked.append(theta)
         ok = certifies_at is not None and theta <= certifies_at
-        return RangeOutcome(theta, ok, "" if ok else f"infeasible at {theta:g}", mip_posed,
+        return RangeOutcome(ok, "" if ok else f"infeasible at {theta:g}", mip_posed,
                             payload=theta)
 
     return plan_range, asked

@@ -246,11 +246,11 @@ class PlannerNode(Node):
         try:
             req = self._request()
             box = parse_q0_box(req.q0_box or None)
-            ranges = [req.theta_range_deg] if req.plan_file else request_ranges(req, box)
+            ranges = 1 if req.plan_file else len(request_ranges(req, box))
         except InputError as exc:
             return False, str(exc)
         grace = float(self.get_parameter("time_limit_grace_s").value)
-        limit = req.time_limit_s * len(ranges) + grace
+        limit = req.time_limit_s * ranges + grace
         if req.plan_file:
             self.get_logger().info(f"loading {req.plan_file} (its certificate is recomputed)")
         else:
