@@ -13,9 +13,10 @@ function; each adds named constraint groups (see `LinearProgram`):
                          in angular sectors around the goal at theta = 0 (winding number 1);
                          the same pieces at both ends of a segment (the paper's non-break
                          condition: the cage persists along the straight segment);
-- `add_convergence`      at +-cap[k] a cap point c inside every finger's chosen C-obstacle
-                         piece: the loop's interior is covered, so the component around the
-                         goal is compact with limit orientations inside the schedule's range;
+- `add_convergence`      at +-cap[k] a triangulation of the loop with a point in the three
+                         chosen C-obstacle pieces of each triangle: the loop's interior is
+                         covered, so the component around the goal is compact with limit
+                         orientations inside the schedule's range;
 - `add_non_penetration`  each finger's segment in one convex free region (binaries per
                          finger per segment), at every free slice of the step;
 - `add_initial_box`      optionally, every pose of a requested box Q0 free at t = 1;
@@ -26,8 +27,9 @@ at neighbouring slices and at both ends of a segment are interpolated bilinearly
 (time, theta); the interpolated witness stays in its pieces if the sampled memberships hold
 with the margin `interpolation_margin` (arc sagitta + witness motion between slices). The
 loops then form a continuous tube of closed curves inside the C-obstacles around the goal
-axis for theta in [-cap, cap], closed at both ends by covered caps (a fan from the cap point
-over the loop lies in the C-obstacles): the free configurations inside are a compact set.
+axis for theta in [-cap, cap], closed at both ends by covered caps (a triangulation of the
+loop whose triangles' points lie in three C-obstacles each): the free configurations
+inside are a compact set.
 """
 
 from __future__ import annotations
@@ -66,7 +68,12 @@ class ModelOptions:
     final_approach: float = 1.0  # cm: |p(N_T-1) - p(N_T)|_inf, the last (uncapped) squeeze
     region_radius: float = 2.5  # cm: "near" = within this distance of the final contact
     layout_variants: int = 3  # sector layouts per side (N = 4: variants^2 layouts per loop)
-    cap_hubs: int = 2  # hub fingers the caps may use
+    cap_hubs: int = 2  # hub fingers the caps may use (fan covers)
+    # Loops of 6+ nodes: every triangulation, not only `cap_hubs` fans (the thin bar with 6
+    # fingers needs one that is not a fan), the same at both ends of a segment so that the
+    # cap is proven all along it (with two covers it is proven at the ends only: the bar's
+    # plans escaped in between).
+    every_cover: bool = False
     # Multi-piece objects: a loop may enter a finger's C-obstacle by one convex piece and
     # leave by another (see `loop_nodes`); doubles the loop's witnesses and piece binaries.
     junctions: bool = False
@@ -372,34 +379,66 @@ def sector_layouts_for(model: Miqp1, n: int, variants: int = 3) -> list[np.ndarr
 
 
 # -- convergence (caps at the limit orientations) ----------------------------------------------
-def cap_fans(n: int, paired: bool = False) -> list[list[tuple[int, int, int]]]:
-    """Fan triangulations of a cycle of n loop nodes: for hub h, triangles (h, j, j+1).
+def _triangulations(nodes: tuple[int, ...]):
+    """Every triangulation of the convex polygon on `nodes` (in order), lazily: the edge
+    (first, last) lies in one triangle (first, k, last), and the two sides recurse."""
+    if len(nodes) < 3:
+        yield ()
+        return
+    for k in range(1, len(nodes) - 1):
+        for left in _triangulations(nodes[: k + 1]):
+            for right in _triangulations(nodes[k:]):
+                yield left + right + ((nodes[0], nodes[k], nodes[-1]),)
 
-    For 4 nodes two hubs give both diagonals; for junction loops (`paired`: two nodes per
-    finger) the entry node of each finger comes first, then the exit nodes."""
+
+def cap_covers(n: int, paired: bool = False, hubs: int = 2, every: bool = False
+               ) -> list[list[tuple[int, int, int]]]:
+    """Triangulations of a cycle of n loop nodes the caps may use: the fans of the first
+    `hubs` hubs (hub h: triangles (h, j, j+1)); with `every` and 6+ nodes, every
+    triangulation (the fans first).
+
+    Any triangulation serves the cover proof (see `add_convergence`), but a fan asks one
+    node's C-obstacle to meet every other pair, which a long thin object's cage cannot give:
+    turned, a bar covers one end's upper corner and the other end's lower corner, not both
+    corners of one end and a far finger, so the thin bar's 6-finger caps need a
+    triangulation across the bar's diagonal. For 4 nodes two hubs give both diagonals and
+    for 5 every triangulation is a fan; there the cheap levels keep to one (two cost rpg12
+    its certificate at +-15 deg, docs/planner.md), so `every` acts from 6 nodes on. For
+    junction loops (`paired`: two nodes per finger) the entry node of each finger comes
+    first, then the exit nodes."""
     if n == 4:
-        hubs = list(range(2))
+        order = list(range(2))
     elif paired:
-        hubs = list(range(0, n, 2)) + list(range(1, n, 2))
+        order = list(range(0, n, 2)) + list(range(1, n, 2))
     else:
-        hubs = list(range(n))
-    return [[(h, (h + j) % n, (h + j + 1) % n) for j in range(1, n - 1)] for h in hubs]
+        order = list(range(n))
+    fans = [[(h, (h + j) % n, (h + j + 1) % n) for j in range(1, n - 1)] for h in order]
+    if not every or n < 6:
+        return fans[: max(1, hubs)]
+    known = {frozenset(frozenset(t) for t in fan) for fan in fans}
+    return fans + [list(tri) for tri in _triangulations(tuple(range(n)))
+                   if frozenset(frozenset(t) for t in tri) not in known]
 
 
 def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     """At +-cap[k], at both ends of segment k, the loop's interior is covered (a cap).
 
-    Cover proof: with a hub node h and points T_j ∈ C_h ∩ C_j ∩ C_{j+1} (the chosen convex
-    pieces of the loop's nodes), the loop w shrinks to the loop T through quadrilaterals
-    (w_{i-1}, w_i, T., T.) each inside one convex piece, and the polygon of the T's lies
-    inside the hub's piece: every point the loop winds around is inside a C-obstacle.
-    Physically: for each fan triangle one pose of the object at theta = cap holds those
-    three fingers. One binary per cap picks the hub, at each end of the segment. Where both
-    ends pick the same hub the cover rows are linear in (finger positions, cap points)
-    under the same active rows, so the interpolated cap covers the interpolated loop all
-    along the segment; where they differ the model proves the cap at the ends only, and
-    the verifier decides in between. (Tying the two ends' hubs lost rpg03 at +-15 deg in
-    the benchmark, 2026-12-17, so it is not required.)
+    Cover proof: take a triangulation of the polygon of loop nodes (a cover, see
+    `cap_covers`) and a point T_t in C_a ∩ C_b ∩ C_c (the nodes' chosen convex pieces) for
+    each of its triangles t = (a, b, c). For each node i, the closed polygon from witness
+    w_{i-1} along the loop to w_i and back through the T's of the triangles at i lies in
+    C_i (all its vertices do, and the piece is convex). These n polygons sum to the loop
+    (each connecting edge is run once each way), so a point outside every C_i has winding
+    number 0 about each of them and about the loop: every point the loop winds around is
+    inside a C-obstacle. Physically: for each triangle one pose of the object at theta =
+    cap holds those three fingers. One binary per cover, at each end of the segment (with
+    `every_cover` one for both ends). Where both ends take the same cover the cover rows
+    are linear in (finger positions, cap points) under the same active rows, so the
+    interpolated cap covers the interpolated loop all along the segment; where they differ
+    the model proves the cap at the ends only, and the verifier decides in between. (Tying
+    the two ends' fans lost rpg03 at +-15 deg in the benchmark, 2026-12-17, so fans are
+    not tied.) Triangles shared by several covers share their point: the thin bar's
+    6-finger MILP at +-7.5 deg has 9.8 k rows instead of 20 k, and solves in 8 s, not 32 s.
     """
     prog, om, sch = model.program, model.om, model.schedule
     radius = om.box_radius + om.object_radius
@@ -409,23 +448,30 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
         if not caps[k] or nodes is None:
             continue
         paired = len(nodes) == 2 * len(model.loop)
-        fans = cap_fans(len(nodes), paired)[: max(1, options.cap_hubs)]
+        covers = cap_covers(len(nodes), paired, options.cap_hubs, options.every_cover)
+        triangles: dict[tuple[int, ...], list[int]] = {}  # triangle -> covers holding it
+        for h, cover in enumerate(covers):
+            for tri in cover:
+                triangles.setdefault(tuple(sorted(tri)), []).append(h)
         for sign in (-1, 1):
+            hub = None
             for e in segment_ends(k, sch, options.last_segment_cage):
                 tag = f"[{k},{sign},{e}]"
-                hub = prog.binary(f"convergence.cap_hub{tag}", len(fans))
-                prog.add_eq("convergence.one_hub", total([hub[h, 0] for h in range(len(fans))]),
-                            1.0)
+                if hub is None or not options.every_cover:
+                    hub = prog.binary(f"convergence.cap_hub{tag}", len(covers))
+                    prog.add_eq("convergence.one_hub",
+                                total([hub[h, 0] for h in range(len(covers))]), 1.0)
                 pt = model.p[k + e]
-                for h, fan in enumerate(fans):
-                    for j, tri in enumerate(fan):
-                        c = prog.variable(f"convergence.cap_point{tag}[{h},{j}]", 2, lb=-radius,
-                                          ub=radius)
-                        for finger, y in (nodes[q] for q in tri):
-                            for a, piece in enumerate(om.obstacle_pieces):
-                                act = hub[h, 0] if y is None else hub[h, 0] + y[a, finger] - 1.0
-                                member(prog, "convergence.cap_cover", piece, sign * cap,
-                                       pt.col(finger) - c.col(0), CAP_MARGIN, act, 2 * radius)
+                for j, (tri, users) in enumerate(triangles.items()):
+                    # one cap point per triangle, wanted when a cover holding it is chosen
+                    chosen = total([hub[h, 0] for h in users])
+                    c = prog.variable(f"convergence.cap_point{tag}[{j}]", 2, lb=-radius,
+                                      ub=radius)
+                    for finger, y in (nodes[q] for q in tri):
+                        for a, piece in enumerate(om.obstacle_pieces):
+                            act = chosen if y is None else chosen + y[a, finger] - 1.0
+                            member(prog, "convergence.cap_cover", piece, sign * cap,
+                                   pt.col(finger) - c.col(0), CAP_MARGIN, act, 2 * radius)
 
 
 def add_final_approach(model: Miqp1, options: ModelOptions) -> None:

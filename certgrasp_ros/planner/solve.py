@@ -40,6 +40,9 @@ MAX_LOOPS_PER_GRASP = 2
 # sends its pair to level 3 (ESCALATE_TO), 7 s is enough for rpg12 and frees time for the
 # pairs after it: rpg06 at +-15 deg 14.4 s instead of 45.7 s (2026-12-16 bench).
 MIN_ATTEMPT_TIME = 7.0
+# ...for 4 fingers; the MILP grows with the fingers, and so does the floor (x N/4): the thin
+# bar's 6-finger level-1 MILPs at +-7.5 deg solve in 6.1-6.6 s alone, and ran out of 7 s
+# with the other core busy (2026-12-17).
 # Least time for a junction-loop MILP (levels 4-5). The T's first junction attempt certifies
 # in 32 s at +-22.5 deg and 48-66 s at +-15 deg on this machine; with 10 s or 30 % of what
 # is left of 60 s it timed out at +-22.5 deg, and with 40 s (two attempts at a time, 150 s
@@ -57,11 +60,14 @@ _TIGHT = {"cap_factor": 1.25, "cap_extra": math.radians(3.0)}
 _LOOSE = {"cap_factor": 1.0, "cap_extra": math.radians(12.0)}
 _JUNCTION_MODEL = {"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4,
                    "final_approach": 1.0, "junctions": True}
+# Levels 1-2 also offer the caps every cover that is not a fan (6+ fingers only; see
+# `cap_covers`): one fan cannot cap the thin bar's 6-finger cage, a diagonal triangulation can
+# (certified at +-7.5 deg, 2026-12-17).
 LEVELS = (
     ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 50.0,
-      "last_segment_cage": False}, _TIGHT, 0.1),
-    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 1.0},
-     _LOOSE, 0.1),
+      "last_segment_cage": False, "every_cover": True}, _TIGHT, 0.1),
+    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 1.0,
+      "every_cover": True}, _LOOSE, 0.1),
     ({"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2, "final_approach": 1.0},
      _LOOSE, 0.4),
     # 4-5. multi-piece objects only: junction loops (a loop may pass through two convex
@@ -244,7 +250,8 @@ def _attempt_args(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, .
     if remaining <= 0.5:
         return None
     settings, _, share = LEVELS[level]
-    floor = JUNCTION_ATTEMPT_TIME if settings.get("junctions") else MIN_ATTEMPT_TIME
+    floor = (JUNCTION_ATTEMPT_TIME if settings.get("junctions")
+             else MIN_ATTEMPT_TIME * max(1.0, options.fingers / 4))
     return (obj, om, cand, loop, level, variant, options, radius,
             min(remaining, max(share * remaining, floor)))
 
