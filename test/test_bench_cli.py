@@ -1,6 +1,6 @@
 """`certgrasp bench --robot`: a robot row counts as certified only with an executable
 trajectory, and a bad robot name fails before any planning; `--q0` plans every object for
-a box."""
+a box; `--fingers` reaches the planner."""
 
 from __future__ import annotations
 
@@ -51,3 +51,13 @@ def test_bench_with_a_q0_box_plans_for_it(capsys):
                  "--q0=-0.002,0.002,-0.002,0.002,-15,15"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "within the certified range ±10°" in err
+
+
+def test_bench_plans_with_the_fingers_asked_for(capsys):
+    out = _bench_json(capsys, "--fingers", "2")
+    row = out["results"][0]
+    assert out["fingers"] == 2
+    assert not row["certified"] and "at least 4 fingers" in row["reason"]
+    assert main(["bench", "--objects", "square", "--fingers", "0", "--plot", "none"]) == 2
+    err = capsys.readouterr().err
+    assert "--fingers" in err and len(err.strip().splitlines()) == 1

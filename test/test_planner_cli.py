@@ -81,6 +81,20 @@ def test_more_than_four_fingers_are_certified(tmp_path):
     assert cert.certified
 
 
+def test_the_thin_bar_is_certified_with_six_fingers(tmp_path):
+    """A 12 x 1.5 cm bar: its 6-finger cage is capped only by a triangulation across the
+    bar's diagonal (no fan of one finger's C-obstacle covers it, test_cap_covers)."""
+    out = tmp_path / "bar.json"
+    proc = run("plan", "thin_bar", "--fingers", "6", "--theta", "7.5", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    plan = load_plan(out)
+    assert np.asarray(plan["waypoints"]).shape == (5, 6, 2)
+    cert = verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"])
+    assert cert.certified
+    lo, hi = cert.to_dict()["q0"]["theta_range_deg"]
+    assert lo <= -7.5 + 1e-6 and hi >= 7.5 - 1e-6
+
+
 def test_two_fingers_cannot_give_form_closure():
     proc = run("plan", "square", "--fingers", "2")
     assert proc.returncode == 1

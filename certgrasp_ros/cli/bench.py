@@ -29,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="rotation range +-DEG (default 22.5)")
     parser.add_argument("--objects", default=None, metavar="NAME,...",
                         help="objects to plan (default: the benchmark set T, rpg01..rpg12)")
+    parser.add_argument("--fingers", type=int, default=4, metavar="N",
+                        help="point fingers, 4 to 8 (default 4; the thin bar needs 6)")
     parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
                         help="per-object planning limit (default 60)")
     parser.add_argument("--plot", default="bench/results/bench.png", metavar="FILE",
@@ -76,7 +78,7 @@ def simulate_row(plan: dict, name: str) -> dict:
 
 def run_object(name: str, theta_deg: float, time_limit: float,
                simulate: bool = False, robot: str | None = None,
-               q0_box: tuple[float, ...] | None = None) -> dict:
+               q0_box: tuple[float, ...] | None = None, fingers: int = 4) -> dict:
     """One benchmark row. With a robot the trajectory's IK and checks count in the times:
     a certified plan the arms cannot execute is no use on that robot."""
     from certgrasp_ros.geometry.objects import load_object
@@ -86,8 +88,9 @@ def run_object(name: str, theta_deg: float, time_limit: float,
     obj = load_object(name)
     gc = robot_gripper_constraints(robot) if robot else None
     t0 = time.perf_counter()
-    outcome = plan_range(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit,
-                                          q0_box=q0_box, gripper_constraints=gc), robot)
+    outcome = plan_range(obj, PlanOptions(fingers=fingers, theta=math.radians(theta_deg),
+                                          time_limit=time_limit, q0_box=q0_box,
+                                          gripper_constraints=gc), robot)
     res, plan = outcome.payload
     certified, reason = outcome.certified, outcome.reason
     total = time.perf_counter() - t0
@@ -121,6 +124,8 @@ def main(args: argparse.Namespace) -> int:
 
     if not (0 < args.theta < 60):
         raise InputError("--theta must be in (0, 60) degrees")
+    if args.fingers < 1:
+        raise InputError(f"--fingers must be a positive integer (got {args.fingers})")
     q0_box = parse_q0_box(args.q0, args.theta)
     names = benchmark_names() if not args.objects else [
         n.strip() for n in args.objects.split(",") if n.strip()]
@@ -132,14 +137,16 @@ def main(args: argparse.Namespace) -> int:
         robot_gripper_constraints(args.robot)
     results = []
     for name in names:
-        row = run_object(name, args.theta, args.time_limit, args.simulate, args.robot, q0_box)
+        row = run_object(name, args.theta, args.time_limit, args.simulate, args.robot, q0_box,
+                         args.fingers)
         results.append(row)
         if not args.json:
             print(_row_text(row), flush=True)
     times = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
     median = statistics.median(times)
     worst = max(times)
-    out = {"machine": machine(), "theta_deg": args.theta, "robot": args.robot, "q0": args.q0,
+    out = {"machine": machine(), "theta_deg": args.theta, "fingers": args.fingers,
+           "robot": args.robot, "q0": args.q0,
            "results": results,
            "median_time_to_certified_s": round(median, 3),
            "worst_time_to_certified_s": round(worst, 3),
@@ -152,6 +159,7 @@ def main(args: argparse.Namespace) -> int:
         n_ok = out["certified"]
         on = f" on {args.robot} (with an executable joint trajectory)" if args.robot else ""
         on += f", Q0 holding the box {args.q0}" if args.q0 else ""
+        on += f" with {args.fingers} fingers" if args.fingers != 4 else ""
         print(f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg{on}; time to certified: "
               f"median {median:.2f} s, worst {worst:.2f} s"
               + ("" if n_ok == len(results) else " (uncertified objects count their total)"))

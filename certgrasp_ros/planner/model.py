@@ -449,20 +449,22 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
             continue
         paired = len(nodes) == 2 * len(model.loop)
         covers = cap_covers(len(nodes), paired, options.cap_hubs, options.every_cover)
-        triangles: dict[tuple[int, ...], list[int]] = {}  # triangle -> covers holding it
+        # each triangle (as first met) and the covers holding it
+        triangles: dict[frozenset, tuple[tuple[int, ...], list[int]]] = {}
         for h, cover in enumerate(covers):
             for tri in cover:
-                triangles.setdefault(tuple(sorted(tri)), []).append(h)
+                triangles.setdefault(frozenset(tri), (tri, []))[1].append(h)
+        tied = options.every_cover and len(covers) > 1
         for sign in (-1, 1):
             hub = None
             for e in segment_ends(k, sch, options.last_segment_cage):
                 tag = f"[{k},{sign},{e}]"
-                if hub is None or not options.every_cover:
+                if hub is None or not tied:
                     hub = prog.binary(f"convergence.cap_hub{tag}", len(covers))
                     prog.add_eq("convergence.one_hub",
                                 total([hub[h, 0] for h in range(len(covers))]), 1.0)
                 pt = model.p[k + e]
-                for j, (tri, users) in enumerate(triangles.items()):
+                for j, (tri, users) in enumerate(triangles.values()):
                     # one cap point per triangle, wanted when a cover holding it is chosen
                     chosen = total([hub[h, 0] for h in users])
                     c = prog.variable(f"convergence.cap_point{tag}[{j}]", 2, lb=-radius,
