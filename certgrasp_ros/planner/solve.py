@@ -429,9 +429,11 @@ def _attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: P
     pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
     pairs = pairs[: options.max_candidates]
     multi = len(om.obstacle_pieces) > 1  # junction loops need two pieces to join
-    lanes: list[list[tuple]] = [[], []]
+    # the cheap levels pair by pair (both levels of the best pair first), then level by level
+    lanes: list[list[tuple]] = [
+        [(cand, loop, level, {}) for cand, loop in pairs for level in range(SHARED_LEVELS)], []]
     for level, (settings, _, _) in enumerate(LEVELS):
-        if settings.get("junctions") and not multi:
+        if level < SHARED_LEVELS or (settings.get("junctions") and not multi):
             continue
         variants = ([{"junction_fingers": (f,)} for f in range(options.fingers)]
                     if level == ONE_JUNCTION_LEVEL else [{}])
