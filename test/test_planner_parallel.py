@@ -46,6 +46,19 @@ def _lanes(name: str):
     return _attempt_lanes(om, grasp_candidates(om.facets, 4, 1.0), opts, time.perf_counter())
 
 
+def test_the_cheap_levels_come_pair_by_pair_then_the_rest_level_by_level():
+    """Levels 1 and 2 of the best pair first (both cores take them at once: rpg04 is
+    certified by its first pair's level 2), then the next pair's, then level 3 for all."""
+    (lane,) = _lanes("rpg04")
+    cheap = [job for job in lane if job[2] < SHARED_LEVELS]
+    assert len(cheap) >= 4 and lane[: len(cheap)] == cheap
+    for first, second in zip(cheap[::2], cheap[1::2], strict=True):
+        assert (first[0].facets, first[1]) == (second[0].facets, second[1])
+        assert (first[2], second[2]) == (0, 1)
+    rest = [lv for _, _, lv, _ in lane[len(cheap):]]
+    assert rest and rest == sorted(rest)
+
+
 def test_junction_attempts_get_a_lane_of_their_own_for_multi_piece_objects():
     (single,) = _lanes("square")  # one piece: no junction levels, one lane
     assert {lv for _, _, lv, _ in single} == set(range(len(LEVELS) - 2))
