@@ -60,9 +60,9 @@ _TIGHT = {"cap_factor": 1.25, "cap_extra": math.radians(3.0)}
 _LOOSE = {"cap_factor": 1.0, "cap_extra": math.radians(12.0)}
 _JUNCTION_MODEL = {"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4,
                    "final_approach": 1.0, "junctions": True}
-# Levels 1-2 also offer the caps every cover that is not a fan (6+ fingers only; see
-# `cap_covers`): one fan cannot cap the thin bar's 6-finger cage, a diagonal triangulation can
-# (certified at +-7.5 deg, 2026-12-17).
+# Levels 1-2 offer the caps every triangulation of the loop as a cover, not only one fan
+# (loops of 6+ nodes only; see `cap_covers`): no fan caps the thin bar's 6-finger cage, a
+# triangulation across the bar's diagonal does (certified at +-7.5 deg, 2026-12-17).
 LEVELS = (
     ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 50.0,
       "last_segment_cage": False, "every_cover": True}, _TIGHT, 0.1),
@@ -399,14 +399,15 @@ def _attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: P
                    t_start: float) -> list[list[tuple]]:
     """The attempts, (final grasp, loop order, level, model-option variant), in two lanes.
 
-    Within a lane level by level, and within a level the (grasp, loop) pairs best first; a
-    grasp whose C-obstacles form no enclosing loop near its LP contacts is skipped, unless
-    no grasp has one (then each gets the finger order as its loop).
-    Lane 0: levels 1-3. Lane 1 (multi-piece objects): the junction levels, each pair once
-    per finger at the one-junction level, then with every finger. With two workers each
-    takes its own lane first, so an object that needs junctions (the T) does not wait for
-    every level-3 proof of infeasibility, and one that level 3 certifies keeps a core; one
-    worker runs lane 0, then lane 1.
+    The (grasp, loop) pairs best first; a grasp whose C-obstacles form no enclosing loop
+    near its LP contacts is skipped, unless no grasp has one (then each gets the finger
+    order as its loop). Lane 0: the cheap levels 1-2 pair by pair (two workers take both of
+    the best pair at once: rpg04, certified by its best pair's level 2 after four
+    infeasible level-1 MIPs, 2.6 s instead of 3.5 s), then level 3. Lane 1 (multi-piece
+    objects): the junction levels, each pair once per finger at the one-junction level,
+    then with every finger. With two workers each takes its own lane first, so an object
+    that needs junctions (the T) does not wait for every level-3 proof of infeasibility,
+    and one that level 3 certifies keeps a core; one worker runs lane 0, then lane 1.
     """
     pairs = []
     for cand in candidates:
@@ -429,7 +430,8 @@ def _attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: P
     pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
     pairs = pairs[: options.max_candidates]
     multi = len(om.obstacle_pieces) > 1  # junction loops need two pieces to join
-    # the cheap levels pair by pair (both levels of the best pair first), then level by level
+    # the cheap levels pair by pair (both levels of the best pair first), then the others
+    # level by level
     lanes: list[list[tuple]] = [
         [(cand, loop, level, {}) for cand, loop in pairs for level in range(SHARED_LEVELS)], []]
     for level, (settings, _, _) in enumerate(LEVELS):
