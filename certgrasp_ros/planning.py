@@ -6,8 +6,11 @@ bad-input errors must not wait for CasADi or Pinocchio.
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 from certgrasp_ros.errors import InputError, NotCertifiedError
-from certgrasp_ros.plan_ranges import RangeOutcome
+from certgrasp_ros.plan_ranges import RangeOutcome, plan_widest
 
 
 def robot_gripper_constraints(name: str):
@@ -49,3 +52,11 @@ def plan_range(obj, options, robot: str | None = None,
             certified = False
             reason = f"certified plan, but no executable joint trajectory: {failure}"
     return RangeOutcome(certified, reason, bool(result.attempts), (result, plan))
+
+
+def plan_request(obj, options, ranges: list[float], robot: str | None = None,
+                 goal: tuple[float, float, float] | None = None) -> RangeOutcome:
+    """`plan_range` over `ranges` (deg) by `plan_widest`: `options` with each range's theta."""
+    return plan_widest(
+        lambda theta: plan_range(obj, replace(options, theta=math.radians(theta)), robot, goal),
+        ranges)

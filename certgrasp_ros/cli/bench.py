@@ -124,8 +124,6 @@ def main(args: argparse.Namespace) -> int:
 
     if not (0 < args.theta < 60):
         raise InputError("--theta must be in (0, 60) degrees")
-    if args.fingers < 1:
-        raise InputError(f"--fingers must be a positive integer (got {args.fingers})")
     q0_box = parse_q0_box(args.q0, args.theta)
     names = benchmark_names() if not args.objects else [
         n.strip() for n in args.objects.split(",") if n.strip()]

@@ -12,13 +12,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 
-from certgrasp_ros.errors import InputError
-from certgrasp_ros.plan_ranges import WIDEST_FIRST, plan_widest, ranges_to_try
-from certgrasp_ros.planning import plan_range, robot_gripper_constraints
+from certgrasp_ros.plan_ranges import WIDEST_FIRST, ranges_to_try
+from certgrasp_ros.planning import plan_request, robot_gripper_constraints
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,16 +48,12 @@ def main(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     obj = load_object(args.object)
-    if args.fingers < 1:
-        raise InputError(f"--fingers must be a positive integer (got {args.fingers})")
     q0 = parse_q0_box(args.q0, WIDEST_FIRST[0] if args.theta is None else args.theta)
     gc = robot_gripper_constraints(args.robot) if args.robot else None
-    options = lambda theta: PlanOptions(  # noqa: E731
-        fingers=args.fingers, steps=args.steps, theta=math.radians(theta),
-        finger_radius=args.finger_radius, solver=args.solver, time_limit=args.time_limit,
-        q0_box=q0, gripper_constraints=gc)
-    outcome = plan_widest(lambda theta: plan_range(obj, options(theta), args.robot),
-                          ranges_to_try(args.theta, q0))
+    options = PlanOptions(fingers=args.fingers, steps=args.steps,
+                          finger_radius=args.finger_radius, solver=args.solver,
+                          time_limit=args.time_limit, q0_box=q0, gripper_constraints=gc)
+    outcome = plan_request(obj, options, ranges_to_try(args.theta, q0), args.robot)
     result, plan = outcome.payload
     certified, reason, theta = outcome.certified, outcome.reason, outcome.theta_deg
     elapsed = time.perf_counter() - t0  # every range tried

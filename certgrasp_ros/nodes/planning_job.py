@@ -89,9 +89,8 @@ def _plan(request: PlanRequest) -> dict:
     with the goal pose in the grasp frame handed to the robot constraints and trajectory;
     theta_range_deg 0 plans the widest range that certifies, as `plan` without --theta."""
     from certgrasp_ros.geometry.objects import load_object
-    from certgrasp_ros.plan_ranges import plan_widest
     from certgrasp_ros.planner import PlanOptions
-    from certgrasp_ros.planning import plan_range
+    from certgrasp_ros.planning import plan_request
     from certgrasp_ros.robot.planning_constraints import gripper_constraints
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
@@ -99,13 +98,10 @@ def _plan(request: PlanRequest) -> dict:
     obj = load_object(request.object)
     q0 = parse_q0_box(request.q0_box or None)
     gc = gripper_constraints(request.robot, goal=request.goal)
-    options = lambda theta: PlanOptions(  # noqa: E731
-        steps=request.steps, theta=math.radians(theta), q0_box=q0, solver=request.solver,
-        time_limit=request.time_limit_s, gripper_constraints=gc)
-    outcome = plan_widest(
-        lambda theta: plan_range(obj, options(theta), request.robot, request.goal),
-        request_ranges(request, q0),
-    )
+    options = PlanOptions(steps=request.steps, q0_box=q0, solver=request.solver,
+                          time_limit=request.time_limit_s, gripper_constraints=gc)
+    outcome = plan_request(obj, options, request_ranges(request, q0), request.robot,
+                           request.goal)
     _, plan = outcome.payload
     wider = "".join(f"; not certified at ±{f['theta_deg']:g}°: {f['reason']}"
                     for f in outcome.wider_failures)

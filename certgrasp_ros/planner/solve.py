@@ -151,6 +151,8 @@ class PlanResult:
 
 def check_request(obj, options: PlanOptions) -> float:
     """Validate the request; returns the finger radius (m)."""
+    if options.fingers < 1:
+        raise InputError(f"--fingers must be a positive integer (got {options.fingers})")
     if options.fingers < MIN_FINGERS:
         raise ValueError(
             "first-order form closure in the plane needs at least 4 fingers "
