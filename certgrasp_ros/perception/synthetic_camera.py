@@ -41,12 +41,20 @@ class RenderSettings:
     supersample: int = 3  # sub-samples per pixel and axis
     blur_sigma_px: float = 0.7  # optics
     noise_sigma: float = 2.0  # grey levels (0-255), sensor noise
+    # Where the noise arises: "encoded" adds it to the output values (a fixed sigma), "linear"
+    # in linear light before the encoding, as in a sensor: shot noise growing with the square
+    # root of the intensity over a read-noise floor, `noise_sigma` linear grey levels at white.
+    noise_space: str = "encoded"
     black_level: float = 30.0
     white_level: float = 215.0
     table_level: float = 120.0
     vignetting: float = 0.15  # relative darkening at the image corners
     gamma: float = 2.2  # output encoding of the camera: 2.2 sRGB-like (D415 colour), 1 linear
     family: str = "36h11"
+
+    def __post_init__(self) -> None:
+        if self.noise_space not in ("encoded", "linear"):
+            raise ValueError(f"noise_space must be encoded or linear, got {self.noise_space!r}")
 
 
 @dataclass
@@ -199,11 +207,19 @@ def render_tags(
     grey *= _vignetting(camera, settings.vignetting)
     if settings.blur_sigma_px > 0:
         grey = cv2.GaussianBlur(grey, (0, 0), settings.blur_sigma_px)
-    grey = np.power(np.maximum(grey, 0.0), 1.0 / g) * 255.0 if g != 1.0 else grey * 255.0
     # Colour: a slightly warm light, independent noise per channel (Bayer-like).
     tint = np.array([1.03, 1.0, 0.95], np.float32)
-    rgb = grey[:, :, None] * tint[None, None, :]
-    if settings.noise_sigma > 0:
+    linear = settings.noise_space == "linear"
+    if linear:
+        rgb = np.maximum(grey, 0.0)[:, :, None] * tint[None, None, :] ** g
+        if settings.noise_sigma > 0:
+            floor = 0.01  # read noise, as a fraction of full scale
+            sigma = settings.noise_sigma / 255.0 * np.sqrt((rgb + floor) / (white + floor))
+            rgb = rgb + sigma * rng.standard_normal(rgb.shape, dtype=np.float32)
+        grey = rgb
+    grey = np.power(np.maximum(grey, 0.0), 1.0 / g) * 255.0 if g != 1.0 else grey * 255.0
+    rgb = grey if linear else grey[:, :, None] * tint[None, None, :]
+    if settings.noise_sigma > 0 and not linear:
         rgb = rgb + settings.noise_sigma * rng.standard_normal(rgb.shape, dtype=np.float32)
     frame.image = np.clip(np.rint(rgb), 0, 255).astype(np.uint8)
     return frame

@@ -1,0 +1,352 @@
+"""Sub-pixel tag corners that do not depend on knowing the camera's gamma.
+
+A blurred edge crosses the middle level between dark and bright at the true edge only in
+linear light; in gamma-encoded values the crossing moves towards the dark side by a
+fraction of the blur, so a detector that assumes the wrong gamma sees the black square
+too small or too large and the range off by about 1.5 %. The tag itself tells the gamma:
+its black border is exactly one cell wide. Where a white data cell touches the border,
+the border has an inner edge besides its outer one (to the white margin); a gamma error
+moves the two in opposite directions (both towards the black), an error in the assumed
+corners moves them the same way. So the decoding gamma is the one at which the measured
+border width matches the cell width the corners predict; with it, the outer edges are
+located in linear light.
+
+All sampling is done from the tag's own coordinates (cells, x right, y up, origin at the
+centre) through the homography of the current corners into the ideal (undistorted) image
+and, with a camera model, distorted into the raw image: straight edges stay straight, and
+the inner edges are looked for only along the data cells the code makes white.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from certgrasp_ros.perception.camera_info import CameraModel
+
+# Iterative corner undistortion to ~1e-6 px (OpenCV's default 5 iterations leave hundredths).
+UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 1e-9)
+_PROFILE_SAMPLES = 17  # samples per intensity profile across an edge
+_GAMMA_RANGE = (0.3, 4.0)  # decoding gammas searched
+_MIN_CONTRAST = 8.0  # grey levels between the ends of a usable profile (encoded)
+
+# Tag sides in corner order: side k runs from corner k to corner k+1 (TL→TR, TR→BR, BR→BL,
+# BL→TL as printed); `_ALONG` is its direction and `_OUT` its outward normal in tag cells.
+_ALONG = np.array([[1.0, 0.0], [0.0, -1.0], [-1.0, 0.0], [0.0, 1.0]])
+_OUT = np.array([[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class EdgeFit:
+    """Refined corners (raw image px, TL, TR, BR, BL) and what was learnt on the way."""
+
+    corners: np.ndarray
+    gamma: float | None  # decoding gamma used: estimated, or the given override
+    gamma_estimated: bool
+    border_mismatch_px: float  # measured minus predicted border width at that gamma
+    reason: str = ""  # non-empty: the corners are not trustworthy (occluded, no contrast)
+
+    @property
+    def ok(self) -> bool:
+        return not self.reason
+
+
+@dataclass(frozen=True)
+class _Sites:
+    """Where to look for edges, in tag cells: one row per profile, the outer edges first
+    (`per_side` of them on each side, side after side), then the inner ones."""
+
+    point: np.ndarray  # (n, 2) on the edge
+    along: np.ndarray  # (n, 2) direction of the edge
+    to_white: np.ndarray  # (n, 2) across the edge, from the black border to the white side
+    side: np.ndarray  # (n,) which side of the square (0-3)
+    position: np.ndarray  # (n,) coordinate along the side
+    per_side: int  # outer sites per side
+
+    @property
+    def outer(self) -> int:
+        return 4 * self.per_side
+
+
+@functools.lru_cache(maxsize=256)
+def _sites(cells_white: bytes, cells: int) -> _Sites:
+    """Outer-edge sites along every side, inner-edge sites along the white data cells.
+
+    Both keep 0.8 cells from the square's corners (where two edges meet), inner sites
+    also 0.35 cells from any black cell along the border row (where the edge turns).
+    """
+    white = np.frombuffer(cells_white, dtype=bool).reshape(cells, cells)
+    half = cells / 2.0
+    outer_pos = np.arange(-half + 0.8, half - 0.8 + 1e-9, 0.2)
+    inner_pos = np.arange(-half + 1.0, half - 1.0 + 1e-9, 0.1)
+    margin = 0.35
+
+    def is_white(q: np.ndarray) -> np.ndarray:
+        col = np.clip(np.floor(q[:, 0] + half).astype(int), 0, cells - 1)
+        row = np.clip(np.floor(half - q[:, 1]).astype(int), 0, cells - 1)
+        return white[row, col]
+
+    outer, inner = [], []
+    for k in range(4):
+        along, out = _ALONG[k], _OUT[k]
+        pts = outer_pos[:, None] * along + half * out
+        n = len(outer_pos)
+        outer.append((pts, np.tile(along, (n, 1)), np.tile(out, (n, 1)), np.full(n, k),
+                      outer_pos))
+        pts = inner_pos[:, None] * along + (half - 1.0) * out
+        row_centre = pts - 0.5 * out  # centre line of the data row next to the border
+        keep = np.logical_and.reduce([is_white(row_centre + t * along)
+                                      for t in (-margin, 0.0, margin)])
+        n = int(keep.sum())
+        inner.append((pts[keep], np.tile(along, (n, 1)), np.tile(-out, (n, 1)),
+                      np.full(n, k), inner_pos[keep]))
+    point, along, to_white, side, position = (np.concatenate(c)
+                                              for c in zip(*outer, *inner, strict=True))
+    return _Sites(point, along, to_white, side, position, len(outer_pos))
+
+
+def sites_for(white_cells: np.ndarray) -> _Sites:
+    """Sites of a tag whose printed cells (True = white, row 0 at the top) are given."""
+    white_cells = np.ascontiguousarray(white_cells, dtype=bool)
+    return _sites(white_cells.tobytes(), white_cells.shape[0])
+
+
+def _undistort(points: np.ndarray, camera: CameraModel | None) -> np.ndarray:
+    if camera is None or not camera.has_distortion:
+        return points
+    return cv2.undistortImagePoints(
+        points.reshape(-1, 1, 2).astype(np.float64), camera.K, camera.dist_coeffs,
+        criteria=UNDISTORT_CRITERIA,
+    ).reshape(points.shape)
+
+
+def _distort(points: np.ndarray, camera: CameraModel | None) -> np.ndarray:
+    if camera is None or not camera.has_distortion:
+        return points
+    flat = points.reshape(-1, 2)
+    ray = np.c_[flat, np.ones(len(flat))] @ np.linalg.inv(camera.K).T
+    px, _ = cv2.projectPoints(ray, np.zeros(3), np.zeros(3), camera.K, camera.dist_coeffs)
+    return px.reshape(points.shape)
+
+
+def _homography(ideal_corners: np.ndarray, half: float) -> np.ndarray:
+    tag = np.array([[-half, half], [half, half], [half, -half], [-half, -half]], np.float32)
+    return cv2.getPerspectiveTransform(tag, ideal_corners.astype(np.float32)).astype(float)
+
+
+def _map(H: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Image points of tag points `q` (n, 2) and the homography's Jacobians there (n, 2, 2)."""
+    h = np.c_[q, np.ones(len(q))] @ H.T
+    p = h[:, :2] / h[:, 2:]
+    J = (H[None, :2, :2] - p[:, :, None] * H[None, 2:3, :2]) / h[:, 2, None, None]
+    return p, J
+
+
+def _fit_lines(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Total-least-squares lines n·p = c, one per row of `points` (4, m, 2), from the
+    `valid` (4, m) samples, after one pass dropping residuals beyond 3 robust sigmas.
+    None if a side has fewer than 4 points."""
+    if valid.sum(axis=1).min() < 4:
+        return None
+    w = valid.astype(float)
+    for _ in range(2):
+        count = np.maximum(w.sum(axis=1), 1.0)
+        centre = (points * w[..., None]).sum(axis=1) / count[:, None]
+        d = (points - centre[:, None, :]) * np.sqrt(w)[..., None]
+        _, vecs = np.linalg.eigh(np.einsum("kmi,kmj->kij", d, d))
+        normal = vecs[:, :, 0]  # smallest eigenvalue: across the line
+        residual = np.abs(np.einsum("kmi,ki->km", points - centre[:, None, :], normal))
+        ordered = np.sort(np.where(w > 0, residual, np.inf), axis=1)  # kept ones first
+        kept = np.maximum((w > 0).sum(axis=1), 1)
+        sigma = 1.4826 * ordered[np.arange(4), (kept - 1) // 2]
+        w = (valid & (residual <= np.maximum(3.0 * sigma, 0.15)[:, None])).astype(float)
+    return normal, np.einsum("ki,ki->k", normal, centre)
+
+
+def _intersections(normals: np.ndarray, offsets: np.ndarray) -> np.ndarray | None:
+    """Corner i joins sides i-1 and i."""
+    A = np.stack([np.roll(normals, 1, axis=0), normals], axis=1)
+    if np.abs(np.linalg.det(A)).min() < 1e-6:
+        return None
+    rhs = np.stack([np.roll(offsets, 1), offsets], axis=1)
+    return np.linalg.solve(A, rhs[..., None])[..., 0]
+
+
+class _Profiles:
+    """Intensity profiles across every site's edge for one set of corners."""
+
+    def __init__(self, roi: np.ndarray, origin: np.ndarray, sites: _Sites, H: np.ndarray,
+                 camera: CameraModel | None) -> None:
+        self.sites, self.roi = sites, roi
+        p, J = _map(H, sites.point)
+        d = np.einsum("nij,nj->ni", J, sites.along)
+        n = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1)[:, None]
+        width = np.einsum("ni,ni->n", n, np.einsum("nij,nj->ni", J, sites.to_white))
+        n *= np.sign(width)[:, None]  # px per cell across the edge, black → white
+        self.point, self.normal = p, n
+        self.half_width = np.clip(0.45 * np.abs(width), 0.8, 3.0)
+        # Profiles are straight in the ideal image; over a few pixels the distortion is
+        # affine, so distorting the two ends and interpolating between them is exact enough.
+        ends = np.stack([p - self.half_width[:, None] * n, p + self.half_width[:, None] * n], 1)
+        ends = _distort(ends, camera) - origin
+        tau = np.linspace(0.0, 1.0, _PROFILE_SAMPLES)[None, :, None]
+        raw = ends[:, :1] + tau * (ends[:, 1:] - ends[:, :1])
+        self.step = 2.0 * self.half_width / (_PROFILE_SAMPLES - 1)
+        self.map_x = np.ascontiguousarray(raw[..., 0], dtype=np.float32)
+        self.map_y = np.ascontiguousarray(raw[..., 1], dtype=np.float32)
+        encoded = self.sample(None)
+        contrast = encoded[:, -3:].mean(axis=1) - encoded[:, :3].mean(axis=1)
+        self.valid = contrast >= _MIN_CONTRAST
+        # the outer offsets' regression along each side is evaluated at the inner sites
+        m, pos = sites.per_side, sites.position
+        self._outer_pos = pos[: sites.outer].reshape(4, m)
+        self._inner_side = sites.side[sites.outer:]
+        self._inner_pos = pos[sites.outer:]
+
+    def sample(self, gamma: float | None) -> np.ndarray:
+        """Profiles in linear light for a decoding `gamma` (None: the encoded values)."""
+        if gamma is None:
+            image = self.roi.astype(np.float32)
+        else:
+            lut = (255.0 * (np.arange(256) / 255.0) ** gamma).astype(np.float32)
+            image = lut[self.roi]
+        return cv2.remap(image, self.map_x, self.map_y, cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)
+
+    def crossings(self, gamma: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """Offset (px, towards white) of each edge from the site's predicted point, and
+        whether the profile crossed the middle level."""
+        prof = self.sample(gamma)
+        dark = prof[:, :3].mean(axis=1)
+        bright = prof[:, -3:].mean(axis=1)
+        level = (dark + bright) / 2.0
+        above = prof >= level[:, None]
+        j = np.argmax(above, axis=1)
+        ok = self.valid & above.any(axis=1) & (j > 0)
+        jj = np.maximum(j, 1)
+        rows = np.arange(len(prof))
+        p0, p1 = prof[rows, jj - 1], prof[rows, jj]
+        frac = (level - p0) / np.where(p1 > p0, p1 - p0, 1.0)
+        offset = -self.half_width + (jj - 1 + frac) * self.step
+        return offset, ok
+
+    def border_mismatch(self, gamma: float | None) -> tuple[float, int]:
+        """Measured minus predicted border width (px), averaged over the inner sites of the
+        sides that have some, and how many inner sites took part.
+
+        Per side, the outer offsets are fitted by a line along the side and evaluated at
+        the inner sites, so that a slightly rotated prediction does not count as width.
+        """
+        offset, ok = self.crossings(gamma)
+        n_outer = self.sites.outer
+        w = ok[:n_outer].reshape(4, -1).astype(float)
+        y = offset[:n_outer].reshape(4, -1)
+        x = self._outer_pos
+        sw = w.sum(axis=1)
+        if sw.min() < 4:
+            return math.nan, 0
+        mx, my = (w * x).sum(axis=1) / sw, (w * y).sum(axis=1) / sw
+        slope = (w * (x - mx[:, None]) * (y - my[:, None])).sum(axis=1) / np.maximum(
+            (w * (x - mx[:, None]) ** 2).sum(axis=1), 1e-12)
+        inner_ok = ok[n_outer:]
+        k = self._inner_side[inner_ok]
+        if len(k) == 0:
+            return math.nan, 0
+        width = offset[n_outer:][inner_ok] + my[k] + slope[k] * (self._inner_pos[inner_ok] - mx[k])
+        return float(width.mean()), len(k)
+
+
+def refine_tag_corners(
+    gray: np.ndarray,
+    corners: np.ndarray,
+    white_cells: np.ndarray,
+    *,
+    camera: CameraModel | None = None,
+    gamma: float | None = None,
+    passes: int = 6,
+    tolerance_px: float = 0.01,
+) -> EdgeFit:
+    """Corners of the tag's outer black square located in linear light.
+
+    `white_cells`: the printed tag's cells (True = white, row 0 at the top, border
+    included). `gamma`: decode with this gamma instead of estimating it. `camera`: raw
+    image with this distortion (None: an ideal pinhole image). The first pass locates
+    the edges with a nominal gamma from OpenCV's corners (off by 1-1.5 px on blurred
+    images); the following ones estimate the gamma from the border width and relocate
+    the edges, until the corners move less than `tolerance_px`.
+    """
+    start = np.asarray(corners, dtype=float).reshape(4, 2)
+    cells = white_cells.shape[0]
+    half = cells / 2.0
+    sites = sites_for(white_cells)
+    side_px = float(np.mean(np.linalg.norm(start - np.roll(start, -1, axis=0), axis=1)))
+    if side_px < 4.0 * cells / 8.0:
+        return EdgeFit(start, gamma, gamma is None, math.nan, "tag too small to refine")
+    pad = int(np.ceil(0.3 * side_px)) + 6
+    x0 = max(0, int(np.floor(start[:, 0].min())) - pad)
+    y0 = max(0, int(np.floor(start[:, 1].min())) - pad)
+    x1 = min(gray.shape[1], int(np.ceil(start[:, 0].max())) + pad + 1)
+    y1 = min(gray.shape[0], int(np.ceil(start[:, 1].max())) + pad + 1)
+    roi = np.ascontiguousarray(gray[y0:y1, x0:x1])
+    origin = np.array([x0, y0], dtype=float)
+    ideal = _undistort(start, camera)
+    current_gamma = 2.2 if gamma is None else gamma
+    mismatch = math.nan
+    for i in range(passes):
+        H = _homography(ideal, half)
+        prof = _Profiles(roi, origin, sites, H, camera)
+        if gamma is None and i > 0:
+            current_gamma, mismatch = _solve_gamma(prof, current_gamma)
+            if not math.isfinite(current_gamma):
+                return EdgeFit(start, None, True, mismatch,
+                               "too few white cells along the border with contrast to "
+                               "estimate the gamma")
+        elif gamma is not None:
+            mismatch = prof.border_mismatch(gamma)[0]
+        offset, ok = prof.crossings(current_gamma)
+        n_outer, m = sites.outer, sites.per_side
+        use = ok[:n_outer].reshape(4, m)
+        short = np.flatnonzero(use.sum(axis=1) < max(4, m // 2))
+        if len(short):
+            return EdgeFit(start, None if gamma is None else gamma, gamma is None, math.nan,
+                           f"side {int(short[0]) + 1} of 4 has too little contrast "
+                           "(occluded or out of the image)")
+        edge = prof.point[:n_outer] + offset[:n_outer, None] * prof.normal[:n_outer]
+        fit = _fit_lines(edge.reshape(4, m, 2), use)
+        new = None if fit is None else _intersections(*fit)
+        if new is None:
+            return EdgeFit(start, gamma, gamma is None, math.nan, "edge lines do not meet")
+        moved = float(np.max(np.abs(new - ideal)))
+        ideal = new
+        if moved < tolerance_px and (gamma is not None or i > 1):
+            break
+    refined = _distort(ideal, camera)
+    cell = side_px / cells
+    if np.max(np.linalg.norm(refined - start, axis=1)) > max(2.5, 0.6 * cell):
+        return EdgeFit(start, current_gamma, gamma is None, mismatch,
+                       "refined corners wandered off the detected square")
+    return EdgeFit(refined, current_gamma, gamma is None, mismatch)
+
+
+def _solve_gamma(prof: _Profiles, start: float) -> tuple[float, float]:
+    """Decoding gamma at which the border width matches the prediction (secant steps on
+    log gamma, kept inside _GAMMA_RANGE), and the mismatch left (px)."""
+    lo, hi = (math.log(g) for g in _GAMMA_RANGE)
+    x0 = min(max(math.log(start), lo), hi)
+    f0, used = prof.border_mismatch(math.exp(x0))
+    if used < 6 or not math.isfinite(f0):
+        return math.nan, f0
+    x1 = min(max(x0 + (0.1 if f0 < 0 else -0.1), lo), hi)
+    f1, _ = prof.border_mismatch(math.exp(x1))
+    for _ in range(8):
+        if abs(f1) < 5e-4 or f1 == f0:
+            break
+        x2 = min(max(x1 - f1 * (x1 - x0) / (f1 - f0), lo), hi)
+        x0, f0 = x1, f1
+        x1 = x2
+        f1, _ = prof.border_mismatch(math.exp(x1))
+    return math.exp(x1), f1
