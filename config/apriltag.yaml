@@ -7,8 +7,9 @@ max_hamming: 0          # bit errors accepted when decoding (0 = exact codes onl
 refine: edge            # corner refinement: edge (default) | apriltag | subpix | contour | none
 decimate: 1.0           # quad detection on an image decimated by this factor
 blur: 0.0               # Gaussian sigma (px) before quad detection
-gamma: 2.2              # image intensity encoding; edges are refined in linear light
-                        # (2.2 for sRGB-like colour cameras such as the D415, 1.0 linear)
+gamma: auto             # image intensity encoding; edges are located in linear light.
+                        # auto: estimated per tag from its black border's width; a number
+                        # overrides it (2.2 sRGB-like colour cameras, 1.0 linear data)
 tag:                    # parallel lists; a length mismatch is a startup error
   ids:    [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13]
   frames: [T_tag, rpg01_tag, rpg02_tag, rpg03_tag, rpg04_tag, rpg05_tag, rpg06_tag,

@@ -353,31 +353,42 @@ def test_render_object_frame_round_trip(config):
     assert result.to_dict()["q0"]["inside"] is False
 
 
-def test_edge_refinement_keeps_corners_when_a_side_is_hidden(camera, config, frame_T):
-    from certgrasp_ros.perception.detection import refine_corners_by_edges, to_gray
+def test_edge_refinement_gives_a_reason_when_a_side_is_hidden(camera, config, frame_T):
+    from certgrasp_ros.perception.detection import to_gray
+    from certgrasp_ros.perception.tag_edges import refine_tag_corners
 
     gray = to_gray(frame_T.image).copy()
+    white = TagDetector().white_cells(0)
     truth = frame_T.corners_px[0]
     start = truth + 0.3
     a, b = truth[0], truth[1]  # hide the top side (TL-TR) under a grey strip
     lo = np.floor(np.minimum(a, b)).astype(int) - 6
     hi = np.ceil(np.maximum(a, b)).astype(int) + 6
     gray[lo[1]:hi[1], lo[0]:hi[0]] = 120
-    np.testing.assert_array_equal(refine_corners_by_edges(gray, start, camera=camera), start)
-    clean = refine_corners_by_edges(to_gray(frame_T.image), start, camera=camera)
-    assert np.abs(clean - truth).max() < 0.05
+    hidden = refine_tag_corners(gray, start, white, camera=camera)
+    assert not hidden.ok and "side 1 of 4" in hidden.reason
+    np.testing.assert_array_equal(hidden.corners, start)
+    clean = refine_tag_corners(to_gray(frame_T.image), start, white, camera=camera)
+    assert clean.ok and np.abs(clean.corners - truth).max() < 0.05
 
 
 def test_edges_are_found_in_linear_light(camera, config, frame_T):
     """Gamma-encoded images: a mid-level crossing in encoded values is off by ~0.4 px
-    (the black square looks smaller, the tag farther); decoding the gamma removes that."""
-    from certgrasp_ros.perception.detection import refine_corners_by_edges, to_gray
+    (the black square looks smaller, the tag farther); decoding with the right gamma,
+    given or estimated from the border width, removes that."""
+    from certgrasp_ros.perception.detection import to_gray
+    from certgrasp_ros.perception.tag_edges import refine_tag_corners
 
     gray = to_gray(frame_T.image)
+    white = TagDetector().white_cells(0)
     truth = frame_T.corners_px[0]
-    right = refine_corners_by_edges(gray, truth + 0.2, camera=camera, gamma=2.2)
-    wrong = refine_corners_by_edges(gray, truth + 0.2, camera=camera, gamma=1.0)
-    assert np.abs(right - truth).max() < 0.05
-    assert np.abs(wrong - truth).max() > 0.15
+    right = refine_tag_corners(gray, truth + 0.2, white, camera=camera, gamma=2.2)
+    wrong = refine_tag_corners(gray, truth + 0.2, white, camera=camera, gamma=1.0)
+    found = refine_tag_corners(gray, truth + 0.2, white, camera=camera)
+    assert np.abs(right.corners - truth).max() < 0.05
+    assert np.abs(wrong.corners - truth).max() > 0.15
+    assert np.abs(found.corners - truth).max() < 0.05
+    assert found.gamma_estimated and found.gamma == pytest.approx(2.2, abs=0.1)
+    assert not right.gamma_estimated and right.gamma == 2.2
     with pytest.raises(InputError, match="gamma"):
         DetectorSettings(gamma=0.0)

@@ -78,6 +78,9 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
     status, values = by_label["inside"]
     assert values["status"] == "ok" and values["in_q0"] == "true", status.message
     assert status.message.startswith("The object is inside Q0")
+    # the recording is gamma-encoded (2.2) and the node is given no gamma: it finds it
+    assert values["gamma_source"] == "estimated"
+    assert float(values["gamma"]) == pytest.approx(2.2, abs=0.15)
     status, values = by_label["outside"]
     assert values["in_q0"] == "false"
     assert "Move the object" in status.message and "towards the robot" in status.message

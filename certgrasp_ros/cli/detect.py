@@ -36,6 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "config/yumi.yaml; 'none': the AprilTag config's grasp_frame)")
     parser.add_argument("--plan", metavar="PLAN.json",
                         help="certified plan: also say whether the object lies in its Q0")
+    parser.add_argument("--gamma", type=float, metavar="G",
+                        help="decode intensities with this gamma instead of estimating it "
+                        "from each tag (2.2 sRGB-like, 1.0 linear)")
     parser.add_argument("--rectified", action="store_true",
                         help="the image is rectified: use the projection matrix P")
     parser.add_argument("--json", action="store_true", help="print JSON")
@@ -67,6 +70,8 @@ def main(args: argparse.Namespace) -> int:
             config.tags, default_size=args.tag_size,
             sizes={i: args.tag_size for i in config.tags.sizes},
         )
+    if args.gamma is not None:
+        config.detector = dataclasses.replace(config.detector, gamma=args.gamma)
     camera_file = args.camera or config_path(config.camera_info_file or "camera_d415.yaml")
     camera = load_camera_info(camera_file)
     q0, goal = _read_plan(args.plan) if args.plan else (None, (0.0, 0.0, 0.0))
@@ -95,8 +100,10 @@ def _print_text(result) -> None:
         print(
             f"tag {tag.id} ({tag.frame}{note}): position [{x:+.4f}, {y:+.4f}, {z:+.4f}] m "
             f"in the camera frame, {tag.size_px:.0f} px, reprojection "
-            f"{tag.reprojection_error_px:.2f} px"
+            f"{tag.reprojection_error_px:.2f} px{_gamma_note(tag)}"
         )
+    for tag in result.rejected:
+        print(f"tag {tag.id} ({tag.frame}): not located: {tag.reason}")
     loc = result.location
     if loc.found:
         x, y, th = loc.planar
@@ -109,3 +116,9 @@ def _print_text(result) -> None:
         print(f"object {loc.object_name}: not found: {loc.message}")
     if result.advice is not None:
         print(result.advice.sentence)
+
+
+def _gamma_note(tag) -> str:
+    if tag.gamma is None:
+        return ""
+    return f", gamma {tag.gamma:.2f} ({'estimated' if tag.gamma_estimated else 'configured'})"

@@ -8,8 +8,8 @@ stamps as apriltag_ros does; when both arrive but never pair up it says so on
 
 Publishes `/object_pose` (geometry_msgs/PoseStamped in the base frame), `/object_in_q0`
 (std_msgs/Bool, once a Q0 is known; false when the object is not found), `/object_placement`
-(diagnostic_msgs/DiagnosticArray: status, planar pose, advice sentence) and, with
-`publish_debug_image`, `/apriltag/debug_image`. All perception lives in
+(diagnostic_msgs/DiagnosticArray: status, planar pose, advice sentence, the image's gamma)
+and, with `publish_debug_image`, `/apriltag/debug_image`. All perception lives in
 certgrasp_ros.perception; this file only converts messages.
 """
 
@@ -105,9 +105,11 @@ class AprilTagPoseNode(Node):
                            high=8.0)
         blur = declare(self, "blur", config.detector.blur,
                        "Gaussian sigma (px) before quad detection", low=0.0, high=10.0)
-        gamma = declare(self, "gamma", config.detector.gamma,
-                        "image intensity encoding (2.2 sRGB-like, 1.0 linear): the edge "
-                        "refinement works in linear light", low=0.2, high=5.0)
+        gamma = declare(self, "gamma", float(config.detector.gamma or 0.0),
+                        "image intensity encoding the edge refinement decodes to linear "
+                        "light: 0 = estimated per tag from its black border (published as "
+                        "'gamma' on /object_placement); a number (2.2 sRGB-like, 1.0 "
+                        "linear) overrides it", low=0.0, high=5.0)
         object_name = declare(self, "object", "",
                               "object to locate (empty: whichever configured tag is in view)")
         self.rectified = declare(self, "rectified", config.rectified,
@@ -133,7 +135,8 @@ class AprilTagPoseNode(Node):
                                    "publish an annotated image on /apriltag/debug_image")
 
         config.detector = DetectorSettings(family=family, max_hamming=max_hamming, refine=refine,
-                                           decimate=decimate, blur=blur, gamma=gamma)
+                                           decimate=decimate, blur=blur,
+                                           gamma=gamma if gamma > 0.0 else None)
         config.tags = TagTable.from_lists(
             default_size=size, ids=list(tag_ids),
             frames=[f for f in tag_frames if f] if any(tag_frames) else [],
@@ -343,6 +346,9 @@ class AprilTagPoseNode(Node):
                 "reprojection_error_px": loc.reprojection_error_px,
                 "tag_size_px": loc.tag_size_px,
             })
+        if result.gamma is not None:
+            values["gamma"] = result.gamma
+            values["gamma_source"] = "estimated" if result.gamma_estimated else "configured"
         if self.q0 is not None:
             inside = bool(result.advice is not None and result.advice.inside)
             self.in_q0_pub.publish(Bool(data=inside))

@@ -17,6 +17,8 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.perception.camera_info import CameraModel
+from certgrasp_ros.perception.tag_edges import UNDISTORT_CRITERIA as _UNDISTORT_CRITERIA
+from certgrasp_ros.perception.tag_edges import refine_tag_corners
 
 FAMILIES = {
     "16h5": cv2.aruco.DICT_APRILTAG_16h5,
@@ -24,9 +26,10 @@ FAMILIES = {
     "36h10": cv2.aruco.DICT_APRILTAG_36h10,
     "36h11": cv2.aruco.DICT_APRILTAG_36h11,
 }
-# "edge" is this module's AprilTag-style refinement (sub-pixel edge points, one line per
-# side fitted in the undistorted image, corners = line intersections), run after OpenCV's
-# detection without refinement. OpenCV's own CORNER_REFINE_APRILTAG re-runs quad detection
+# "edge" is this package's refinement (perception/tag_edges.py: sub-pixel edge points in
+# linear light with the gamma estimated from the tag's border, one line per side fitted in
+# the undistorted image, corners = line intersections), run after OpenCV's detection
+# without refinement. OpenCV's own CORNER_REFINE_APRILTAG re-runs quad detection
 # on the full image (about 0.4 s per 1280x720 frame here) and returns corners in the
 # AprilTag library's pixel convention (pixel centres at +0.5), which we shift back.
 REFINE_METHODS = {
@@ -36,9 +39,6 @@ REFINE_METHODS = {
     "contour": cv2.aruco.CORNER_REFINE_CONTOUR,
     "none": cv2.aruco.CORNER_REFINE_NONE,
 }
-# Iterative corner undistortion: OpenCV's default is 5 fixed iterations, which leaves
-# hundredths of a pixel at the image corners; these criteria converge to ~1e-6 px.
-_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 1e-9)
 
 
 def family_name(family: str) -> str:
@@ -65,9 +65,9 @@ class DetectorSettings:
     decimate: float = 1.0  # quad detection on an image decimated by this factor
     blur: float = 0.0  # Gaussian sigma (px) applied before quad detection
     # Encoding of the image intensities: the edge refinement works in linear light, where a
-    # blurred edge crosses the middle level at the true edge. Colour cameras (the D415
-    # too) deliver gamma-encoded images (about 2.2); 1.0 for linear/raw sensor data.
-    gamma: float = 2.2
+    # blurred edge crosses the middle level at the true edge. None: estimated per tag from
+    # its black border's width; a number (2.2 sRGB-like, 1.0 linear) overrides that.
+    gamma: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "family", family_name(self.family))
@@ -81,8 +81,8 @@ class DetectorSettings:
             raise InputError(f"decimate must be >= 1, got {self.decimate}")
         if self.blur < 0.0:
             raise InputError(f"blur must be >= 0, got {self.blur}")
-        if not 0.2 <= self.gamma <= 5.0:
-            raise InputError(f"gamma must be in [0.2, 5], got {self.gamma}")
+        if self.gamma is not None and not 0.2 <= self.gamma <= 5.0:
+            raise InputError(f"gamma must be in [0.2, 5] or left to the detector, got {self.gamma}")
 
 
 class TagDetector:
@@ -116,15 +116,18 @@ class TagDetector:
             params.cornerRefinementMaxIterations = 50
             params.cornerRefinementMinAccuracy = 0.01
         self._detector = cv2.aruco.ArucoDetector(dictionary, params)
+        self._dictionary = dictionary
+        self._white: dict[int, np.ndarray] = {}
 
     def detect_corners(
         self, image: np.ndarray, camera: CameraModel | None = None, *, rectified: bool = False
-    ) -> list[tuple[int, np.ndarray]]:
-        """(id, corners (4,2) px in TL, TR, BR, BL order) for every decoded tag.
+    ) -> list[TagCorners]:
+        """Corners (4,2) px in TL, TR, BR, BL order of every decoded tag.
 
         Pixel convention: OpenCV's (pixel centres at integer coordinates). `camera` lets the
         edge refinement fit straight lines in the undistorted image (edges of a raw image
-        are slightly curved).
+        are slightly curved). A tag whose edges cannot be located (a side occluded, out of
+        the image) comes back with a `reason` instead of corners to trust.
         """
         gray = to_gray(image)
         corners, ids, _rejected = self._detector.detectMarkers(gray)
@@ -134,159 +137,36 @@ class TagDetector:
         for tag_id, c in zip(ids.ravel(), corners, strict=True):
             c = c.reshape(4, 2).astype(float)
             if self.settings.refine == "apriltag":
-                c = c - 0.5
+                out.append(TagCorners(int(tag_id), c - 0.5))
             elif self.settings.refine == "edge":
-                c = refine_corners_by_edges(gray, c, camera=None if rectified else camera,
-                                            gamma=self.settings.gamma)
-            out.append((int(tag_id), c))
+                fit = refine_tag_corners(gray, c, self.white_cells(int(tag_id)),
+                                         camera=None if rectified else camera,
+                                         gamma=self.settings.gamma)
+                out.append(TagCorners(int(tag_id), fit.corners, fit.gamma,
+                                      fit.gamma_estimated, fit.reason))
+            else:
+                out.append(TagCorners(int(tag_id), c))
         return out
 
-
-def _undistort_px(points: np.ndarray, camera: CameraModel | None) -> np.ndarray:
-    if camera is None or not camera.has_distortion:
-        return points
-    return cv2.undistortImagePoints(
-        points.reshape(-1, 1, 2).astype(np.float64), camera.K, camera.dist_coeffs,
-        criteria=_UNDISTORT_CRITERIA,
-    ).reshape(-1, 2)
-
-
-def _distort_px(points: np.ndarray, camera: CameraModel | None) -> np.ndarray:
-    if camera is None or not camera.has_distortion:
-        return points
-    ray = np.c_[points, np.ones(len(points))] @ np.linalg.inv(camera.K).T
-    px, _ = cv2.projectPoints(ray, np.zeros(3), np.zeros(3), camera.K, camera.dist_coeffs)
-    return px.reshape(-1, 2)
+    def white_cells(self, tag_id: int) -> np.ndarray:
+        """The printed cells of a tag (True = white, row 0 at the top, border included)."""
+        cells = self._white.get(tag_id)
+        if cells is None:
+            n = int(self._dictionary.markerSize) + 2
+            cells = cv2.aruco.generateImageMarker(self._dictionary, tag_id, n, borderBits=1) > 127
+            self._white[tag_id] = cells
+        return cells
 
 
-def _fit_lines(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Total least squares lines n·p = c, one per row of `points` (k, m, 2), using the
-    `valid` (k, m) samples, after one pass dropping residuals beyond 3 robust sigmas."""
-    w = valid.astype(float)
-    for _ in range(2):
-        count = np.maximum(w.sum(axis=1), 1.0)
-        centre = (points * w[..., None]).sum(axis=1) / count[:, None]
-        d = (points - centre[:, None, :]) * np.sqrt(w)[..., None]
-        cov = np.einsum("kmi,kmj->kij", d, d)
-        _, vecs = np.linalg.eigh(cov)
-        normal = vecs[:, :, 0]  # smallest eigenvalue: across the line
-        residual = np.abs(np.einsum("kmi,ki->km", points - centre[:, None, :], normal))
-        ordered = np.sort(np.where(w > 0, residual, np.inf), axis=1)  # kept ones first
-        kept = np.maximum((w > 0).sum(axis=1), 1)
-        sigma = 1.4826 * ordered[np.arange(len(ordered)), (kept - 1) // 2]
-        w = (valid & (residual <= np.maximum(3.0 * sigma, 0.15)[:, None])).astype(float)
-    return normal, np.einsum("ki,ki->k", normal, centre)
+@dataclass(frozen=True)
+class TagCorners:
+    """One decoded tag's corners and, after the edge refinement, the gamma it decoded with."""
 
-
-def refine_corners_by_edges(
-    gray: np.ndarray,
-    corners: np.ndarray,
-    *,
-    camera: CameraModel | None = None,
-    passes: int = 4,
-    tolerance_px: float = 0.01,
-    gamma: float = 2.2,
-) -> np.ndarray:
-    """Repeat `refine_corners_by_edges_once` until corners move less than `tolerance_px`.
-
-    `gamma` decodes 8-bit intensities to linear light first (see DetectorSettings.gamma).
-
-    One pass only partly corrects a poor start (OpenCV's unrefined corners are off by
-    1-1.5 px on blurred images: the profiles are then sampled off-centre and slightly
-    askew); the second pass starts from nearly the right lines.
-    """
-    current = np.asarray(corners, dtype=float).reshape(4, 2)
-    # Work on a float copy of the tag's neighbourhood only (converting the whole frame
-    # costs more than the refinement itself).
-    side = float(np.mean(np.linalg.norm(current - np.roll(current, -1, axis=0), axis=1)))
-    pad = int(np.ceil(0.3 * side)) + 6
-    x0 = max(0, int(np.floor(current[:, 0].min())) - pad)
-    y0 = max(0, int(np.floor(current[:, 1].min())) - pad)
-    x1 = min(gray.shape[1], int(np.ceil(current[:, 0].max())) + pad + 1)
-    y1 = min(gray.shape[0], int(np.ceil(current[:, 1].max())) + pad + 1)
-    # Linear light, 0-255 scale: a lookup table decodes the gamma of 8-bit images.
-    lut = (255.0 * (np.arange(256) / 255.0) ** gamma).astype(np.float32)
-    roi = lut[gray[y0:y1, x0:x1]] if gray.dtype == np.uint8 else gray[y0:y1, x0:x1].astype(
-        np.float32)
-    origin = np.array([x0, y0], dtype=float)
-    for _ in range(passes):
-        refined = refine_corners_by_edges_once(roi, current, camera=camera, origin=origin)
-        moved = float(np.max(np.abs(refined - current)))
-        current = refined
-        if moved < tolerance_px:
-            break
-    return current
-
-
-def refine_corners_by_edges_once(
-    gray: np.ndarray,
-    corners: np.ndarray,
-    *,
-    camera: CameraModel | None = None,
-    origin: np.ndarray | None = None,
-) -> np.ndarray:
-    """AprilTag-style corner refinement: sub-pixel edge points → 4 lines → intersections.
-
-    Along each side of the black square, intensity profiles across the edge are sampled
-    (bilinear); the edge is where a profile crosses the mean of its dark and bright ends
-    (for a blurred step this is the true edge, unlike the gradient-based cornerSubPix,
-    which is biased at convex corners). With a camera model the edge points are
-    undistorted so the lines are straight; corners are distorted back. Falls back to the
-    input corners if an edge has too little contrast (e.g. partly occluded).
-    """
-    corners = np.asarray(corners, dtype=float).reshape(4, 2)
-    img = gray if gray.dtype == np.float32 else gray.astype(np.float32)
-    origin = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)  # of `gray`
-    ends = np.roll(corners, -1, axis=0)  # side i runs from corner i to corner i+1
-    vec = ends - corners
-    length = np.linalg.norm(vec, axis=1)
-    if length.min() < 4.0:
-        return corners
-    cell = float(length.mean()) / 8.0  # 36h11: 6 data cells + 1 black border cell a side
-    half_width = float(np.clip(0.45 * cell, 1.0, 3.0))  # stay inside the border cells
-    offsets = np.arange(-half_width, half_width + 1e-9, 0.25)
-    d = vec / length[:, None]
-    n = np.stack([d[:, 1], -d[:, 0]], axis=1)
-    mid = (corners + ends) / 2.0 - corners.mean(axis=0)
-    n *= np.where(np.einsum("ki,ki->k", n, mid) < 0, -1.0, 1.0)[:, None]  # outward
-    m = max(6, int(length.min() / 1.5))
-    ts = np.linspace(0.12, 0.88, m)
-    base = corners[:, None, :] + ts[None, :, None] * vec[:, None, :]  # (4, m, 2)
-    pts = base[:, :, None, :] + offsets[None, None, :, None] * n[:, None, None, :]
-    prof = cv2.remap(
-        img, (pts[..., 0] - origin[0]).reshape(4 * m, -1).astype(np.float32),
-        (pts[..., 1] - origin[1]).reshape(4 * m, -1).astype(np.float32),
-        cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE,
-    )
-    dark = prof[:, :3].mean(axis=1)
-    bright = prof[:, -3:].mean(axis=1)
-    contrast = bright - dark
-    level = (dark + bright) / 2.0
-    # first sample at or above the mid level, linear interpolation with the one before
-    above = prof >= level[:, None]
-    j = np.argmax(above, axis=1)
-    ok = (contrast >= 5.0) & above.any(axis=1) & (j > 0)
-    jj = np.maximum(j, 1)
-    rows = np.arange(4 * m)
-    p0, p1 = prof[rows, jj - 1], prof[rows, jj]
-    frac = (level - p0) / np.where(p1 > p0, p1 - p0, 1.0)
-    s_edge = offsets[jj - 1] + frac * (offsets[1] - offsets[0])
-    ok = ok.reshape(4, m)
-    if ok.sum(axis=1).min() < max(4, m // 2):
-        return corners  # an edge without enough contrast (occluded, out of the image)
-    edge_pts = base + s_edge.reshape(4, m)[..., None] * n[:, None, :]
-    edge_pts = _undistort_px(edge_pts.reshape(-1, 2), camera).reshape(4, m, 2)
-    normal, offset = _fit_lines(edge_pts, ok)
-    # corner i joins sides i-1 and i
-    A = np.stack([np.roll(normal, 1, axis=0), normal], axis=1)  # (4, 2, 2)
-    if np.abs(np.linalg.det(A)).min() < 1e-6:
-        return corners
-    rhs = np.stack([np.roll(offset, 1), offset], axis=1)
-    ideal = np.linalg.solve(A, rhs[..., None])[..., 0]
-    refined = _distort_px(ideal, camera)
-    if np.max(np.linalg.norm(refined - corners, axis=1)) > max(2.0, 0.5 * cell):
-        return corners  # the fit wandered off: keep the input corners
-    return refined
+    id: int
+    corners: np.ndarray  # (4, 2) px, TL, TR, BR, BL as printed
+    gamma: float | None = None
+    gamma_estimated: bool = False
+    reason: str = ""  # non-empty: the corners could not be located precisely
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:
@@ -317,6 +197,8 @@ class TagDetection:
     reprojection_error_px: float  # RMS over the 4 corners
     configured: bool = True  # False: id not in tag.ids, pose computed with the default size
     frame: str = ""
+    gamma: float | None = None  # decoding gamma of the edge refinement (None: not refined)
+    gamma_estimated: bool = False  # True: found from the tag, False: configured
 
     @property
     def size_px(self) -> float:
@@ -348,7 +230,25 @@ class TagDetection:
             "quaternion": [float(x) for x in self.quaternion],
             "reprojection_error_px": float(self.reprojection_error_px),
             "size_px": self.size_px,
+            "gamma": self.gamma,
+            "gamma_estimated": self.gamma_estimated,
         }
+
+
+@dataclass(frozen=True)
+class RejectedTag:
+    """A decoded tag whose corners could not be located, hence without a pose."""
+
+    id: int
+    corners: np.ndarray  # (4, 2) px, OpenCV's unrefined corners
+    reason: str
+    frame: str = ""
+    configured: bool = True
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "frame": self.frame, "configured": self.configured,
+                "reason": self.reason,
+                "corners": [[float(u), float(v)] for u, v in self.corners]}
 
 
 def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
@@ -471,7 +371,20 @@ def detect_tags(
     detector: TagDetector | None = None,
     rectified: bool = False,
 ) -> list[TagDetection]:
-    """Every decoded tag with its pose; unconfigured ids are kept and flagged, not dropped."""
+    """Every decoded tag with its pose; unconfigured ids are kept and flagged, not dropped.
+    Tags whose corners cannot be located are left out (see `scan_tags` for why)."""
+    return scan_tags(image, camera, tags, detector=detector, rectified=rectified)[0]
+
+
+def scan_tags(
+    image: np.ndarray,
+    camera: CameraModel,
+    tags: TagTable,
+    *,
+    detector: TagDetector | None = None,
+    rectified: bool = False,
+) -> tuple[list[TagDetection], list[RejectedTag]]:
+    """Posed tags, and the decoded tags left without a pose with the reason why."""
     gray = to_gray(image)
     if gray.shape != (camera.height, camera.width):
         raise InputError(
@@ -479,21 +392,28 @@ def detect_tags(
             f"{camera.width}x{camera.height}"
         )
     detector = detector or TagDetector(DetectorSettings(family=tags.family))
-    out = []
-    for tag_id, corners in detector.detect_corners(gray, camera, rectified=rectified):
-        size = tags.size_of(tag_id)
-        R, t, err = estimate_tag_pose(corners, size, camera, rectified=rectified)
+    out, rejected = [], []
+    for found in detector.detect_corners(gray, camera, rectified=rectified):
+        if found.reason:
+            rejected.append(RejectedTag(found.id, found.corners, found.reason,
+                                        tags.frame_of(found.id), tags.is_configured(found.id)))
+            continue
+        size = tags.size_of(found.id)
+        R, t, err = estimate_tag_pose(found.corners, size, camera, rectified=rectified)
         out.append(
             TagDetection(
-                id=tag_id,
-                corners=corners,
+                id=found.id,
+                corners=found.corners,
                 size=size,
                 rotation=R,
                 translation=t,
                 reprojection_error_px=err,
-                configured=tags.is_configured(tag_id),
-                frame=tags.frame_of(tag_id),
+                configured=tags.is_configured(found.id),
+                frame=tags.frame_of(found.id),
+                gamma=found.gamma,
+                gamma_estimated=found.gamma_estimated,
             )
         )
     out.sort(key=lambda d: d.id)
-    return out
+    rejected.sort(key=lambda d: d.id)
+    return out, rejected

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from certgrasp_ros.perception.camera_info import CameraModel
-from certgrasp_ros.perception.detection import TagDetection, TagDetector, detect_tags
+from certgrasp_ros.perception.detection import RejectedTag, TagDetection, TagDetector, scan_tags
 from certgrasp_ros.perception.pose import ObjectLocation, PerceptionConfig, locate_object
 from certgrasp_ros.perception.q0_guidance import PlacementAdvice, Q0Box, advise_placement
 
@@ -17,13 +17,30 @@ class PerceptionResult:
     tags: list[TagDetection]
     location: ObjectLocation
     advice: PlacementAdvice | None  # None without a Q0 or without an object pose
+    rejected: tuple[RejectedTag, ...] = ()  # decoded tags left without a pose, and why
+
+    @property
+    def gamma(self) -> float | None:
+        """The decoding gamma of this frame: the object's tag's, else the median over the
+        posed tags (None: no tag refined)."""
+        if self.location.found and self.location.gamma is not None:
+            return self.location.gamma
+        values = [t.gamma for t in self.tags if t.gamma is not None]
+        return float(np.median(values)) if values else None
+
+    @property
+    def gamma_estimated(self) -> bool:
+        return any(t.gamma_estimated for t in self.tags)
 
     def to_dict(self) -> dict:
         return {
             "tags": [t.to_dict() for t in self.tags],
+            "rejected_tags": [t.to_dict() for t in self.rejected],
             "object": self.location.to_dict() if self.location.found else None,
             "status": self.location.status,
             "message": self.location.message,
+            "gamma": self.gamma,
+            "gamma_estimated": self.gamma_estimated,
             "q0": self.advice.to_dict() if self.advice is not None else None,
         }
 
@@ -57,14 +74,14 @@ class ObjectPerception:
         camera: CameraModel | None = None,
     ) -> PerceptionResult:
         """Detect, locate the object, and advise against Q0 when one is given."""
-        tags = detect_tags(
+        tags, rejected = scan_tags(
             image, camera or self.camera, self.config.tags, detector=self.detector,
             rectified=self.rectified,
         )
-        location = locate_object(tags, self.config, self.object_name)
+        location = locate_object(tags, self.config, self.object_name, rejected)
         advice = None
         if q0 is not None and location.found:
             advice = advise_placement(
                 location.planar, q0, goal=goal, base_T_grasp=self.config.base_T_grasp
             )
-        return PerceptionResult(tags, location, advice)
+        return PerceptionResult(tags, location, advice, tuple(rejected))

@@ -22,7 +22,12 @@ import yaml
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.paths import config_path
-from certgrasp_ros.perception.detection import DetectorSettings, TagDetection, TagTable
+from certgrasp_ros.perception.detection import (
+    DetectorSettings,
+    RejectedTag,
+    TagDetection,
+    TagTable,
+)
 from certgrasp_ros.rotations import rotation_from_rpy, rpy_from_rotation  # noqa: F401 (re-exported)
 
 
@@ -145,6 +150,16 @@ def _read_yaml(path: Path) -> dict:
     return doc
 
 
+def _gamma_entry(value, source: str) -> float | None:
+    """`gamma`: absent, null or "auto" = estimated by the detector; else a number."""
+    if value is None or (isinstance(value, str) and value.strip().lower() == "auto"):
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{source}: gamma must be a number or auto, got {value!r}") from None
+
+
 def grasp_frame_from_robot_config(path: Path | None = None) -> np.ndarray | None:
     """base_T_grasp from config/yumi.yaml's `grasp_frame` ({xyz, rpy}) when the file has one."""
     path = path or config_path("yumi.yaml")
@@ -174,7 +189,7 @@ def load_perception_config(
         refine=str(doc.get("refine", "apriltag")),
         decimate=float(doc.get("decimate", 1.0)),
         blur=float(doc.get("blur", 0.0)),
-        gamma=float(doc.get("gamma", 2.2)),
+        gamma=_gamma_entry(doc.get("gamma"), source),
     )
     if "size" not in doc:
         raise InputError(f"{source}: 'size' (tag edge, outer black square, metres) is required")
@@ -231,13 +246,14 @@ def load_perception_config(
 
 # Status of an object look-up. Plain strings so that nodes and JSON carry them verbatim.
 OK, NO_TAG, WRONG_TAG, SEVERAL_TAGS = "ok", "no_tag", "wrong_tag", "several_tags"
+TAG_NOT_LOCATED = "tag_not_located"  # decoded, but its corners could not be located
 
 
 @dataclass(frozen=True)
 class ObjectLocation:
     """Where the object is, or why that cannot be said."""
 
-    status: str  # ok | no_tag | wrong_tag | several_tags
+    status: str  # ok | no_tag | wrong_tag | several_tags | tag_not_located
     message: str
     object_name: str
     tag_id: int
@@ -248,6 +264,8 @@ class ObjectLocation:
     reprojection_error_px: float | None = None
     tag_size_px: float | None = None
     seen_ids: tuple[int, ...] = ()
+    gamma: float | None = None  # decoding gamma of the object's tag
+    gamma_estimated: bool = False
 
     @property
     def found(self) -> bool:
@@ -274,19 +292,26 @@ class ObjectLocation:
                     "position_base": [float(v) for v in self.base_T_object[:3, 3]],
                     "reprojection_error_px": self.reprojection_error_px,
                     "tag_size_px": self.tag_size_px,
+                    "gamma": self.gamma,
+                    "gamma_estimated": self.gamma_estimated,
                 }
             )
         return d
 
 
 def locate_object(
-    detections: list[TagDetection], config: PerceptionConfig, object_name: str | None = None
+    detections: list[TagDetection],
+    config: PerceptionConfig,
+    object_name: str | None = None,
+    rejected: list[RejectedTag] | tuple = (),
 ) -> ObjectLocation:
     """The object's planar pose from its tag, refusing to guess between several candidates.
 
     Without `object_name` the object is the one whose tag is in view (several configured
-    objects in view is "several candidate tags").
+    objects in view is "several candidate tags"). `rejected` tags count as seen: when the
+    object's tag is one of them there is no pose, and the reason says why.
     """
+    detections = sorted([*detections, *rejected], key=lambda d: d.id)
     seen = tuple(d.id for d in detections)
     if object_name is None and len(config.objects) != 1:
         by_tag = {o.tag_id: o for o in config.objects.values()}
@@ -338,6 +363,14 @@ def locate_object(
             seen_ids=seen,
         )
     tag = mine[0]
+    if isinstance(tag, RejectedTag):
+        return ObjectLocation(
+            TAG_NOT_LOCATED,
+            f"{frame} seen but not located, no pose: {tag.reason}",
+            spec.object_name,
+            spec.tag_id,
+            seen_ids=seen,
+        )
     base_T_object = config.base_T_camera @ tag.transform @ invert(spec.object_T_tag)
     grasp_T_object = invert(config.base_T_grasp) @ base_T_object
     tilt = math.acos(max(-1.0, min(1.0, float(grasp_T_object[2, 2]))))
@@ -356,4 +389,6 @@ def locate_object(
         reprojection_error_px=tag.reprojection_error_px,
         tag_size_px=tag.size_px,
         seen_ids=seen,
+        gamma=tag.gamma,
+        gamma_estimated=tag.gamma_estimated,
     )

@@ -284,8 +284,9 @@ def refine_tag_corners(
     half = cells / 2.0
     sites = sites_for(white_cells)
     side_px = float(np.mean(np.linalg.norm(start - np.roll(start, -1, axis=0), axis=1)))
-    if side_px < 4.0 * cells / 8.0:
-        return EdgeFit(start, gamma, gamma is None, math.nan, "tag too small to refine")
+    if side_px < 2.0 * cells:
+        return EdgeFit(start, gamma, gamma is None, math.nan,
+                       f"tag too small ({side_px:.0f} px) to locate its edges")
     pad = int(np.ceil(0.3 * side_px)) + 6
     x0 = max(0, int(np.floor(start[:, 0].min())) - pad)
     y0 = max(0, int(np.floor(start[:, 1].min())) - pad)
