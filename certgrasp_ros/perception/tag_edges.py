@@ -33,6 +33,7 @@ UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 1e-9)
 _PROFILE_SAMPLES = 17  # samples per intensity profile across an edge
 _GAMMA_RANGE = (0.3, 4.0)  # decoding gammas searched
 _MIN_CONTRAST = 8.0  # grey levels between the ends of a usable profile (encoded)
+_MIN_ON_LINE = 0.8  # share of a side's usable profiles that must lie on its line
 
 # Tag sides in corner order: side k runs from corner k to corner k+1 (TL→TR, TR→BR, BR→BL,
 # BL→TL as printed); `_ALONG` is its direction and `_OUT` its outward normal in tag cells.
@@ -146,25 +147,49 @@ def _map(H: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return p, J
 
 
-def _fit_lines(points: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Total-least-squares lines n·p = c, one per row of `points` (4, m, 2), from the
-    `valid` (4, m) samples, after one pass dropping residuals beyond 3 robust sigmas.
-    None if a side has fewer than 4 points."""
-    if valid.sum(axis=1).min() < 4:
-        return None
-    w = valid.astype(float)
-    for _ in range(2):
-        count = np.maximum(w.sum(axis=1), 1.0)
-        centre = (points * w[..., None]).sum(axis=1) / count[:, None]
-        d = (points - centre[:, None, :]) * np.sqrt(w)[..., None]
-        _, vecs = np.linalg.eigh(np.einsum("kmi,kmj->kij", d, d))
-        normal = vecs[:, :, 0]  # smallest eigenvalue: across the line
-        residual = np.abs(np.einsum("kmi,ki->km", points - centre[:, None, :], normal))
-        ordered = np.sort(np.where(w > 0, residual, np.inf), axis=1)  # kept ones first
-        kept = np.maximum((w > 0).sum(axis=1), 1)
-        sigma = 1.4826 * ordered[np.arange(4), (kept - 1) // 2]
-        w = (valid & (residual <= np.maximum(3.0 * sigma, 0.15)[:, None])).astype(float)
-    return normal, np.einsum("ki,ki->k", normal, centre)
+def _row_median(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Median of each row's masked entries (NaN for an empty row); np.nanmedian goes
+    through masked arrays and costs ~100 times more on rows this short."""
+    ordered = np.sort(np.where(mask, values, np.inf), axis=1)
+    n = mask.sum(axis=1)
+    rows = np.arange(len(values))
+    lo, hi = np.maximum((n - 1) // 2, 0), np.maximum(n // 2, 0)
+    with np.errstate(invalid="ignore"):
+        median = (ordered[rows, lo] + ordered[rows, hi]) / 2.0
+    return np.where(n > 0, median, np.nan)
+
+
+def _robust_lines(t: np.ndarray, y: np.ndarray, valid: np.ndarray) -> tuple:
+    """Per row of (4, m) samples, the line y = a + b·t fitted to the valid samples with
+    outliers dropped: start from medians (robust to up to half the samples being off,
+    e.g. where something covers part of an edge), then least squares over the samples
+    within 3 robust sigmas (at least 0.1 px), a few times. Returns a, b, the samples kept
+    (a, b are NaN for a row without valid samples)."""
+    mid = _row_median(t, valid)[:, None]
+    left, right = valid & (t < mid), valid & (t >= mid)
+    t_l, t_r = _row_median(t, left), _row_median(t, right)
+    span = t_r - t_l
+    b = (_row_median(y, right) - _row_median(y, left)) / np.where(np.abs(span) > 1e-9, span, 1.0)
+    b = np.where(np.isfinite(b), b, 0.0)
+    a = _row_median(y - b[:, None] * t, valid)
+    keep = valid
+    for _ in range(3):
+        r = np.abs(y - a[:, None] - b[:, None] * t)
+        sigma = 1.4826 * _row_median(r, keep)
+        with np.errstate(invalid="ignore"):
+            keep = valid & (r <= np.maximum(3.0 * sigma, 0.1)[:, None])
+        a, b = _weighted_lines(t, y, keep)
+    return a, b, keep
+
+
+def _weighted_lines(t: np.ndarray, y: np.ndarray, keep: np.ndarray) -> tuple:
+    """Least-squares y = a + b·t per row over the kept samples (a NaN for an empty row)."""
+    w = keep.astype(float)
+    sw = np.maximum(w.sum(axis=1), 1.0)
+    mt, my = (w * t).sum(axis=1) / sw, (w * y).sum(axis=1) / sw
+    var = (w * (t - mt[:, None]) ** 2).sum(axis=1)
+    b = (w * (t - mt[:, None]) * (y - my[:, None])).sum(axis=1) / np.maximum(var, 1e-12)
+    return np.where(keep.any(axis=1), my - b * mt, np.nan), b
 
 
 def _intersections(normals: np.ndarray, offsets: np.ndarray) -> np.ndarray | None:
@@ -201,11 +226,18 @@ class _Profiles:
         encoded = self.sample(None)
         contrast = encoded[:, -3:].mean(axis=1) - encoded[:, :3].mean(axis=1)
         self.valid = contrast >= _MIN_CONTRAST
-        # the outer offsets' regression along each side is evaluated at the inner sites
-        m, pos = sites.per_side, sites.position
-        self._outer_pos = pos[: sites.outer].reshape(4, m)
-        self._inner_side = sites.side[sites.outer:]
-        self._inner_pos = pos[sites.outer:]
+        # Each side's frame in the ideal image: origin and direction of the predicted
+        # line, its normal, and every site's coordinate along it.
+        n_outer, m = sites.outer, sites.per_side
+        outer_p = p[:n_outer].reshape(4, m, 2)
+        self.origin = outer_p[:, 0]
+        self.direction = np.stack([n[:n_outer:m, 1], -n[:n_outer:m, 0]], axis=1)
+        self.side_normal = n[:n_outer:m]
+        self.t_outer = np.einsum("kmi,ki->km", outer_p - self.origin[:, None], self.direction)
+        k = sites.side[n_outer:]
+        self.inner_side = k
+        self.t_inner = np.einsum("ni,ni->n", p[n_outer:] - self.origin[k], self.direction[k])
+        self._kept: np.ndarray | None = None
 
     def sample(self, gamma: float | None) -> np.ndarray:
         """Profiles in linear light for a decoding `gamma` (None: the encoded values)."""
@@ -234,30 +266,44 @@ class _Profiles:
         offset = -self.half_width + (jj - 1 + frac) * self.step
         return offset, ok
 
-    def border_mismatch(self, gamma: float | None) -> tuple[float, int]:
-        """Measured minus predicted border width (px), averaged over the inner sites of the
-        sides that have some, and how many inner sites took part.
+    def side_lines(self, offset: np.ndarray, ok: np.ndarray) -> tuple:
+        """Robust line of the outer edge offsets along each side: a, b, samples kept."""
+        n_outer = self.sites.outer
+        return _robust_lines(self.t_outer, offset[:n_outer].reshape(4, -1),
+                             ok[:n_outer].reshape(4, -1))
 
-        Per side, the outer offsets are fitted by a line along the side and evaluated at
-        the inner sites, so that a slightly rotated prediction does not count as width.
+    def border_mismatch(self, gamma: float | None) -> tuple[float, int]:
+        """Measured minus predicted border width (px) over the inner sites, and how many
+        took part.
+
+        Each side's outer edge line is evaluated at its inner sites, so that a slightly
+        rotated prediction does not count as width. A trimmed mean (a fifth off each end)
+        keeps a few disturbed cells from moving the gamma.
         """
         offset, ok = self.crossings(gamma)
+        if self._kept is None:  # which outer samples are on their lines: fixed per pass
+            self._kept = self.side_lines(offset, ok)[2]
         n_outer = self.sites.outer
-        w = ok[:n_outer].reshape(4, -1).astype(float)
-        y = offset[:n_outer].reshape(4, -1)
-        x = self._outer_pos
-        sw = w.sum(axis=1)
-        if sw.min() < 4:
-            return math.nan, 0
-        mx, my = (w * x).sum(axis=1) / sw, (w * y).sum(axis=1) / sw
-        slope = (w * (x - mx[:, None]) * (y - my[:, None])).sum(axis=1) / np.maximum(
-            (w * (x - mx[:, None]) ** 2).sum(axis=1), 1e-12)
-        inner_ok = ok[n_outer:]
-        k = self._inner_side[inner_ok]
+        a, b = _weighted_lines(self.t_outer, offset[:n_outer].reshape(4, -1),
+                               self._kept & ok[:n_outer].reshape(4, -1))
+        inner_ok = ok[self.sites.outer:] & np.isfinite(a[self.inner_side])
+        k = self.inner_side[inner_ok]
         if len(k) == 0:
             return math.nan, 0
-        width = offset[n_outer:][inner_ok] + my[k] + slope[k] * (self._inner_pos[inner_ok] - mx[k])
-        return float(width.mean()), len(k)
+        width = np.sort(offset[self.sites.outer:][inner_ok] + a[k] + b[k] * self.t_inner[inner_ok])
+        cut = len(width) // 5
+        return float(width[cut:len(width) - cut].mean()), len(k)
+
+    def corners(self, offset: np.ndarray, ok: np.ndarray) -> tuple:
+        """Corners in the ideal image from the four edge lines, and per side the share of
+        its usable profiles that lie on its line."""
+        a, b, keep = self.side_lines(offset, ok)
+        base = self.origin + a[:, None] * self.side_normal  # the line's point at t = 0
+        along = self.direction + b[:, None] * self.side_normal
+        normal = np.stack([along[:, 1], -along[:, 0]], axis=1)
+        normal /= np.linalg.norm(normal, axis=1)[:, None]
+        on_line = keep.sum(axis=1) / np.maximum(ok[: self.sites.outer].reshape(4, -1).sum(1), 1)
+        return _intersections(normal, np.einsum("ki,ki->k", normal, base)), on_line
 
 
 def refine_tag_corners(
@@ -316,14 +362,18 @@ def refine_tag_corners(
             return EdgeFit(start, None if gamma is None else gamma, gamma is None, math.nan,
                            f"side {int(short[0]) + 1} of 4 has too little contrast "
                            "(occluded or out of the image)")
-        edge = prof.point[:n_outer] + offset[:n_outer, None] * prof.normal[:n_outer]
-        fit = _fit_lines(edge.reshape(4, m, 2), use)
-        new = None if fit is None else _intersections(*fit)
-        if new is None:
+        new, on_line = prof.corners(offset, ok)
+        if new is None or not np.all(np.isfinite(new)):
             return EdgeFit(start, gamma, gamma is None, math.nan, "edge lines do not meet")
+        bent = np.flatnonzero(on_line < _MIN_ON_LINE)
+        if len(bent) and i > 0:
+            k = int(bent[0])
+            return EdgeFit(start, None if gamma is None else gamma, gamma is None, math.nan,
+                           f"side {k + 1} of 4 is not straight ({100 * (1 - on_line[k]):.0f} % "
+                           "of its edge off the line: partly occluded?)")
         moved = float(np.max(np.abs(new - ideal)))
         ideal = new
-        if moved < tolerance_px and (gamma is not None or i > 1):
+        if moved < tolerance_px and i >= (1 if gamma is not None else 2):
             break
     refined = _distort(ideal, camera)
     cell = side_px / cells
