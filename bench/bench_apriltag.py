@@ -36,13 +36,16 @@ from certgrasp_ros.perception.synthetic_camera import RenderSettings, object_tag
 TAG_SIZE = 0.04  # m
 
 
-def random_view(rng: np.random.Generator, config: PerceptionConfig) -> tuple[np.ndarray, tuple]:
-    """(base_T_camera, object planar pose in the grasp frame) for one frame."""
+def random_view(
+    rng: np.random.Generator, config: PerceptionConfig, tilt_deg: tuple = (0.0, 25.0)
+) -> tuple[np.ndarray, tuple]:
+    """(base_T_camera, object planar pose in the grasp frame) for one frame; the camera
+    looks from `tilt_deg` off the tag's normal."""
     planar = (rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-math.pi, math.pi))
     spec = config.objects["T"]
     base_T_tag = config.base_T_grasp @ planar_transform(*planar) @ spec.object_T_tag
     distance = rng.uniform(0.5, 0.8)
-    tilt, azimuth = math.radians(rng.uniform(0.0, 25.0)), rng.uniform(-math.pi, math.pi)
+    tilt, azimuth = math.radians(rng.uniform(*tilt_deg)), rng.uniform(-math.pi, math.pi)
     direction = np.array([math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth),
                           math.cos(tilt)])
     target = base_T_tag[:3, 3] + rng.normal(0.0, 0.05, 3) * [1, 1, 0]  # tag not always centred

@@ -55,6 +55,21 @@ def test_json_output_matches_truth(capsys):
     assert math.hypot(obj["x"] - x, obj["y"] - y) < 1e-3
     assert abs(obj["theta"] - th) < math.radians(0.3)
     assert doc["q0"] is None
+    # the image is gamma-encoded (2.2) and no gamma is configured: the detector finds it
+    assert doc["gamma_estimated"] is True and tag["gamma_estimated"] is True
+    assert doc["gamma"] == pytest.approx(2.2, abs=0.15) and obj["gamma"] == doc["gamma"]
+    assert doc["rejected_tags"] == []
+
+
+def test_gamma_flag_overrides_the_estimate(capsys):
+    code, out, _ = run(capsys, IMAGE, "--json", "--gamma", "1.0")
+    doc = json.loads(out)
+    assert code == 0 and doc["gamma"] == 1.0 and doc["gamma_estimated"] is False
+    code, out, _ = run(capsys, IMAGE)
+    m = re.search(r", gamma (\d\.\d\d) \(estimated\)$", out.splitlines()[0])
+    assert m and float(m.group(1)) == pytest.approx(2.2, abs=0.15), out
+    code, _, err = run(capsys, IMAGE, "--gamma", "9")
+    assert code == 2 and "gamma must be in [0.2, 5]" in err and "Traceback" not in err
 
 
 def test_tag_size_flag_scales_distance(capsys):
