@@ -165,11 +165,16 @@ def _robust_lines(t: np.ndarray, y: np.ndarray, valid: np.ndarray) -> tuple:
     e.g. where something covers part of an edge), then least squares over the samples
     within 3 robust sigmas (at least 0.1 px), a few times. Returns a, b, the samples kept
     (a, b are NaN for a row without valid samples)."""
-    mid = _row_median(t, valid)[:, None]
-    left, right = valid & (t < mid), valid & (t >= mid)
-    t_l, t_r = _row_median(t, left), _row_median(t, right)
-    span = t_r - t_l
-    b = (_row_median(y, right) - _row_median(y, left)) / np.where(np.abs(span) > 1e-9, span, 1.0)
+    # slope from the medians of the two halves (samples are ordered along the side)
+    half = t.shape[1] // 2
+    halves = np.concatenate([y[:, :half], y[:, half:2 * half]])
+    masks = np.concatenate([valid[:, :half], valid[:, half:2 * half]])
+    ends = _row_median(halves, masks)
+    w = masks.astype(float)
+    t_mid = (np.concatenate([t[:, :half], t[:, half:2 * half]]) * w).sum(1) / np.maximum(
+        w.sum(1), 1.0)
+    span = t_mid[4:] - t_mid[:4]
+    b = (ends[4:] - ends[:4]) / np.where(np.abs(span) > 1e-9, span, 1.0)
     b = np.where(np.isfinite(b), b, 0.0)
     a = _row_median(y - b[:, None] * t, valid)
     keep = valid
