@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import gc
 import json
 import math
 import os
@@ -101,15 +100,56 @@ class PupilDetector:
         return _order_like(np.asarray(found[0].corners, dtype=float) - 0.5, reference)
 
     def close(self) -> None:
-        # Destroyed explicitly: left to interpreter shutdown its destructor can crash.
-        del self.detector
-        gc.collect()
+        """Free the detector before its tag families: the binding's destructor frees them
+        the other way round and then crashes now and then (pupil-labs/apriltags#46)."""
+        d = self.detector
+        if d.tag_detector_ptr is None:
+            return
+        d.libc.apriltag_detector_destroy.restype = None
+        d.libc.apriltag_detector_destroy(d.tag_detector_ptr)
+        for family, tf in d.tag_families.items():
+            destroy = getattr(d.libc, f"{family}_destroy")
+            destroy.restype = None
+            destroy(tf)
+        d.tag_detector_ptr = None
 
 
 def _pose(corners: np.ndarray, camera, config, gamma=None, estimated=False) -> TagDetection:
     R, t, err = estimate_tag_pose(corners, TAG_SIZE, camera)
     return TagDetection(0, corners, TAG_SIZE, R, t, err, frame=config.tags.frame_of(0),
                         gamma=gamma, gamma_estimated=estimated)
+
+
+def detect_one(name: str, gray: np.ndarray, frame, camera, config, tools: dict):
+    """Tag 0's detection by one detector (None if it does not find exactly one)."""
+    if name.startswith("certgrasp"):
+        tags = [t for t in scan_tags(gray, camera, config.tags, detector=tools[name])[0]
+                if t.id == 0]
+        return tags[0] if len(tags) == 1 else None
+    if name == "pupil_apriltags":
+        c = tools[name].corners(gray, frame.corners_px[0])
+        return None if c is None else _pose(c, camera, config)
+    found = [f for f in tools[name].detect_corners(gray, camera) if f.id == 0]
+    return _pose(found[0].corners, camera, config) if len(found) == 1 else None
+
+
+def best_times(frames: list, camera, config, tools: dict, repeats: int) -> dict:
+    """Per detector, the median over frames of the fastest of `repeats` calls (wall clock),
+    the detectors taking turns on each frame so that load from other processes falls on
+    all of them alike."""
+    best = {name: [] for name in DETECTORS}
+    for frame, _ in frames:
+        gray = to_gray(frame.image)
+        runs = {name: [] for name in DETECTORS}
+        for _ in range(repeats):
+            for name in DETECTORS:
+                t0 = time.perf_counter()
+                detect_one(name, gray, frame, camera, config, tools)
+                runs[name].append(time.perf_counter() - t0)
+        for name in DETECTORS:
+            best[name].append(min(runs[name]))
+    return {name: {"median_ms": float(np.median(v) * 1e3), "max_ms": float(np.max(v) * 1e3)}
+            for name, v in best.items()}
 
 
 def run_detector(name: str, frames: list, camera, config, tools: dict) -> dict:
@@ -119,16 +159,7 @@ def run_detector(name: str, frames: list, camera, config, tools: dict) -> dict:
         gray = to_gray(frame.image)
         truth = frame.camera_T_tags[0]
         t0, c0 = time.perf_counter(), time.process_time()
-        if name.startswith("certgrasp"):
-            tags = [t for t in scan_tags(gray, camera, config.tags, detector=tools[name])[0]
-                    if t.id == 0]
-            tag = tags[0] if len(tags) == 1 else None
-        elif name == "pupil_apriltags":
-            c = tools[name].corners(gray, frame.corners_px[0])
-            tag = None if c is None else _pose(c, camera, config)
-        else:
-            found = [f for f in tools[name].detect_corners(gray, camera) if f.id == 0]
-            tag = _pose(found[0].corners, camera, config) if len(found) == 1 else None
+        tag = detect_one(name, gray, frame, camera, config, tools)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         if tag is None:
@@ -199,6 +230,8 @@ def main() -> int:
     parser.add_argument("--blur", type=float, default=0.8, help="optical blur sigma (px)")
     parser.add_argument("--noise", type=float, default=2.0,
                         help="sensor noise sigma at white (linear grey levels)")
+    parser.add_argument("--timing-frames", type=int, default=10,
+                        help="frames (of the last gamma) timed best-of-3, detectors in turn")
     parser.add_argument("--json", metavar="OUT.json", help="also write the results here")
     args = parser.parse_args()
     if args.frames < 1 or args.opencv_frames < 0:
@@ -214,7 +247,7 @@ def main() -> int:
         "opencv_apriltag": TagDetector(DetectorSettings(refine="apriltag")),
     }
     load_before = os.getloadavg()
-    results = []
+    results, timing = [], {}
     try:
         for gamma in args.gammas:
             frames = render_frames(args.frames, gamma, args.seed, args.blur, args.noise,
@@ -226,6 +259,13 @@ def main() -> int:
                     row[name] = run_detector(name, use, camera, config, tools)
             results.append(row)
             _print_row(row)
+        if args.timing_frames > 0:
+            timing = best_times(frames[: args.timing_frames], camera, config, tools, 3)
+            timing = {"frames": min(args.timing_frames, len(frames)), "gamma": gamma,
+                      "repeats": 3, **timing}
+            print("time per frame, fastest of 3, median over "
+                  f"{timing['frames']} frames (gamma {gamma}): " + ", ".join(
+                      f"{n} {timing[n]['median_ms']:.1f} ms" for n in DETECTORS))
     finally:
         tools["pupil_apriltags"].close()
     report = {
@@ -238,11 +278,13 @@ def main() -> int:
             "frames_per_gamma": args.frames, "opencv_frames_per_gamma": args.opencv_frames,
             "seed": args.seed,
             "pupil_apriltags_settings": "nthreads 1, quad_decimate 1, quad_sigma 0, "
-                                        "refine_edges 1, decode_sharpening 0.25",
+                                        "refine_edges 1, decode_sharpening 0.25 (the "
+                                        "binding passes it as an integer, i.e. 0)",
         },
         "machine": {**machine(), "load_average_1min_before": load_before[0],
                     "load_average_1min_after": os.getloadavg()[0]},
         "results": results,
+        "time_per_frame_best_of_3": timing,
     }
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")

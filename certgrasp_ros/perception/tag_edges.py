@@ -347,12 +347,12 @@ def refine_tag_corners(
     origin = np.array([x0, y0], dtype=float)
     ideal = _undistort(start, camera)
     current_gamma = 2.2 if gamma is None else gamma
-    mismatch = math.nan
+    mismatch, slope = math.nan, None
     for i in range(passes):
         H = _homography(ideal, half)
         prof = _Profiles(roi, origin, sites, H, camera)
         if gamma is None and i > 0:
-            current_gamma, mismatch = _solve_gamma(prof, current_gamma)
+            current_gamma, mismatch, slope = _solve_gamma(prof, current_gamma, slope)
             if not math.isfinite(current_gamma):
                 return EdgeFit(start, None, True, mismatch,
                                "too few white cells along the border with contrast to "
@@ -388,21 +388,29 @@ def refine_tag_corners(
     return EdgeFit(refined, current_gamma, gamma is None, mismatch)
 
 
-def _solve_gamma(prof: _Profiles, start: float) -> tuple[float, float]:
-    """Decoding gamma at which the border width matches the prediction (secant steps on
-    log gamma, kept inside _GAMMA_RANGE), and the mismatch left (px)."""
+def _solve_gamma(prof: _Profiles, start: float, slope: float | None) -> tuple:
+    """Decoding gamma at which the border width matches the prediction: secant steps on
+    log gamma kept inside _GAMMA_RANGE, the first one with the `slope` (px per unit of
+    log gamma) of the previous pass when there is one. Returns the gamma, the mismatch
+    left (px) and the slope."""
     lo, hi = (math.log(g) for g in _GAMMA_RANGE)
     x0 = min(max(math.log(start), lo), hi)
     f0, used = prof.border_mismatch(math.exp(x0))
     if used < 6 or not math.isfinite(f0):
-        return math.nan, f0
-    x1 = min(max(x0 + (0.1 if f0 < 0 else -0.1), lo), hi)
+        return math.nan, f0, slope
+    if abs(f0) < 5e-4:
+        return math.exp(x0), f0, slope
+    step = -f0 / slope if slope else (0.1 if f0 < 0 else -0.1)
+    x1 = min(max(x0 + step, lo), hi)
     f1, _ = prof.border_mismatch(math.exp(x1))
     for _ in range(8):
         if abs(f1) < 5e-4 or f1 == f0:
             break
-        x2 = min(max(x1 - f1 * (x1 - x0) / (f1 - f0), lo), hi)
+        slope = (f1 - f0) / (x1 - x0)
+        x2 = min(max(x1 - f1 / slope, lo), hi)
         x0, f0 = x1, f1
         x1 = x2
         f1, _ = prof.border_mismatch(math.exp(x1))
-    return math.exp(x1), f1
+    if f1 != f0 and x1 != x0:
+        slope = (f1 - f0) / (x1 - x0)
+    return math.exp(x1), f1, slope
