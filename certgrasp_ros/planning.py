@@ -35,6 +35,23 @@ def add_joint_trajectory(plan: dict, name: str) -> str | None:
     return None
 
 
+def certify_joint_trajectory(plan: dict) -> str | None:
+    """The verifier's trajectory check (verifier/trajectory.py) folded into the plan's
+    certificate, which then names the trajectory by its digest; the reason when it fails."""
+    from certgrasp_ros.verifier.trajectory import (
+        add_trajectory_check,
+        check_plan_trajectory,
+        mismatch_reason,
+    )
+
+    try:
+        check = check_plan_trajectory(plan)
+    except InputError as exc:
+        return str(exc)
+    plan["certificate"] = add_trajectory_check(plan.get("certificate") or {}, check)
+    return None if check is None or check.matches else mismatch_reason(check)
+
+
 def plan_range(obj, options, robot: str | None = None,
                goal: tuple[float, float, float] | None = None) -> RangeOutcome:
     """One range: plan and verify and, for a robot, add the joint trajectory (a certified
@@ -51,6 +68,9 @@ def plan_range(obj, options, robot: str | None = None,
         if failure:
             certified = False
             reason = f"certified plan, but no executable joint trajectory: {failure}"
+        elif failure := certify_joint_trajectory(plan):
+            certified = False
+            reason = f"certified plan, but its joint trajectory is not: {failure}"
     return RangeOutcome(certified, reason, bool(result.attempts), (result, plan))
 
 

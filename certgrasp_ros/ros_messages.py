@@ -9,7 +9,6 @@ with the same time, which is how the executor knows they belong together.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -22,6 +21,7 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
+from certgrasp_ros.execution.certified_trajectory import time_ns
 from certgrasp_ros.execution.trajectory import JointTrajectory, validate_trajectory
 from certgrasp_ros.plan_file import certified_box
 from certgrasp_ros.rotations import rotation_from_rpy
@@ -31,8 +31,10 @@ GOAL_FRAME = "certgrasp_goal"
 
 
 def duration_msg(seconds: float) -> Duration:
-    sec = math.floor(seconds)
-    return Duration(sec=int(sec), nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
+    """`seconds` rounded to whole nanoseconds (as the certificate's trajectory digest counts
+    them), carried into `sec` when they round up to a full second."""
+    sec, nanosec = divmod(time_ns(seconds), 1_000_000_000)
+    return Duration(sec=int(sec), nanosec=int(nanosec))
 
 
 def to_seconds(stamp: Time | Duration) -> float:

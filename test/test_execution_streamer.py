@@ -1,4 +1,4 @@
-"""Execution core without ROS: validation rules, interpolation, limits, staleness, duration."""
+"""Execution core without ROS: validation rules, interpolation, limits, staleness, duration\n(the hardware watchdog and the goal check: test_issue19_hardware_watchdog.py)."""
 
 from __future__ import annotations
 
@@ -65,13 +65,25 @@ def test_sample_interpolates_linearly_and_clamps():
     assert points_at_rate(0.01, 250.0) == 4  # t = 0, 4, 8 ms and the end point at 10 ms
 
 
+def mirrored_steps(s: TrajectoryStreamer, n: int, dt: float, t0: float = 0.0) -> list:
+    """n ticks of a hardware whose state is the previous reference (a mirror)."""
+    refs = []
+    state = s.trajectory.start
+    for k in range(n):
+        refs.append(s.step(t0 + dt * k, 0.0, state))
+        if refs[-1] is not None:
+            state = refs[-1].positions
+    return refs
+
+
 def test_stream_sends_every_point_once_then_holds_the_end():
     traj = two_joint([0.0, 1.0], [[0, 0], [0.5, -0.5]])
-    s = TrajectoryStreamer(traj, LIMITS, StreamSettings(rate_hz=10.0))
+    s = TrajectoryStreamer(traj, LIMITS, StreamSettings(rate_hz=10.0, goal_time_s=1.0))
     s.start(0.0)
-    refs = [s.step(0.1 * k, 0.0) for k in range(s.total + 3)]
-    assert [r.seq for r in refs] == list(range(s.total + 3))
+    refs = mirrored_steps(s, s.total + 8, 0.1)
+    assert [r.seq for r in refs] == list(range(s.total + 8))
     assert s.state is StreamState.SUCCEEDED and s.total == 11 and s.streamed == 11
+    assert s.reason == "trajectory finished: the state is at the goal"
     streamed = np.array([r.positions for r in refs[: s.total]])
     assert np.allclose(streamed[:, 0], np.linspace(0, 0.5, 11))
     assert all(np.allclose(r.positions, [0.5, -0.5]) for r in refs[s.total :])
@@ -100,12 +112,13 @@ def test_stream_aborts_on_a_velocity_limit():
 
 def test_stream_aborts_when_joint_states_go_stale_and_when_too_slow():
     traj = two_joint([0.0, 1.0], [[0, 0], [0.5, 0]])
-    stale = TrajectoryStreamer(traj, LIMITS, StreamSettings(rate_hz=10.0, state_timeout_s=1.0))
+    settings = StreamSettings(rate_hz=10.0, state_timeout_cycles=10)
+    stale = TrajectoryStreamer(traj, LIMITS, settings)
     stale.start(0.0)
     stale.step(0.0, 0.02)
     stale.step(0.1, 1.5)
     assert stale.state is StreamState.ABORTED and "stale" in stale.reason
-    assert "1.50 s old" in stale.reason and stale.streamed == 1
+    assert "1500 ms old, 15.0 cycles" in stale.reason and stale.streamed == 1
 
     slow = TrajectoryStreamer(traj, LIMITS, StreamSettings(rate_hz=10.0))
     slow.start(0.0)
@@ -158,8 +171,7 @@ def test_limits_from_urdf_and_the_fixture_plan(tmp_path):
     assert np.allclose(traj.start, START)
     s = TrajectoryStreamer(traj, limits)
     s.start(0.0)
-    for k in range(s.total):
-        s.step(k / 250.0, 0.0)
+    mirrored_steps(s, s.total + 8, 1 / 250.0)
     assert s.state is StreamState.SUCCEEDED and s.total == 501
 
 

@@ -1,7 +1,9 @@
 """Verify a plan file independently: caging, convergence, uniqueness, form closure.
 
 Exit code 0 when the plan is certified, 1 when it is not, 2 for bad input. The verdict is
-computed from the object pieces, the finger radius and the waypoints only.
+computed from the object pieces, the finger radius and the waypoints and, for a plan with a
+joint trajectory, from that trajectory put through forward kinematics at every stream
+sample (trajectory_matches_fingers); the certificate then names it by its sha256.
 """
 
 from __future__ import annotations
@@ -47,6 +49,14 @@ def summary(cert: Certificate, name: str = "plan") -> str:
     for key, value in cert.checks.items():
         lines.append(f"  {'yes' if value else 'NO '}  {key.replace('_', ' ')}")
     lines.append(f"  form-closure margin {d['form_closure_margin']:.3f}")
+    traj = d.get("trajectory")
+    if traj:
+        worst = traj.get("max_finger_error_m")
+        lines.append(
+            f"  joint trajectory: {traj['points']} points, {traj['samples_checked']} "
+            f"configurations checked by forward kinematics at {traj['rate_hz']:g} Hz stream "
+            "samples" + (f" (fingers within {1e3 * worst:.2f} mm of the certified paths)"
+                         if worst is not None else "") + f", sha256 {traj['sha256']}")
     q0 = d["q0"]
     lo, hi = q0["theta_range_deg"]
     lines.append(f"  Q0: θ in [{lo:.1f}°, {hi:.1f}°], area at θ = 0: "

@@ -1,10 +1,11 @@
 """Executor node `certgrasp_executor`: streams the certified trajectory as joint references.
 
-Subscribes the latched `/certified_grasp/joint_trajectory` (+ `/certified_grasp/certificate`)
-and `/joint_states`; `/execute_grasp` (std_srvs/Trigger) starts streaming on
-`/yumi/joint_command` (sensor_msgs/JointState, positions; header.frame_id = sequence number)
-at `stream_rate_hz`; `/cancel_grasp` stops and holds the last reference. State, progress and
-tracking error go to `/executor/status` (diagnostic_msgs/DiagnosticArray).
+Subscribes the latched `/certified_grasp/joint_trajectory` (+ `/certified_grasp/certificate`,
+which must name that very trajectory by its digest) and `/joint_states`; `/execute_grasp`
+(std_srvs/Trigger) starts streaming on `/yumi/joint_command` (sensor_msgs/JointState,
+positions; header.frame_id = sequence number) at `stream_rate_hz`; `/cancel_grasp` stops and
+holds the last reference. State, progress and tracking error go to `/executor/status`
+(diagnostic_msgs/DiagnosticArray).
 
 The stream runs in its own thread on absolute monotonic deadlines (a ROS timer drifts and
 jitters with the executor's load); all rules live in certgrasp_ros.execution.
@@ -32,6 +33,7 @@ from certgrasp_ros.execution import (
     StreamState,
     TrajectoryError,
     TrajectoryStreamer,
+    certification_problem,
     limits_from_urdf,
     start_state_problem,
 )
@@ -44,9 +46,11 @@ from certgrasp_ros.nodes.node_support import (
 )
 from certgrasp_ros.paths import urdf_path
 from certgrasp_ros.ros_messages import (
+    CERTIFICATE_STATUS_NAME,
     certificate_is_certified,
     joint_state_msg,
     status_msg,
+    status_values,
     trajectory_from_msg,
 )
 
@@ -75,9 +79,62 @@ class ExecutorNode(Node):
             self,
             "joint_state_timeout_s",
             1.0,
-            "Joint states older than this are lost (s)",
+            "Refuse to start without a full joint state this recent (s), as MoveIt",
             low=0.01,
             high=10.0,
+        )
+        self.watchdog_cycles = declare(
+            self,
+            "state_timeout_cycles",
+            5,
+            "While streaming, abort when no new joint state came for this many stream "
+            "periods (EGM ends a session after a few lost messages)",
+            low=1,
+            high=1000,
+        )
+        self.stalled_cycles = declare(
+            self,
+            "stalled_state_cycles",
+            25,
+            "Abort when the joint state has not changed for this many stream periods while "
+            "the reference moved more than stalled_motion; 0 disables",
+            low=0,
+            high=10000,
+        )
+        self.stalled_motion = declare(
+            self,
+            "stalled_motion",
+            0.002,
+            "Reference motion (rad, m) over stalled_state_cycles that a frozen state must "
+            "not miss",
+            low=0.0,
+            high=1.0,
+        )
+        self.goal_tolerance = declare(
+            self,
+            "goal_tolerance",
+            0.01,
+            "Succeed only with every joint this close to the end point (rad, m); 0: not "
+            "checked (joint_trajectory_controller's constraints.<joint>.goal)",
+            low=0.0,
+            high=1.0,
+        )
+        self.stopped_velocity = declare(
+            self,
+            "stopped_velocity_tolerance",
+            0.01,
+            "Succeed only with every joint slower than this (rad/s, m/s); 0: not checked",
+            low=0.0,
+            high=10.0,
+        )
+        self.goal_time = declare(
+            self,
+            "goal_time",
+            0.5,
+            "Abort when the goal is not reached this long after the last point (s); 0: no "
+            "limit but duration monitoring (joint_trajectory_controller's constraints.goal_time)",
+            low=0.0,
+            high=60.0,
         )
         self.start_tolerance = declare(
             self,
@@ -107,7 +164,8 @@ class ExecutorNode(Node):
             self,
             "require_certificate",
             True,
-            "Execute only a trajectory whose certificate (same stamp) is certified",
+            "Execute only a trajectory whose certificate (same stamp) is certified and names "
+            "it by its digest",
         )
         self.hold_stream = declare(
             self,
@@ -157,6 +215,7 @@ class ExecutorNode(Node):
         self.trajectory_error = ""
         self.certificate_stamp: tuple[int, int] | None = None
         self.certificate_ok = False
+        self.certificate_values: dict[str, str] = {}
         self.streamer: TrajectoryStreamer | None = None
         self.tracking_error = float("nan")
         self.max_tracking_error = 0.0
@@ -196,6 +255,12 @@ class ExecutorNode(Node):
             attr = {
                 "stream_rate_hz": "rate_hz",
                 "joint_state_timeout_s": "state_timeout",
+                "state_timeout_cycles": "watchdog_cycles",
+                "stalled_state_cycles": "stalled_cycles",
+                "stalled_motion": "stalled_motion",
+                "goal_tolerance": "goal_tolerance",
+                "stopped_velocity_tolerance": "stopped_velocity",
+                "goal_time": "goal_time",
                 "allowed_start_tolerance": "start_tolerance",
                 "duration_factor": "duration_factor",
                 "duration_margin_s": "duration_margin",
@@ -228,6 +293,7 @@ class ExecutorNode(Node):
         with self._lock:
             self.certificate_stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
             self.certificate_ok = certificate_is_certified(msg)
+            self.certificate_values = status_values(msg, CERTIFICATE_STATUS_NAME)
 
     def _on_joint_state(self, msg: JointState) -> None:
         self.monitor.update(msg.name, msg.position, time.monotonic())
@@ -253,6 +319,11 @@ class ExecutorNode(Node):
                 return "the certificate does not belong to the latest trajectory (stamps differ)"
             if not self.certificate_ok:
                 return "the latest trajectory is not certified"
+            problem = certification_problem(
+                self.trajectory, self.certificate_values, self.rate_hz
+            )
+            if problem:
+                return problem
         names = self.trajectory.joint_names
         now = time.monotonic()
         age = self.monitor.age(names, now)
@@ -280,7 +351,12 @@ class ExecutorNode(Node):
                 return response
             settings = StreamSettings(
                 rate_hz=self.rate_hz,
-                state_timeout_s=self.state_timeout,
+                state_timeout_cycles=self.watchdog_cycles,
+                stalled_cycles=self.stalled_cycles,
+                stalled_motion=self.stalled_motion,
+                goal_tolerance=self.goal_tolerance,
+                stopped_velocity_tolerance=self.stopped_velocity,
+                goal_time_s=self.goal_time,
                 duration_factor=self.duration_factor,
                 duration_margin_s=self.duration_margin,
             )
@@ -333,8 +409,9 @@ class ExecutorNode(Node):
             late = ticker.wait()
             now = time.monotonic()
             age = self.monitor.age(names, now)
+            measured = self.monitor.positions(names)
             with self._lock:
-                ref = streamer.step(now, age)
+                ref = streamer.step(now, age, measured)
                 if late > 1.0 / streamer.settings.rate_hz:
                     self.late_ticks += 1
             if ref is not None:
@@ -343,7 +420,7 @@ class ExecutorNode(Node):
                     self.command_pub.publish(msg)
                 except RuntimeError:  # RCLError/InvalidHandle: the context is shutting down
                     return
-                self._track(names, ref.positions)
+                self._track(measured, ref.positions)
             if streamer.state is not state:
                 state = streamer.state
                 if state is StreamState.ABORTED:  # one severity per call site (rclpy)
@@ -354,8 +431,7 @@ class ExecutorNode(Node):
             if not streamer.state.active and not self.hold_stream:
                 return
 
-    def _track(self, names: list[str], reference: np.ndarray) -> None:
-        current = self.monitor.positions(names)
+    def _track(self, current: np.ndarray | None, reference: np.ndarray) -> None:
         if current is None:
             return
         error = float(np.max(np.abs(current - reference)))

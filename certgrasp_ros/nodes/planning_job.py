@@ -11,7 +11,8 @@ call leaves no solver running.
 
 A job either plans (object + goal + YuMi constraints -> MILP/QP -> verifier -> joint
 trajectory) or loads a precomputed plan file, whose certificate is recomputed by the
-verifier: a plan is published only if `certgrasp_ros.verifier.verify_plan` certifies it now.
+verifier: a plan is published only if `certgrasp_ros.verifier.verify_plan_dict` certifies
+it now, its joint trajectory included.
 """
 
 from __future__ import annotations
@@ -132,8 +133,11 @@ def request_ranges(request: PlanRequest, q0_box=None) -> list[float]:
 
 
 def _load_and_verify(request: PlanRequest) -> dict:
-    from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
-    from certgrasp_ros.verifier import verify_plan
+    """The plan file's certificate recomputed from the file alone: its waypoints and its joint
+    trajectory (forward kinematics at every stream sample), which the certificate then names
+    by its digest."""
+    from certgrasp_ros.plan_file import load_plan
+    from certgrasp_ros.verifier import verify_plan_dict
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
@@ -142,8 +146,7 @@ def _load_and_verify(request: PlanRequest) -> dict:
         raise InputError(
             f"plan file {request.plan_file} has no joint_trajectory (plan it with --robot yumi)"
         )
-    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
-                       q0_box=parse_q0_box(request.q0_box or None))
+    cert = verify_plan_dict(plan, q0_box=parse_q0_box(request.q0_box or None))
     plan["certificate"] = cert.to_dict()
     if not cert.certified:
         return {

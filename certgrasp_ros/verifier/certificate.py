@@ -10,7 +10,11 @@ The verdict is the conjunction of:
   monotone_shrinking   the width of the limit orientations does not grow (± one Δθ);
   converges_to_goal    at the end every reachable pose is within eps of q*;
   form_closure         the final contacts are in first-order form closure (LP);
-  q0_nonempty          the certified initial set Q0 has poses (not only q* itself).
+  q0_nonempty          the certified initial set Q0 has poses (not only q* itself);
+and, for a plan file with a joint trajectory (verify_plan_dict, verifier/trajectory.py):
+  trajectory_matches_fingers  every configuration the executor streams puts the fingers
+                       on the certified paths (forward kinematics); the certificate then
+                       names that trajectory by its digest.
 Time t in messages counts waypoints from 1, as in the paper.
 
 Why "certified" can be trusted: every pose the object can reach, from any pose of the caging
@@ -63,6 +67,7 @@ class Certificate:
     verify_time_s: float
     resolution: dict
     stats: dict = field(default_factory=dict)
+    trajectory: dict | None = None  # the joint trajectory verdict (verify_plan_dict)
     # Kept for pictures and simulations (not serialised).
     initial_set: InitialSet | None = None
     reach: ReachResult | None = None
@@ -89,6 +94,7 @@ class Certificate:
             "verify_time_s": self.verify_time_s,
             "resolution": self.resolution,
             "stats": self.stats,
+            **({} if self.trajectory is None else {"trajectory": self.trajectory}),
             "verifier": "certgrasp_ros.verifier (independent polygon C-space reachability)",
         }
 
@@ -226,12 +232,29 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
 
 
 def verify_plan_file(path, **options) -> Certificate:
-    """Load a plan file (InputError on bad input) and verify it."""
-    from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
+    """Load a plan file (InputError on bad input) and verify it (verify_plan_dict)."""
+    from certgrasp_ros.plan_file import load_plan
 
-    plan = load_plan(path)
-    return verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
+    return verify_plan_dict(load_plan(path), **options)
+
+
+def verify_plan_dict(plan: dict, **options) -> Certificate:
+    """Verify a loaded plan: its waypoints (verify_plan) and, when it carries one, its joint
+    trajectory against them (trajectory_matches_fingers); certified only if both hold."""
+    from certgrasp_ros.plan_file import plan_finger_radius, plan_pieces, plan_waypoints
+    from certgrasp_ros.verifier.trajectory import check_plan_trajectory, mismatch_reason
+
+    check = check_plan_trajectory(plan)  # first: a malformed trajectory fails fast
+    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
                        **options)
+    if check is not None:
+        cert.checks["trajectory_matches_fingers"] = check.matches
+        cert.trajectory = check.to_dict()
+        if not check.matches:
+            cert.reasons.append(mismatch_reason(check))
+            cert.certified = False
+        cert.verify_time_s = round(cert.verify_time_s + check.check_time_s, 3)
+    return cert
 
 
 def _options(given: dict) -> dict:
