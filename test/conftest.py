@@ -90,8 +90,11 @@ def fixture_urdf_text() -> str:
     return '<robot name="yumi_fixture">' + "".join(links + joints) + "</robot>"
 
 
-def fixture_trajectory(duration: float = 2.0, step: float = 0.1, amplitude: float = 0.15) -> dict:
-    """Plan-file `joint_trajectory`: a smooth 16-joint motion away from START and back half-way.
+def fixture_trajectory(
+    duration: float = 2.0, step: float = 0.1, amplitude: float = 0.15, start=START
+) -> dict:
+    """Plan-file `joint_trajectory`: a smooth 16-joint motion away from `start` (default
+    START) and back half-way.
 
     Velocities stay far below the limits (peak about amplitude * pi / duration rad/s).
     """
@@ -100,8 +103,8 @@ def fixture_trajectory(duration: float = 2.0, step: float = 0.1, amplitude: floa
     for k in range(n_points):
         t = k * step
         s = 0.5 - 0.5 * math.cos(math.pi * t / duration)  # 0 -> 1, zero speed at both ends
-        q = [q0 + amplitude * s * (1 if i % 2 else -1) for i, q0 in enumerate(START[:14])]
-        q += [0.02 - 0.01 * s, 0.02 - 0.01 * s]
+        q = [q0 + amplitude * s * (1 if i % 2 else -1) for i, q0 in enumerate(start[:14])]
+        q += [start[14] - 0.01 * s, start[15] - 0.01 * s]
         points.append({"positions": q, "time_from_start": t})
     return {"joint_names": list(YUMI_JOINTS), "points": points}
 
@@ -282,8 +285,25 @@ def node_procs(tmp_path):
         print(f"----- {proc.module} (exit {proc.proc.returncode}) -----\n{proc.output()}")
 
 
-def publish_plan(probe: GraphProbe, joint_trajectory: dict, certified: bool = True):
-    """Publish a plan on the planner's latched topics (trajectory + certificate, same stamp).
+def certificate_naming(joint_trajectory: dict, certified: bool = True) -> dict:
+    """A plan-file certificate that names this trajectory (its digest, the 250 Hz samples),
+    as the verifier writes it for a trajectory that follows the certified finger paths."""
+    from certgrasp_ros.execution import trajectory_digest, trajectory_from_plan
+
+    digest = trajectory_digest(trajectory_from_plan({"joint_trajectory": joint_trajectory}))
+    return {
+        "certified": certified,
+        "reasons": [],
+        "trajectory_matches_fingers": certified,
+        "trajectory": {"sha256": digest, "rate_hz": 250.0},
+    }
+
+
+def publish_plan(
+    probe: GraphProbe, joint_trajectory: dict, certified: bool = True, named: dict | None = None
+):
+    """Publish a plan on the planner's latched topics (trajectory + certificate, same stamp);
+    the certificate names `named` (default: this very trajectory).
 
     Returns the publishers (keep them alive: latched messages live in the publisher).
     """
@@ -302,9 +322,8 @@ def publish_plan(probe: GraphProbe, joint_trajectory: dict, certified: bool = Tr
         ),
         probe.node.create_publisher(DiagnosticArray, "/certified_grasp/certificate", LATCHED_QOS),
     )
-    pubs[1].publish(
-        certificate_msg({"certificate": {"certified": certified, "reasons": []}}, stamp)
-    )
+    certificate = certificate_naming(named or joint_trajectory, certified)
+    pubs[1].publish(certificate_msg({"certificate": certificate}, stamp))
     pubs[0].publish(joint_trajectory_msg(traj, stamp))
     return pubs
 
@@ -340,16 +359,41 @@ def fixture_plan(certified: bool = True, steps: int = 5, duration: float = 2.0) 
     }
 
 
+def with_yumi_trajectory(plan: dict) -> dict:
+    """The plan with the YuMi joint trajectory of its waypoints instead of the synthetic one
+    (a plan file's trajectory must follow its finger paths to be certified)."""
+    from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
+
+    return plan_joint_trajectory({k: v for k, v in plan.items() if k != "joint_trajectory"}, "yumi")
+
+
+def forged_trajectory(plan: dict, joint: str = "yumi_joint_1_r", offset: float = 0.3) -> dict:
+    """A copy of the plan whose trajectory has `offset` added to one joint after its first
+    point (waypoints and certificate untouched): the issue-19 forgery."""
+    import copy
+
+    out = copy.deepcopy(plan)
+    jt = out["joint_trajectory"]
+    j = jt["joint_names"].index(joint)
+    for point in jt["points"][1:]:
+        point["positions"][j] += offset
+    return out
+
+
 @pytest.fixture(scope="session")
 def plan_files(tmp_path_factory) -> dict[str, Path]:
-    """Plan files on disk: 'certified', 'uncertified' and 'long' (more steps: slower to verify)."""
+    """Plan files on disk: 'certified' (with its YuMi trajectory), 'uncertified' (synthetic
+    trajectory), 'long' (more steps: slower to verify) and 'forged' (the certified one with
+    a joint trajectory that leaves its finger paths)."""
     import json
 
     root = tmp_path_factory.mktemp("plans")
+    certified = with_yumi_trajectory(fixture_plan(True, duration=1.0))
     plans = {
-        "certified": fixture_plan(True, duration=1.0),
+        "certified": certified,
         "uncertified": fixture_plan(False),
-        "long": fixture_plan(True, steps=25),
+        "long": with_yumi_trajectory(fixture_plan(True, steps=25)),
+        "forged": forged_trajectory(certified),
     }
     paths = {}
     for name, plan in plans.items():

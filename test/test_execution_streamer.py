@@ -1,4 +1,5 @@
-"""Execution core without ROS: validation rules, interpolation, limits, staleness, duration\n(the hardware watchdog and the goal check: test_issue19_hardware_watchdog.py)."""
+"""Execution core without ROS: validation rules, interpolation, limits, staleness, duration
+(the hardware watchdog and the goal check: test_issue19_hardware_watchdog.py)."""
 
 from __future__ import annotations
 

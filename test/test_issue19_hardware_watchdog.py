@@ -22,13 +22,19 @@ RATE = 250.0
 DT = 1.0 / RATE
 
 
-def streamer(tmp_path, duration: float = 1.0, **settings) -> TrajectoryStreamer:
+def streamer(
+    tmp_path, duration: float = 1.0, dwell: float = 0.0, **settings
+) -> TrajectoryStreamer:
+    """A streamer of the fixture motion (after `dwell` s at its start), started at t = 0."""
     urdf = tmp_path / "yumi.urdf"
     urdf.write_text(fixture_urdf_text())
     limits = limits_from_urdf(urdf)
-    traj = trajectory_from_plan(
-        {"joint_trajectory": fixture_trajectory(duration=duration)}, limits.names()
-    )
+    jt = fixture_trajectory(duration=duration)
+    if dwell:
+        for p in jt["points"]:
+            p["time_from_start"] += dwell
+        jt["points"].insert(0, {"positions": list(START), "time_from_start": 0.0})
+    traj = trajectory_from_plan({"joint_trajectory": jt}, limits.names())
     s = TrajectoryStreamer(traj, limits, StreamSettings(rate_hz=RATE, **settings))
     s.start(0.0)
     return s
@@ -91,9 +97,24 @@ def test_issue19_item2_a_frozen_state_while_the_command_moves_aborts(tmp_path):
     run(s, s.total, lambda k, last: (0.001, start))
     assert s.state is StreamState.ABORTED
     assert s.reason.startswith("joint states stopped changing while the command moves: the "
-                               "state has not changed for 25 cycles (100 ms)")
-    assert "the hardware is not following" in s.reason
+                               "state has not changed for ")
+    assert "ms), 25 of them with the reference of joint " in s.reason
+    assert "more than 0.002 away" in s.reason and "the hardware is not following" in s.reason
     assert s.streamed < s.total // 2
+
+
+def test_issue19_item2_a_robot_lagging_after_a_dwell_is_not_frozen(tmp_path):
+    """Half a second at the start point, then motion; the state follows 80 ms late."""
+    s = streamer(tmp_path, dwell=0.5)
+    history = []
+
+    def lagging(k, last):
+        history.append(last)
+        return 0.001, history[max(0, len(history) - 20)]
+
+    refs = run(s, 2 * s.total, lagging)
+    assert s.state is StreamState.SUCCEEDED, s.reason
+    assert len(refs) > s.total
 
 
 def test_issue19_item2_a_lagging_state_is_not_a_frozen_one(tmp_path):

@@ -101,7 +101,7 @@ def test_refuses_when_not_at_start_and_when_states_are_stale(probe, node_procs, 
     stale = wait_for(
         lambda: (
             (a := probe.call(Trigger, "/execute_grasp"))
-            and "no full joint state" in a.message
+            and "no full joint state within 1 s" in a.message  # before: the 20 ms watchdog
             and a
         ),
         30,

@@ -35,7 +35,7 @@ def test_plan_file_is_reverified_and_published_latched(probe, node_procs, plan_f
     traj = wait_for(lambda: probe.latest("/certified_grasp/joint_trajectory"), 30, "trajectory")
     markers = wait_for(lambda: probe.latest("/certified_grasp/markers"), 30, "markers")
     cert = wait_for(lambda: probe.latest("/certified_grasp/certificate"), 30, "certificate")
-    assert list(traj.joint_names) == YUMI_JOINTS and len(traj.points) == 11
+    assert list(traj.joint_names) == YUMI_JOINTS and len(traj.points) == 65
     assert traj.header.stamp == cert.header.stamp == markers.markers[1].header.stamp
     values = status_values(cert)
     assert values["certificate.certified"] == "true" and values["object"] == "square"
@@ -64,9 +64,10 @@ def test_plan_file_is_reverified_and_published_latched(probe, node_procs, plan_f
     assert results[0].successful
     refused = probe.call(Trigger, "/plan_grasp", timeout=120)
     assert not refused.success
-    assert refused.message == (
+    assert refused.message.startswith(
         "plan file not certified by the verifier: the goal pose is not "
-        "enclosed at t = 1: the object can escape (not caged)"
+        "enclosed at t = 1: the object can escape (not caged); the joint trajectory does "
+        "not follow the certified finger paths: "
     )
     assert planner.alive()
 

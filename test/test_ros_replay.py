@@ -8,14 +8,15 @@ import subprocess
 import sys
 
 import numpy as np
-from conftest import REPO, wait_for
+from conftest import REPO, certificate_naming, wait_for
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from certgrasp_ros.bags import read_messages
 from certgrasp_ros.bags.player import BagPlayer
-from certgrasp_ros.ros_messages import status_values
+from certgrasp_ros.nodes.node_support import LATCHED_QOS
+from certgrasp_ros.ros_messages import certificate_msg, status_values, to_seconds
 
 BAG = REPO / "test" / "data" / "bags" / "fixture_square_joint_states"
 PLAN_TOPICS = ["/certified_grasp/joint_trajectory", "/certified_grasp/certificate"]
@@ -33,8 +34,22 @@ def test_recording_drives_mock_hardware_and_executor(probe, node_procs, fixture_
     probe.subscribe(DiagnosticArray, "/mock_hardware/divergence", 50)
     node_procs("mock_hardware_node", {"mode": "playback", "bag": str(BAG)})
     node_procs("executor_node", {"robot_description": str(fixture_urdf)})
-    player = BagPlayer(probe.node, BAG, topics=PLAN_TOPICS)  # the recorded, latched plan
+    player = BagPlayer(probe.node, BAG, topics=PLAN_TOPICS[:1])  # the recorded trajectory
     player.play()
+    # its recorded certificate predates trajectory digests, which the executor requires:
+    # a certificate naming the recorded trajectory, with its stamp (certified as recorded)
+    recorded = read_messages(BAG, PLAN_TOPICS[:1])[0][2]
+    certificate = certificate_naming(
+        {
+            "joint_names": list(recorded.joint_names),
+            "points": [
+                {"positions": list(p.positions), "time_from_start": to_seconds(p.time_from_start)}
+                for p in recorded.points
+            ],
+        }
+    )
+    cert_pub = probe.node.create_publisher(DiagnosticArray, PLAN_TOPICS[1], LATCHED_QOS)
+    cert_pub.publish(certificate_msg({"certificate": certificate}, recorded.header.stamp))
 
     def executor():
         msg = probe.latest("/executor/status")

@@ -15,8 +15,9 @@ sequence numbers are consecutive. A real stall is caught by duration monitoring
 
 The hardware is watched in stream cycles, as EGM ends a session after a few lost messages
 and ros2_control fails a cycle whose hardware read fails: no new joint state for
-`state_timeout_cycles` periods aborts, and so does a state that stops changing
-(`stalled_cycles` periods) while the reference moves on (by more than `stalled_motion`).
+`state_timeout_cycles` periods aborts, and so does a state that stops changing while the
+reference moves on (more than `stalled_motion` away from where it was at the state's last
+change, for `stalled_cycles` periods).
 After the last point the end is held until the measured state is within `goal_tolerance`
 of it with every joint slower than `stopped_velocity_tolerance` (SUCCEEDED), or aborts
 when that has not happened `goal_time_s` after the last point (joint_trajectory_controller's
@@ -88,6 +89,7 @@ class TrajectoryStreamer:
     reason: str = ""
     seq: int = 0  # sequence number of the next reference
     streamed: int = 0  # trajectory points sent while STREAMING
+    max_state_age_s: float = 0.0  # oldest joint state seen at a tick while STREAMING
     _tick: int = 0
     _start_time: float = 0.0
     _last: np.ndarray | None = None
@@ -102,10 +104,8 @@ class TrajectoryStreamer:
         )
         self._measured: collections.deque = collections.deque(maxlen=_VELOCITY_WINDOW + 1)
         self._changed_tick = 0  # tick at which the measured state last changed
-        # the references of the last stalled_cycles ticks, one per tick with a state
-        self._references: collections.deque = collections.deque(
-            maxlen=max(self.settings.stalled_cycles, 0) + 1
-        )
+        self._reference_at_change = self.trajectory.start.copy()  # the reference then
+        self._departed_tick: int | None = None  # since when it is stalled_motion away
 
     @property
     def settling(self) -> bool:
@@ -180,6 +180,7 @@ class TrajectoryStreamer:
     def _check_running(self, now: float, state_age_s: float) -> None:
         cfg = self.settings
         timeout = cfg.state_timeout_s
+        self.max_state_age_s = max(self.max_state_age_s, state_age_s)
         if state_age_s > timeout:
             if state_age_s == float("inf"):
                 age = "never received"
@@ -206,32 +207,38 @@ class TrajectoryStreamer:
             )
 
     def _watch_state(self, measured: np.ndarray | None) -> None:
-        """Abort when the measured state has not changed over the last `stalled_cycles`
-        ticks while the reference moved on over the same ticks (a lagging robot still
-        changes within the window; a dead or disconnected one does not)."""
+        """Abort when the measured state has not changed although the reference has been
+        more than `stalled_motion` away from where it was at the state's last change for
+        `stalled_cycles` ticks: a robot lagging fewer ticks than that (after a dwell, too)
+        changes before then; a dead or disconnected one never does."""
         if measured is None:
             return
         measured = np.asarray(measured, dtype=float)
+        reference = self._last if self._last is not None else self.trajectory.start
         previous = self._measured[-1] if self._measured else None
         self._measured.append(measured.copy())
-        self._references.append(self._last if self._last is not None else self.trajectory.start)
         if previous is None or np.any(measured != previous):
             self._changed_tick = self._tick
+            self._reference_at_change = reference.copy()
+            self._departed_tick = None
             return
         cfg = self.settings
-        frozen = self._tick - self._changed_tick
-        if cfg.stalled_cycles <= 0 or frozen < cfg.stalled_cycles:
-            return
-        moved = np.abs(self._references[-1] - self._references[0])
+        moved = np.abs(reference - self._reference_at_change)
         j = int(np.argmax(moved))
-        if moved[j] > cfg.stalled_motion:
+        if cfg.stalled_cycles <= 0 or moved[j] <= cfg.stalled_motion:
+            return
+        if self._departed_tick is None:
+            self._departed_tick = self._tick
+        away = self._tick - self._departed_tick
+        if away >= cfg.stalled_cycles:
+            frozen = self._tick - self._changed_tick
             self._finish(
                 StreamState.ABORTED,
                 f"joint states stopped changing while the command moves: the state has not "
-                f"changed for {frozen} cycles ({1e3 * frozen / cfg.rate_hz:.0f} ms) while "
-                f"the reference of joint '{self.trajectory.joint_names[j]}' moved "
-                f"{moved[j]:.4f} in the last {cfg.stalled_cycles} (allowed "
-                f"{cfg.stalled_motion:g}): the hardware is not following",
+                f"changed for {frozen} cycles ({1e3 * frozen / cfg.rate_hz:.0f} ms), "
+                f"{away} of them with the reference of joint "
+                f"'{self.trajectory.joint_names[j]}' more than {cfg.stalled_motion:g} away "
+                f"(now {moved[j]:.4f}): the hardware is not following",
             )
 
     def _check_goal(self, now: float, measured: np.ndarray | None) -> None:

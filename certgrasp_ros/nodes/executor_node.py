@@ -337,6 +337,13 @@ class ExecutorNode(Node):
             return (
                 f"no full joint state within {self.state_timeout:g} s on /joint_states ({detail})"
             )
+        watchdog = self.watchdog_cycles / self.rate_hz
+        if age > watchdog:  # the stream's watchdog would abort at its first tick
+            return (
+                f"no full joint state within {1e3 * watchdog:g} ms on /joint_states (last "
+                f"{1e3 * age:.0f} ms ago; the watchdog allows {self.watchdog_cycles} cycles "
+                f"at {self.rate_hz:g} Hz): the hardware is not streaming its state"
+            )
         problem = start_state_problem(
             names, self.trajectory.start, self.monitor.positions(names), self.start_tolerance
         )
@@ -460,6 +467,8 @@ class ExecutorNode(Node):
                 "tracking_error_rad": self.tracking_error,
                 "max_tracking_error_rad": self.max_tracking_error,
                 "late_ticks": self.late_ticks,
+                # the watchdog's margin: the oldest joint state seen at a tick while streaming
+                "max_state_age_ms": 1e3 * s.max_state_age_s if s else 0.0,
                 "reason": s.reason if s else "",
                 "trajectory_loaded": self.trajectory is not None,
                 # the two latched topics arrive in either order: execute once both are here

@@ -11,6 +11,7 @@ States are published at `publish_rate_hz` from a thread on absolute deadlines.
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
@@ -172,6 +173,10 @@ class MockHardwareNode(Node):
             high=99,
             read_only=True,
         )
+        # The state thread must get the GIL back quickly after its deadline sleep: with
+        # Python's default 5 ms switch interval a service callback (a parameter change) can
+        # hold it for several periods, which the executor's watchdog reads as lost states.
+        sys.setswitchinterval(0.0002)
         self._stop = threading.Event()
         self._thread = threading.Thread(
             target=self._publish_loop, args=(1.0 / rate,), daemon=True, name="joint_state_stream"
