@@ -187,3 +187,30 @@ def test_rate_divides():
     assert rate_divides(250.0, 250.0) and rate_divides(250.0, 125.0) and rate_divides(250, 50)
     assert not rate_divides(250.0, 100.0) and not rate_divides(250.0, 500.0)
     assert not rate_divides(float("nan"), 250.0) and not rate_divides(250.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("trajectory", "robot", "needle"),
+    [
+        ("yes", "yumi", "joint_trajectory must be an object"),
+        ({"joint_names": ["a"], "points": [{"positions": ["x"], "time_from_start": 0}]},
+         "yumi", "point is malformed"),
+        ({"joint_names": [], "points": []}, "yumi", "no joint names"),
+        (None, "../../tmp/robot", None),  # no trajectory: the robot is not read
+        ("keep", "../../tmp/robot", "not the name of a shipped robot configuration"),
+    ],
+)
+def test_issue19_item1_a_malformed_trajectory_is_one_line_exit_2(
+    yumi_plan, trajectory, robot, needle, tmp_path, capsys
+):
+    plan = dict(yumi_plan, robot=robot)
+    if trajectory != "keep":
+        plan["joint_trajectory"] = trajectory
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(plan))
+    rc = cli_main(["verify", str(path)])
+    err = capsys.readouterr().err
+    if needle is None:
+        assert rc == 0 and err == ""
+    else:
+        assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1, err

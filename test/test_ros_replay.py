@@ -174,9 +174,11 @@ def test_main_job_does_not_execute_when_the_camera_misses_the_object(tmp_path):
     assert "not in the certified Q0" in run.stderr
 
 
-def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):
-    """Perception in the loop: a certified T plan (the verifier's test plan, with a synthetic
-    joint trajectory), apriltag_pose fed the shipped camera frame, executed only from Q0."""
+def test_main_job_refuses_a_plan_whose_trajectory_is_not_its_own(tmp_path):
+    """A certified T plan (the verifier's test plan) with a synthetic joint trajectory that
+    has nothing to do with its finger paths: the planner node re-verifies the trajectory,
+    refuses the plan and the demo never executes (issue 19 item 1; the T's fingers are too
+    far apart for YuMi's grippers, so no trajectory of this plan could be certified)."""
     import json
 
     from conftest import fixture_trajectory
@@ -184,6 +186,7 @@ def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):
     plan = json.loads((REPO / "test" / "data" / "plans" / "t_grasp.json").read_text())
     plan["joint_trajectory"] = fixture_trajectory(duration=1.0)
     plan["grasp_frame"] = {"xyz": [0.4, 0.0, 0.003], "rpy": [0.0, 0.0, 0.0]}
+    plan["robot"] = "yumi"
     path = tmp_path / "t_plan.json"
     path.write_text(json.dumps(plan))
     run = subprocess.run(
@@ -204,8 +207,7 @@ def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):
         cwd=REPO,
         timeout=240,
     )
-    assert run.returncode == 0, run.stdout + run.stderr
-    assert "mock hardware: mirror" in run.stdout
-    assert "apriltag_pose:  IN Q0 - The object is inside Q0" in run.stdout
-    assert "object:         T at x +0.0020 m, y -0.0010 m" in run.stdout
-    assert "execution:      succeeded" in run.stdout
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "/execute_grasp" not in run.stdout
+    assert "the joint trajectory does not follow the certified finger paths" in (
+        run.stdout + run.stderr)

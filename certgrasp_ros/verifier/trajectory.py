@@ -99,6 +99,8 @@ def check_plan_trajectory(plan: dict) -> TrajectoryCheck | None:
     joint trajectory). InputError for a malformed trajectory or an unknown robot."""
     if plan.get("joint_trajectory") is None:
         return None
+    if not isinstance(plan["joint_trajectory"], dict):
+        raise InputError("plan joint_trajectory must be an object with joint_names and points")
     from certgrasp_ros.robot.errors import KinematicsError
     from certgrasp_ros.robot.joint_trajectory import check_joint_trajectory
 
