@@ -216,6 +216,11 @@ class NodeProcess:
             # SCHED_FIFO streams (granted when the suite runs as root) would starve the
             # in-process probe, which runs at normal priority and then sees messages late.
             params.setdefault("realtime_priority", 0)
+        if module == "executor_node":
+            # Without SCHED_FIFO a loaded 2-core machine delays the mock's states by more
+            # than the default watchdog's 20 ms now and then (seen: one abort in a 20 s
+            # stream); the tests of the watchdog itself (test_issue19_*) set it to 5.
+            params.setdefault("state_timeout_cycles", 50)
         for key, value in params.items():
             args += ["-p", f"{key}:={_param_text(value)}"]
         args += extra_args or []

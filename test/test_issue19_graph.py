@@ -128,8 +128,8 @@ def test_issue19_item2_frozen_or_killed_hardware_aborts_mid_stream(
     probe.subscribe(JointState, "/yumi/joint_command", 5000)
     probe.subscribe(DiagnosticArray, "/executor/status", 100)
     mock = node_procs("mock_hardware_node", MOCK)
-    # the parameter call to the mock below can hold up its state stream for 20 ms on a loaded
-    # machine: a wider watchdog while it freezes (the default 5 cycles for the kill)
+    # the test watchdog (50 cycles, conftest) while it freezes: the parameter call to the mock
+    # can hold up its states for 20 ms on a loaded machine; the default 5 cycles for the kill
     executor = node_procs(
         "executor_node", {"robot_description": str(fixture_urdf), "state_timeout_cycles": 50}
     )
