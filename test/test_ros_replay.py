@@ -8,14 +8,15 @@ import subprocess
 import sys
 
 import numpy as np
-from conftest import REPO, wait_for
+from conftest import REPO, certificate_naming, wait_for
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from certgrasp_ros.bags import read_messages
 from certgrasp_ros.bags.player import BagPlayer
-from certgrasp_ros.ros_messages import status_values
+from certgrasp_ros.nodes.node_support import LATCHED_QOS
+from certgrasp_ros.ros_messages import certificate_msg, status_values, to_seconds
 
 BAG = REPO / "test" / "data" / "bags" / "fixture_square_joint_states"
 PLAN_TOPICS = ["/certified_grasp/joint_trajectory", "/certified_grasp/certificate"]
@@ -33,8 +34,22 @@ def test_recording_drives_mock_hardware_and_executor(probe, node_procs, fixture_
     probe.subscribe(DiagnosticArray, "/mock_hardware/divergence", 50)
     node_procs("mock_hardware_node", {"mode": "playback", "bag": str(BAG)})
     node_procs("executor_node", {"robot_description": str(fixture_urdf)})
-    player = BagPlayer(probe.node, BAG, topics=PLAN_TOPICS)  # the recorded, latched plan
+    player = BagPlayer(probe.node, BAG, topics=PLAN_TOPICS[:1])  # the recorded trajectory
     player.play()
+    # its recorded certificate predates trajectory digests, which the executor requires:
+    # a certificate naming the recorded trajectory, with its stamp (certified as recorded)
+    recorded = read_messages(BAG, PLAN_TOPICS[:1])[0][2]
+    certificate = certificate_naming(
+        {
+            "joint_names": list(recorded.joint_names),
+            "points": [
+                {"positions": list(p.positions), "time_from_start": to_seconds(p.time_from_start)}
+                for p in recorded.points
+            ],
+        }
+    )
+    cert_pub = probe.node.create_publisher(DiagnosticArray, PLAN_TOPICS[1], LATCHED_QOS)
+    cert_pub.publish(certificate_msg({"certificate": certificate}, recorded.header.stamp))
 
     def executor():
         msg = probe.latest("/executor/status")
@@ -159,9 +174,11 @@ def test_main_job_does_not_execute_when_the_camera_misses_the_object(tmp_path):
     assert "not in the certified Q0" in run.stderr
 
 
-def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):
-    """Perception in the loop: a certified T plan (the verifier's test plan, with a synthetic
-    joint trajectory), apriltag_pose fed the shipped camera frame, executed only from Q0."""
+def test_main_job_refuses_a_plan_whose_trajectory_is_not_its_own(tmp_path):
+    """A certified T plan (the verifier's test plan) with a synthetic joint trajectory that
+    has nothing to do with its finger paths: the planner node re-verifies the trajectory,
+    refuses the plan and the demo never executes (issue 19 item 1; the T's fingers are too
+    far apart for YuMi's grippers, so no trajectory of this plan could be certified)."""
     import json
 
     from conftest import fixture_trajectory
@@ -169,6 +186,7 @@ def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):
     plan = json.loads((REPO / "test" / "data" / "plans" / "t_grasp.json").read_text())
     plan["joint_trajectory"] = fixture_trajectory(duration=1.0)
     plan["grasp_frame"] = {"xyz": [0.4, 0.0, 0.003], "rpy": [0.0, 0.0, 0.0]}
+    plan["robot"] = "yumi"
     path = tmp_path / "t_plan.json"
     path.write_text(json.dumps(plan))
     run = subprocess.run(
@@ -189,8 +207,7 @@ def test_main_job_checks_the_object_is_in_q0_with_the_camera(tmp_path):
         cwd=REPO,
         timeout=240,
     )
-    assert run.returncode == 0, run.stdout + run.stderr
-    assert "mock hardware: mirror" in run.stdout
-    assert "apriltag_pose:  IN Q0 - The object is inside Q0" in run.stdout
-    assert "object:         T at x +0.0020 m, y -0.0010 m" in run.stdout
-    assert "execution:      succeeded" in run.stdout
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "/execute_grasp" not in run.stdout
+    assert "the joint trajectory does not follow the certified finger paths" in (
+        run.stdout + run.stderr)
