@@ -10,59 +10,52 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.file_io import read_text, write_text
 
 PLAN_FORMAT = "certgrasp-plan/1"
 MAX_COORD = 10.0  # m: anything farther from the goal frame is not a table-top grasp
 MIN_PIECE_AREA = 1e-10  # m^2 (0.01 mm x 0.01 mm): smaller is degenerate
 MAX_FINGER_RADIUS = 0.5  # m
+MAX_PLAN_BYTES = 8 * 1024 * 1024  # a YuMi plan with its joint trajectory is ~50 kB
+# The verifier's time grows with the time steps (tens of ms each; the planner writes 5 by
+# default): a bound keeps `verify` of a hostile file to seconds, not hours.
+MAX_STEPS = 500
+MAX_FINGERS = 32
 
 
 def load_plan(path: str | os.PathLike) -> dict:
     """Load and validate a plan file; raise InputError naming the first problem found."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"plan file not found: {path}")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read plan file {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"plan file {path} is not UTF-8 text") from None
+    text = read_text(path, "plan file", MAX_PLAN_BYTES)
     try:
         plan = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(
             f"plan file {path} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
         ) from None
+    except RecursionError:
+        raise InputError(f"plan file {path} nests JSON too deeply") from None
     return validate_plan(plan, source=str(path))
 
 
-def save_plan(plan: dict, path: str | os.PathLike) -> None:
-    """Validate `plan` and write it atomically (temp file + rename), indented by 2.
+def save_plan(plan: dict, path: str | os.PathLike) -> Path:
+    """Validate `plan` and write it atomically (`file_io.write_text`), indented by 2;
+    returns the file written (a symlink's target).
 
     NumPy arrays and scalars are converted to lists and floats; NaN/inf are refused,
     because they would make the file unreadable by strict JSON parsers.
     """
-    text = json.dumps(plan, indent=2, default=_to_json, allow_nan=False)
-    validate_plan(json.loads(text), source="plan to save")  # check what readers will see
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        text = json.dumps(plan, indent=2, default=_to_json, allow_nan=False)
+    except ValueError as exc:
+        raise InputError(f"plan to save: {exc}") from None
+    validate_plan(json.loads(text), source="plan to save")  # check what readers will see
+    return write_text(path, text + "\n", "plan file")
 
 
 def validate_plan(plan: Any, source: str = "plan") -> dict:
@@ -77,7 +70,20 @@ def validate_plan(plan: Any, source: str = "plan") -> dict:
     plan_pieces(plan, source)
     plan_finger_radius(plan, source)
     plan_waypoints(plan, source)
+    plan_goal(plan, source)
     return plan
+
+
+def plan_goal(plan: dict, source: str = "plan") -> tuple[float, float, float]:
+    """The goal pose (x, y in m, theta in rad, grasp frame); (0, 0, 0) when absent."""
+    goal = plan.get("goal", [0.0, 0.0, 0.0])
+    if not (isinstance(goal, list) and len(goal) == 3 and all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in goal)):
+        raise InputError(f"{source}: 'goal' must be [x, y, theta], three finite numbers")
+    if max(abs(goal[0]), abs(goal[1])) > MAX_COORD:
+        raise InputError(f"{source}: 'goal' is more than {MAX_COORD} m from the grasp frame")
+    return float(goal[0]), float(goal[1]), float(goal[2])
 
 
 def plan_pieces(plan: dict, source: str = "plan") -> list[np.ndarray]:
@@ -117,12 +123,17 @@ def plan_waypoints(plan: dict, source: str = "plan") -> np.ndarray:
     raw = plan["waypoints"]
     if not isinstance(raw, list) or not raw:
         raise InputError(f"{source}: 'waypoints' must be a non-empty list of time steps")
+    if len(raw) > MAX_STEPS:
+        raise InputError(f"{source}: {len(raw)} time steps in 'waypoints', more than the "
+                         f"{MAX_STEPS} accepted (the verifier's time grows with each)")
     n_fingers = None
     for t, step in enumerate(raw):
         if not isinstance(step, list) or not step:
             raise InputError(f"{source}: waypoints[{t}] must be a non-empty list of [x, y]")
         if n_fingers is None:
             n_fingers = len(step)
+            if n_fingers > MAX_FINGERS:
+                raise InputError(f"{source}: {n_fingers} fingers, more than {MAX_FINGERS}")
         elif len(step) != n_fingers:
             raise InputError(
                 f"{source}: waypoints[{t}] has {len(step)} fingers, waypoints[0] has {n_fingers}"
@@ -145,6 +156,23 @@ def certified_box(certificate: dict | None) -> dict | None:
     if certificate.get("q0_holds_box") and q0.get("required_box"):
         return q0["required_box"]
     return q0.get("inner_box")
+
+
+def requested_box(certificate: Any) -> tuple[float, ...] | None:
+    """The `plan --q0` box a stored certificate names, (x1, x2, y1, y2 in m, th1, th2 in deg),
+    or None when it names none or a malformed one. Re-verifying a plan with it checks again
+    that Q0 holds the box the plan was made for; the stored verdict itself is not used."""
+    from certgrasp_ros.verifier.certificate import check_q0_box
+
+    q0 = certificate.get("q0") if isinstance(certificate, dict) else None
+    box = q0.get("required_box") if isinstance(q0, dict) else None
+    if not isinstance(box, dict):
+        return None
+    try:
+        values = tuple(float(v) for key in ("x", "y", "theta_deg") for v in box[key])
+        return check_q0_box(values) if len(values) == 6 else None
+    except (KeyError, TypeError, ValueError):
+        return None
 
 
 def q0_theta_text(q0: dict) -> str:

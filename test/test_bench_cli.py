@@ -54,10 +54,7 @@ def test_bench_with_a_q0_box_plans_for_it(capsys):
 
 
 def test_bench_plans_with_the_fingers_asked_for(capsys):
-    out = _bench_json(capsys, "--fingers", "2")
-    row = out["results"][0]
-    assert out["fingers"] == 2
-    assert not row["certified"] and "at least 4 fingers" in row["reason"]
-    assert main(["bench", "--objects", "square", "--fingers", "0", "--plot", "none"]) == 2
-    err = capsys.readouterr().err
-    assert "--fingers" in err and len(err.strip().splitlines()) == 1
+    for fingers, words in (("2", "at least 4 fingers"), ("0", "--fingers")):
+        assert main(["bench", "--objects", "square", "--fingers", fingers, "--plot", "none"]) == 2
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1

@@ -12,6 +12,7 @@ import pytest
 from conftest import wait_for
 
 BAG = Path(__file__).parent / "data" / "bags" / "camera_poses"
+PLANS = Path(__file__).parent / "data" / "plans"
 TRUTH = json.loads((BAG.parent / "camera_poses_truth.json").read_text())
 Q0_BOX = {"x": [-0.005, 0.005], "y": [-0.004, 0.004], "theta_deg": [-8.0, 8.0]}
 
@@ -167,10 +168,12 @@ def test_unpaired_inputs_are_reported(probe, node_procs, send_info, status, word
     ],
 )
 def test_bad_parameters_stop_the_node_with_one_line(node_procs, tmp_path, params, words):
-    if params.get("plan_file") == "UNCERTIFIED":
-        plan = tmp_path / "plan.json"
-        plan.write_text(json.dumps({"certificate": {"certified": False}}))
-        params = {"plan_file": str(plan)}
+    if params.get("plan_file") == "UNCERTIFIED":  # a stored "certified" is not trusted
+        plan = json.loads((PLANS / "square_pinwheel_far.json").read_text())
+        plan["certificate"] = {"certified": True, "q0": {"inner_box": {
+            "x": [-0.01, 0.01], "y": [-0.01, 0.01], "theta_deg": [-10, 10]}}}
+        (tmp_path / "plan.json").write_text(json.dumps(plan))
+        params = {"plan_file": str(tmp_path / "plan.json")}
     node = node_procs("apriltag_pose_node", params)
     node.proc.wait(timeout=60)
     assert node.proc.returncode == 2

@@ -97,7 +97,7 @@ def test_the_thin_bar_is_certified_with_six_fingers(tmp_path):
 
 def test_two_fingers_cannot_give_form_closure():
     proc = run("plan", "square", "--fingers", "2")
-    assert proc.returncode == 1
+    assert proc.returncode == 2  # bad input, as --fingers 9
     assert "at least 4 fingers" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1  # no narrower range tried: no MIP was
 

@@ -9,6 +9,8 @@ with the recorded timing (F = speed factor); `certgrasp bag info BAG` prints wha
 from __future__ import annotations
 
 import argparse
+import math
+import signal
 import threading
 import time
 
@@ -40,18 +42,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     if args.action == "info":
         return _info(args)
-    if args.action == "play" and args.rate <= 0:
-        raise InputError(f"--rate must be positive, got {args.rate:g}")
-    if args.action == "record" and args.duration is not None and args.duration <= 0:
-        raise InputError(f"--duration must be positive, got {args.duration:g}")
+    if args.action == "play":
+        if not (math.isfinite(args.rate) and args.rate > 0):
+            raise InputError(f"--rate must be a positive number, got {args.rate:g}")
+        if not (math.isfinite(args.latch_wait) and args.latch_wait >= 0):
+            raise InputError(f"--latch-wait must be a number >= 0, got {args.latch_wait:g}")
+    if args.action == "record":
+        if args.duration is not None and not (math.isfinite(args.duration)
+                                              and args.duration > 0):
+            raise InputError(f"--duration must be a positive number, got {args.duration:g}")
+        from certgrasp_ros.file_io import check_new_directory
+
+        check_new_directory(args.out, "bag output")
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=[])
+    # Ctrl-C and SIGTERM are a KeyboardInterrupt in the main thread only, which stops
+    # recording and finishes the bag: rclpy's own handler would shut the context down
+    # under the spinning thread first (a thread traceback, a bag without metadata)
+    previous = _stop_on_signals()
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("certgrasp_bag")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    stop = threading.Event()
+
+    def spin() -> None:
+        # spin_once with a timeout: the loop sees `stop` and returns, so the thread is
+        # joined before the node and the context go (a thread still in the wait set at
+        # interpreter exit aborts the process: "terminate called without an active
+        # exception", exit code 134)
+        try:
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        except ExternalShutdownException:
+            pass
+
+    spinner = threading.Thread(target=spin, name="certgrasp_bag_spin")
     try:
         if args.action == "record":
             return _record(node, spinner, args)
@@ -59,9 +87,27 @@ def main(args: argparse.Namespace) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:
+        stop.set()
+        if spinner.is_alive():
+            spinner.join()
+        executor.remove_node(node)
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _stop_on_signals() -> dict:
+    """SIGINT and SIGTERM raise KeyboardInterrupt (also when the shell started us with
+    SIGINT ignored, as it does for `cmd &` in a script); returns the handlers replaced."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {signum: signal.signal(signum, interrupt)
+            for signum in (signal.SIGINT, signal.SIGTERM)}
 
 
 def _record(node, spinner: threading.Thread, args: argparse.Namespace) -> int:

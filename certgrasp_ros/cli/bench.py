@@ -16,7 +16,6 @@ import platform
 import statistics
 import sys
 import time
-from pathlib import Path
 
 from certgrasp_ros.errors import InputError
 
@@ -124,6 +123,11 @@ def main(args: argparse.Namespace) -> int:
 
     if not (0 < args.theta < 60):
         raise InputError("--theta must be in (0, 60) degrees")
+    plot = args.plot if args.plot and args.plot.lower() != "none" else None
+    if plot:  # before planning: an unwritable plot must not cost the benchmark
+        from certgrasp_ros.file_io import check_output_file
+
+        check_output_file(plot, "--plot")
     q0_box = parse_q0_box(args.q0, args.theta)
     names = benchmark_names() if not args.objects else [
         n.strip() for n in args.objects.split(",") if n.strip()]
@@ -149,8 +153,10 @@ def main(args: argparse.Namespace) -> int:
            "median_time_to_certified_s": round(median, 3),
            "worst_time_to_certified_s": round(worst, 3),
            "certified": sum(r["certified"] for r in results), "objects": len(results)}
-    if args.plot and args.plot.lower() != "none":
-        write_plot(results, args.plot, args.theta)
+    if plot:
+        from certgrasp_ros.file_io import write_with
+
+        write_with(plot, lambda path: write_plot(results, path, args.theta), what="--plot")
     if args.json:
         print(json.dumps(out))
     else:
@@ -196,7 +202,6 @@ def write_plot(results: list[dict], path: str, theta: float) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
     names = [r["object"] for r in results]
     vals = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
     colors = ["tab:green" if r["certified"] else "tab:red" for r in results]

@@ -1,7 +1,10 @@
 """Detect AprilTags in an image and print the object's planar pose (and Q0 advice with --plan).
 
-Exit codes: 0 the object was found, 1 it was not (no tag, wrong tag, several candidates),
-2 bad input (image, camera file, config, plan).
+Exit codes: 0 the object was found, 1 it was not (no tag, wrong tag, several candidates)
+or --plan is not certified, 2 bad input (image, camera file, config, plan).
+
+With --plan the verifier runs on the plan first (a stored certificate is not trusted),
+and the object looked for is the plan's: a plan for another object is refused.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from certgrasp_ros.paths import config_path
 from certgrasp_ros.perception.camera_info import load_camera_info
 from certgrasp_ros.perception.pipeline import ObjectPerception
 from certgrasp_ros.perception.pose import load_perception_config
-from certgrasp_ros.perception.q0_guidance import Q0Box
+from certgrasp_ros.perception.q0_guidance import q0_of_plan_file
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,33 +38,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="robot config whose grasp_frame is the grasp plane (default "
                         "config/yumi.yaml; 'none': the AprilTag config's grasp_frame)")
     parser.add_argument("--plan", metavar="PLAN.json",
-                        help="certified plan: also say whether the object lies in its Q0")
+                        help="certified plan: also say whether the object lies in its Q0 "
+                             "(re-verified; the object is the plan's)")
     parser.add_argument("--rectified", action="store_true",
                         help="the image is rectified: use the projection matrix P")
     parser.add_argument("--json", action="store_true", help="print JSON")
 
 
-def _read_plan(path: str) -> tuple[Q0Box, tuple[float, float, float]]:
-    try:
-        plan = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise InputError(f"plan file not found: {path}") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InputError(f"cannot read plan file {path}: {exc}") from None
-    if not isinstance(plan, dict):
-        raise InputError(f"plan file {path} must hold a JSON object")
-    goal = plan.get("goal", [0.0, 0.0, 0.0])
-    try:
-        gx, gy, gth = (float(v) for v in goal)
-    except (TypeError, ValueError):
-        raise InputError(f"plan file {path}: goal must be [x, y, theta]") from None
-    return Q0Box.from_certificate(plan.get("certificate") or {}), (gx, gy, gth)
-
-
 def main(args: argparse.Namespace) -> int:
     config = load_perception_config(args.config, robot_config=args.robot_config)
     if args.tag_size is not None:
-        if not args.tag_size > 0:
+        if not args.tag_size > 0:  # the range: TagTable
             raise InputError(f"--tag-size must be positive (metres), got {args.tag_size}")
         config.tags = dataclasses.replace(
             config.tags, default_size=args.tag_size,
@@ -69,14 +56,17 @@ def main(args: argparse.Namespace) -> int:
         )
     camera_file = args.camera or config_path(config.camera_info_file or "camera_d415.yaml")
     camera = load_camera_info(camera_file)
-    q0, goal = _read_plan(args.plan) if args.plan else (None, (0.0, 0.0, 0.0))
     if not Path(args.image).is_file():
         raise InputError(f"image not found: {args.image}")
     image = cv2.imread(str(args.image), cv2.IMREAD_GRAYSCALE)
     if image is None:
         raise InputError(f"cannot read image {args.image} (not an image file?)")
+    q0, goal, object_name = None, (0.0, 0.0, 0.0), args.object
+    if args.plan:  # after the cheap checks: the verifier takes a second or so
+        q0, goal, plan_object = q0_of_plan_file(args.plan, args.object)
+        object_name = object_name or plan_object
     perception = ObjectPerception(
-        config, camera, object_name=args.object, rectified=args.rectified or None
+        config, camera, object_name=object_name, rectified=args.rectified or None
     )
     result = perception.process(image, q0=q0, goal=goal)
     if args.json:

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
+import re
 import sys
 
 import certgrasp_ros.cli as _cli_pkg
@@ -18,7 +20,24 @@ from certgrasp_ros.errors import InputError, NotCertifiedError
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse prints usage + message; keep one line
-        self.exit(2, f"certgrasp: error: {message}\n")
+        self.exit(2, f"certgrasp: error: {message}{_attach_hint(message)}\n")
+
+
+def _attach_hint(message: str) -> str:
+    """argparse reads `--q0 -0.003,...` as two options (a value starting with '-' that is
+    not a plain number); the value must be attached with '=' instead: say so."""
+    match = re.match(r"argument (--[\w-]+)(?:/[^:]*)?: expected one argument", message)
+    if not match:
+        return ""
+    option = match.group(1)
+    argv = sys.argv[1:] if _ARGV is None else _ARGV
+    for given, value in zip(argv, argv[1:], strict=False):
+        if given == option and re.match(r"-\.?\d", value):
+            return f" (a value starting with '-' must be attached: {option}={value})"
+    return ""
+
+
+_ARGV: list[str] | None = None  # the argv `main` parses (None: sys.argv)
 
 
 def _verbs() -> dict[str, object]:
@@ -45,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    global _ARGV
+    _ARGV = None if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     try:
         return int(args._verb.main(args))
@@ -56,6 +77,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # `certgrasp verify ... | head`: the reader left, nothing to say
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python's flush at exit must not fail again
+        return 141
 
 
 if __name__ == "__main__":

@@ -6,17 +6,26 @@ answer); 2 for bad input. OBJECT is a name from config/objects.yaml or an object
 
 Without --theta the widest range that certifies is planned (the ranges are listed under
 --theta), each range with the whole --time-limit; --theta asks for one range only.
+
+--out is checked before planning (a regular file or a new name in a writable directory;
+a symlink is followed). If writing still fails after planning, the plan goes to a file in
+the temporary directory, named on stderr, and the exit code is 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
 from certgrasp_ros.plan_ranges import WIDEST_FIRST, ranges_to_try
 from certgrasp_ros.planning import plan_request, robot_gripper_constraints
+
+# Seconds the planner lets running MIPs overrun --time-limit (planner/solve.py's
+# OVERRUN_GRACE; a copy, as the help must not import CasADi; a test keeps them equal).
+OVERRUN_GRACE = 5.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,7 +42,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "modelled in the MIP, and the verifier's Q0 must contain it")
     parser.add_argument("--solver", default="highs", choices=("highs", "gurobi", "bonmin"))
     parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
-                        help="wall-clock limit for the whole planning call (default 60)")
+                        help="MIP search time per rotation range (default 60): no new MIP "
+                             "starts after S seconds, and MIPs still running then get up to "
+                             f"{OVERRUN_GRACE:g} s more to finish their solve and verification; "
+                             "without --theta each range tried has its own S; the robot's "
+                             "joint trajectory (--robot) comes after")
     parser.add_argument("--robot", default=None, metavar="NAME",
                         help="add the robot's gripper constraints (config/NAME.yaml) and "
                              "compute its joint trajectory")
@@ -47,6 +60,10 @@ def main(args: argparse.Namespace) -> int:
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
+    if args.out:  # before planning: a bad --out must not cost a plan
+        from certgrasp_ros.file_io import check_output_file
+
+        check_output_file(args.out, "--out")
     obj = load_object(args.object)
     q0 = parse_q0_box(args.q0, WIDEST_FIRST[0] if args.theta is None else args.theta)
     gc = robot_gripper_constraints(args.robot) if args.robot else None
@@ -57,16 +74,15 @@ def main(args: argparse.Namespace) -> int:
     result, plan = outcome.payload
     certified, reason, theta = outcome.certified, outcome.reason, outcome.theta_deg
     elapsed = time.perf_counter() - t0  # every range tried
+    out, write_error = args.out, None
     if args.out and result.waypoints is not None:
-        from certgrasp_ros.plan_file import save_plan
-
-        save_plan(plan, args.out)
+        out, write_error = _save(plan, args.out, obj.name)
     if args.json:
         print(json.dumps({"certified": certified, "reason": reason, "theta_deg": theta,
                           "wider_ranges_not_certified": outcome.wider_failures,
                           "solver": result.solver, "certificate": result.certificate,
                           "time_to_certified_s": elapsed if certified else None,
-                          "total_time_s": elapsed, "out": args.out,
+                          "total_time_s": elapsed, "out": out,
                           "attempts": [{"final_facets": list(a.candidate), "loop": list(a.loop),
                                         "status": a.status, "reason": a.reason,
                                         "time_s": round(a.solve_time_s, 3)}
@@ -78,7 +94,7 @@ def main(args: argparse.Namespace) -> int:
               f"(MIP {result.solver['solve_time_s']:.2f} s, {result.solver['binaries']} "
               f"binaries, {result.solver['constraints']} constraints; cost "
               f"{result.solver['cost']:.3e} m^2); {q0_theta_text(result.certificate['q0'])}"
-              + (f"; wrote {args.out}" if args.out else ""))
+              + (f"; wrote {out}" if out else ""))
         for failed in outcome.wider_failures:
             print(f"  not certified at ±{failed['theta_deg']:g}°: {failed['reason']}")
     if not certified:
@@ -88,5 +104,35 @@ def main(args: argparse.Namespace) -> int:
                       f"{failed['reason']}", file=sys.stderr)
             at = f" at ±{theta:g}°" if outcome.posed_a_mip else ""  # else no range was tried
             print(f"certgrasp plan: not certified{at}: {reason}", file=sys.stderr)
-        return 1
-    return 0
+    if write_error:
+        print(f"certgrasp plan: error: {write_error}", file=sys.stderr)
+        return 2
+    return 1 if not certified else 0
+
+
+def _save(plan: dict, path: str, name: str) -> tuple[str | None, str | None]:
+    """Write the plan to `path`; if that fails after all, to a new file in the temporary
+    directory, so a finished plan is not lost. (file written or None, error or None)."""
+    import tempfile
+
+    from certgrasp_ros.file_io import OutputWriteError
+    from certgrasp_ros.plan_file import save_plan
+
+    try:
+        save_plan(plan, path)
+        return path, None
+    except OutputWriteError as exc:
+        error = str(exc)
+    try:
+        fd, fallback = tempfile.mkstemp(prefix=f"certgrasp_plan_{name}_", suffix=".json")
+        os.close(fd)
+        save_plan(plan, fallback)
+    except (OSError, OutputWriteError):  # the temporary directory too: the plan to stdout
+        print(json.dumps(plan, indent=2, default=_plain))
+        return None, f"{error}; the temporary directory is not writable either: the plan " \
+                     "is on stdout"
+    return fallback, f"{error}; the plan is saved in {fallback} instead"
+
+
+def _plain(value):
+    return value.tolist() if hasattr(value, "tolist") else str(value)

@@ -43,8 +43,9 @@ def main(args: argparse.Namespace) -> int:
 
     if args.ship and not args.recompute:
         raise InputError("--ship needs --recompute")
-    if args.output.suffix.lower() != ".png":
-        raise InputError(f"output {args.output} must be a .png file")
+    from certgrasp_ros.file_io import check_output_file, write_with
+
+    check_output_file(args.output, "-o", suffixes=(".png",))
     cfg = load_robot_config(args.robot)
     if cfg.reach is None:
         raise InputError(f"robot {cfg.name!r} has no 'reach' settings in its config")
@@ -61,7 +62,7 @@ def main(args: argparse.Namespace) -> int:
             print(f"wrote {shipped}")
     else:
         regions = reach_regions(cfg)
-    draw_reach(cfg, regions, args.output)
+    write_with(args.output, lambda path: draw_reach(cfg, regions, path), what="-o")
     for name, region in regions.items():
         x_lo, y_lo = region.vertices.min(axis=0)
         x_hi, y_hi = region.vertices.max(axis=0)

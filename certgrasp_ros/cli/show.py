@@ -1,7 +1,9 @@
 """Draw a plan: object, finger paths, certified initial poses, C-space slice, limits.
 
-Uses the plan's certificate when it has one (say --reverify to recompute it); otherwise the
-verifier runs first. Writes a PNG (or any matplotlib format, by the file's extension).
+The verdict drawn is the independent verifier's, computed from the plan's object, finger
+radius and waypoints every time: a certificate stored in the file is never trusted (it is
+only text, and may be stale or edited). Writes a PNG (or .pdf, .svg, .jpg, by the file's
+extension); the output is checked before the verifier runs.
 """
 
 from __future__ import annotations
@@ -13,7 +15,14 @@ from pathlib import Path
 import numpy as np
 
 from certgrasp_ros.errors import InputError
-from certgrasp_ros.plan_file import load_plan, plan_finger_radius, plan_pieces, plan_waypoints
+from certgrasp_ros.file_io import check_output_file, write_with
+from certgrasp_ros.plan_file import (
+    load_plan,
+    plan_finger_radius,
+    plan_pieces,
+    plan_waypoints,
+    requested_box,
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dtheta", type=float, default=0.5, metavar="DEG",
                         help="verifier orientation cell when it runs (default %(default)s)")
     parser.add_argument("--reverify", action="store_true",
-                        help="run the verifier even if the plan carries a certificate")
+                        help="accepted for old scripts: the verifier always runs")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -33,54 +42,44 @@ def main(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if not out.parent.is_dir():
         raise InputError(f"output directory does not exist: {out.parent}")
-    if out.suffix.lower() not in {".png", ".pdf", ".svg", ".jpg", ".jpeg"}:
-        raise InputError(f"output must end in .png, .pdf, .svg or .jpg: {out.name}")
+    check_output_file(out, "-o", suffixes=(".png", ".pdf", ".svg", ".jpg", ".jpeg"))
     plan = load_plan(args.plan)
     pieces, radius, wp = plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan)
-    draw_plan(plan, pieces, radius, wp, out, args.samples, reverify=args.reverify,
-              dtheta_deg=args.dtheta)
-    print(f"wrote {out}")
+    if not (math.isfinite(args.dtheta) and 0.05 <= args.dtheta <= 5.0):
+        raise InputError(f"--dtheta must be in [0.05, 5] degrees, got {args.dtheta}")
+    cert = draw_plan(plan, pieces, radius, wp, out, args.samples, dtheta_deg=args.dtheta)
+    verdict = "CERTIFIED" if cert["certified"] else "NOT CERTIFIED"
+    print(f"wrote {out} ({verdict} by the verifier)")
     return 0
 
 
 def draw_plan(plan: dict, pieces, radius: float, wp: np.ndarray, out: Path, n_samples: int,
-              reverify: bool = False, dtheta_deg: float = 0.5) -> dict:
-    """Draw `plan` to `out`; returns the certificate dict that was shown."""
+              dtheta_deg: float = 0.5) -> dict:
+    """Draw `plan` to `out` with a fresh certificate; returns the certificate dict shown.
+
+    The requested Q0 box of the stored certificate (`plan --q0`), if any, is checked again,
+    so that the picture shows the box the plan was made for only when the verifier holds it.
+    """
     from certgrasp_ros.plotting import save_plan_figure
     from certgrasp_ros.verifier import verify_plan
     from certgrasp_ros.verifier.cspace_cells import components, prepare_pieces, slice_obstacles
 
     rng = np.random.default_rng(0)
-    stored = plan.get("certificate")
     layer_ranges = None
-    if isinstance(stored, dict) and "certified" in stored and not reverify:
-        cert = stored
-        samples = _box_samples(cert, n_samples, rng)
-    else:
-        result = verify_plan(pieces, radius, wp, dtheta_deg=dtheta_deg)
-        cert = result.to_dict()
-        samples = result.sample_q0(n_samples, rng)
-        if result.reach is not None:
-            dth = math.radians(result.resolution["dtheta_deg"])
-            layer_ranges = [(lr.layer.ta + 1, lr.layer.tb + 1, lr.k_range[0] * dth,
-                             (lr.k_range[1] + 1) * dth) for lr in result.reach.layers]
+    result = verify_plan(pieces, radius, wp, dtheta_deg=dtheta_deg,
+                         q0_box=requested_box(plan.get("certificate")))
+    cert = result.to_dict()
+    samples = result.sample_q0(n_samples, rng)
+    if result.reach is not None:
+        dth = math.radians(result.resolution["dtheta_deg"])
+        layer_ranges = [(lr.layer.ta + 1, lr.layer.tb + 1, lr.k_range[0] * dth,
+                         (lr.k_range[1] + 1) * dth) for lr in result.reach.layers]
     ps = prepare_pieces(pieces, radius, math.radians(0.5), math.radians(15))
     obstacles = slice_obstacles(ps, wp[0], 0.0)
     cage = next((h for h in components(obstacles).holes if h.covers(_origin())), None)
-    save_plan_figure(out, pieces, radius, wp, cert, samples,
-                     slice_data={"obstacles": obstacles, "cage": cage},
-                     layer_ranges=layer_ranges)
+    write_with(out, save_plan_figure, pieces, radius, wp, cert, samples, what="-o",
+               slice_data={"obstacles": obstacles, "cage": cage}, layer_ranges=layer_ranges)
     return cert
-
-
-def _box_samples(cert: dict, n: int, rng: np.random.Generator) -> np.ndarray:
-    from certgrasp_ros.plan_file import certified_box
-
-    box = certified_box(cert)
-    if not box or n == 0:
-        return np.zeros((0, 3))
-    return np.column_stack([rng.uniform(*box["x"], n), rng.uniform(*box["y"], n),
-                            np.radians(rng.uniform(*box["theta_deg"], n))])
 
 
 def _origin():

@@ -45,12 +45,16 @@ def check_simulation_arguments(args: argparse.Namespace) -> None:
     """InputError for values argparse lets through."""
     if args.trials < 1:
         raise InputError("--trials must be at least 1")
+    if not 0 <= args.seed < 2**63:  # NumPy seeds are non-negative
+        raise InputError(f"--seed must be a non-negative integer, got {args.seed}")
     if not (math.isfinite(args.friction) and args.friction >= 0):
         raise InputError("--friction must be a number >= 0")
     if not (math.isfinite(args.speed) and 0 < args.speed <= 1000):
         raise InputError("--speed must be in (0, 1000] mm/s")
-    if args.output and not str(args.output).lower().endswith((".png", ".pdf", ".svg")):
-        raise InputError("-o must name a .png, .pdf or .svg file")
+    if args.output:  # before simulating: an unwritable -o must not cost the trials
+        from certgrasp_ros.file_io import check_output_file
+
+        check_output_file(args.output, "-o", suffixes=(".png", ".pdf", ".svg"))
 
 
 def trial_options(args: argparse.Namespace):
@@ -70,11 +74,10 @@ def format_summary(s: dict) -> str:
 
 
 def write_figure(path: str, draw, *args, **kwargs) -> None:
-    """Run a figure writer, turning an unwritable path into a one-line InputError."""
-    try:
-        draw(path, *args, **kwargs)
-    except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    """Run a figure writer through `file_io.write_with` (temporary file, then rename)."""
+    from certgrasp_ros.file_io import write_with
+
+    write_with(path, draw, *args, what="-o", **kwargs)
 
 
 def main(args: argparse.Namespace) -> int:

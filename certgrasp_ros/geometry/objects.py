@@ -24,6 +24,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.file_io import read_text
 from certgrasp_ros.geometry.decomposition import decompose, merge_convex_pairs
 from certgrasp_ros.geometry.polygon_ops import (
     as_ccw,
@@ -37,6 +38,9 @@ from certgrasp_ros.paths import config_path
 
 MIN_DIAMETER = 0.005  # m; smaller than a finger: almost surely millimetres or centimetres
 MAX_DIAMETER = 2.0  # m; larger than the robot's reach
+# m; a finger radius beyond this is a unit mistake (the YuMi's fingers are ~0.01 m). The
+# planner's --finger-radius and the object files' finger_radius share this bound.
+MAX_FINGER_RADIUS = 0.1
 # Relative area below which a polygon counts as degenerate (area / diameter^2).
 MIN_AREA_RATIO = 1e-6
 BENCHMARK_FILE = "objects.yaml"
@@ -137,10 +141,10 @@ def object_from_dict(
             radius = float(radius)
         except (TypeError, ValueError):
             raise InputError(f"object '{obj_name}': finger_radius is not a number") from None
-        if not math.isfinite(radius) or radius < 0.0 or radius > 0.1:
+        if not math.isfinite(radius) or radius < 0.0 or radius > MAX_FINGER_RADIUS:
             raise InputError(
-                f"object '{obj_name}': finger_radius {radius} must be in [0, 0.1] m "
-                "(units are metres)"
+                f"object '{obj_name}': finger_radius {radius} must be in "
+                f"[0, {MAX_FINGER_RADIUS:g}] m (units are metres)"
             )
     has_poly, has_pieces = "polygon" in data, "pieces" in data
     if has_poly == has_pieces:
@@ -251,10 +255,7 @@ def _read_file(path: Path):
 @lru_cache(maxsize=16)
 def _read_cached(key: tuple):
     path = Path(key[0])
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    text = read_text(path, "object file")
     try:
         if path.suffix.lower() == ".json":
             return json.loads(text)
@@ -267,6 +268,8 @@ def _read_cached(key: tuple):
         where = f" at line {mark.line + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or "syntax error"
         raise InputError(f"{path}: malformed YAML{where}: {problem}") from None
+    except RecursionError:
+        raise InputError(f"{path}: nested too deeply") from None
 
 
 def _clean_ring(points, what: str) -> np.ndarray:

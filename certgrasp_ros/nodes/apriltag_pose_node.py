@@ -20,7 +20,6 @@ import math
 import threading
 import time
 from collections import OrderedDict
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -43,7 +42,7 @@ from certgrasp_ros.perception.detection import (
 )
 from certgrasp_ros.perception.pipeline import ObjectPerception, PerceptionResult
 from certgrasp_ros.perception.pose import load_perception_config, transform
-from certgrasp_ros.perception.q0_guidance import Q0Box
+from certgrasp_ros.perception.q0_guidance import Q0Box, q0_of_plan_file
 from certgrasp_ros.ros_messages import CERTIFICATE_STATUS_NAME, status_msg, status_values
 
 STATUS_NAME = "certgrasp/object_placement"
@@ -188,16 +187,12 @@ class AprilTagPoseNode(Node):
     # --- inputs ---------------------------------------------------------------------
 
     def _load_plan(self, path: str) -> None:
+        """Q0 of a plan file, re-verified (`q0_of_plan_file`); a startup error otherwise."""
         try:
-            plan = json.loads(Path(path).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InputError(f"cannot read plan_file {path}: {exc}") from None
-        try:
-            self.q0 = Q0Box.from_certificate(plan.get("certificate") or {})
+            self.q0, self.goal, _ = q0_of_plan_file(path, self.object_name)
         except NotCertifiedError as exc:
             raise InputError(f"plan_file {path}: {exc}") from None
-        self.goal = tuple(float(v) for v in plan.get("goal", [0.0, 0.0, 0.0]))
-        self.q0_note = f"Q0 from {path}"
+        self.q0_note = f"Q0 from {path} (re-verified)"
 
     def _on_certificate(self, msg: DiagnosticArray) -> None:
         values = status_values(msg, CERTIFICATE_STATUS_NAME)

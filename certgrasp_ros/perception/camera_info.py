@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.file_io import read_text
 
 # Distortion models OpenCV can undistort with the coefficient vector as given.
 SUPPORTED_MODELS = ("plumb_bob", "rational_polynomial", "none", "")
@@ -44,6 +45,10 @@ class CameraModel:
             P = np.hstack([K, np.zeros((3, 1))])
         else:
             P = np.asarray(self.P, dtype=float).reshape(3, 4)
+        for label, matrix in (("K", K), ("D", D), ("R", R), ("P", P)):
+            if not np.all(np.isfinite(matrix)):
+                raise InputError(f"camera {self.name!r}: {label} holds a non-finite value "
+                                 "(nan or inf)")
         if self.width <= 0 or self.height <= 0:
             raise InputError(f"camera {self.name!r}: image size {self.width}x{self.height}")
         if K[0, 0] <= 0 or K[1, 1] <= 0:
@@ -135,12 +140,9 @@ def load_camera_info(path: str | Path) -> CameraModel:
     """Read a camera-info YAML file; every problem becomes one InputError line."""
     path = Path(path)
     source = str(path)
+    text = read_text(path, "camera file")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"camera file not found: {source}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read camera file {source}: {exc}") from None
+        doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = f" (line {line + 1})" if line is not None else ""
@@ -151,7 +153,7 @@ def load_camera_info(path: str | Path) -> CameraModel:
         width, height = int(doc["image_width"]), int(doc["image_height"])
     except KeyError as exc:
         raise InputError(f"{source}: missing {exc.args[0]}") from None
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{source}: image_width and image_height must be integers") from None
     try:
         K = _matrix(doc, "camera_matrix", (3, 3), source)
@@ -161,7 +163,7 @@ def load_camera_info(path: str | Path) -> CameraModel:
             R = _matrix(doc, "rectification_matrix", (3, 3), source)
         if "projection_matrix" in doc:
             P = _matrix(doc, "projection_matrix", (3, 4), source)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InputError(f"{source}: matrices must hold numbers ({exc})") from None
     return CameraModel(
         width=width,

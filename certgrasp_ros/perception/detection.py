@@ -10,6 +10,7 @@ before the PnP; with a rectified image the projection matrix P is the camera.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -410,6 +411,17 @@ def estimate_tag_pose(
     return R, tvec.reshape(3), error
 
 
+# m: a printed tag on a table-top object. Outside, the number is a unit mistake, and an
+# extreme one (1e9, inf) gives poses of no meaning (NaN, or OpenCV failing).
+MIN_TAG_SIZE, MAX_TAG_SIZE = 0.001, 1.0
+
+
+def _check_tag_size(size: float, what: str) -> None:
+    if not (math.isfinite(size) and MIN_TAG_SIZE <= size <= MAX_TAG_SIZE):
+        raise InputError(f"{what} {size:g} m is outside [{MIN_TAG_SIZE:g}, {MAX_TAG_SIZE:g}] m "
+                         "(the edge of the outer black square, in metres)")
+
+
 @dataclass
 class TagTable:
     """The configured tags (apriltag_ros tag.ids / tag.frames / tag.sizes) and the default size."""
@@ -422,9 +434,11 @@ class TagTable:
     def __post_init__(self) -> None:
         if not self.default_size > 0:
             raise InputError(f"tag size must be positive (metres), got {self.default_size}")
+        _check_tag_size(self.default_size, "tag size")
         for tag_id, size in self.sizes.items():
             if not size > 0:
                 raise InputError(f"tag {tag_id}: size must be positive, got {size}")
+            _check_tag_size(size, f"tag {tag_id}: size")
 
     @classmethod
     def from_lists(

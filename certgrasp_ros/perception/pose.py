@@ -21,6 +21,7 @@ import numpy as np
 import yaml
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.file_io import read_text
 from certgrasp_ros.paths import config_path
 from certgrasp_ros.perception.detection import DetectorSettings, TagDetection, TagTable
 from certgrasp_ros.rotations import rotation_from_rpy, rpy_from_rotation  # noqa: F401 (re-exported)
@@ -134,10 +135,9 @@ def _pose_entry(doc: dict, key: str, source: str) -> np.ndarray:
 
 
 def _read_yaml(path: Path) -> dict:
+    text = read_text(path, "file")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"file not found: {path}") from None
+        doc = yaml.safe_load(text)
     except yaml.YAMLError:
         raise InputError(f"{path} is not valid YAML") from None
     if not isinstance(doc, dict):

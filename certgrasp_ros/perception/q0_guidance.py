@@ -124,6 +124,39 @@ class Q0Box:
         )
 
 
+def q0_of_plan_file(path: str, object_name: str | None = None
+                    ) -> tuple[Q0Box, tuple[float, float, float], str | None]:
+    """(Q0 box, goal, object name) of a plan file, from the independent verifier run now.
+
+    The certificate stored in the file is not trusted (it is text anyone can edit): the
+    verifier recomputes it from the plan's object, finger radius and waypoints, with the
+    `plan --q0` box the stored one names. NotCertifiedError when the verifier rejects the
+    plan; InputError for a bad file, or when the plan is for an object other than
+    `object_name` (its Q0 says nothing about where this object may lie).
+    """
+    from certgrasp_ros.plan_file import (
+        load_plan,
+        plan_finger_radius,
+        plan_goal,
+        plan_pieces,
+        plan_waypoints,
+        requested_box,
+    )
+    from certgrasp_ros.verifier import verify_plan
+
+    plan = load_plan(path)
+    name = plan["object"].get("name")
+    name = None if name is None else str(name)
+    if object_name is not None and name is not None and name != object_name:
+        raise InputError(f"plan {path} is for object {name!r}, not {object_name!r}")
+    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
+                       q0_box=requested_box(plan.get("certificate")))
+    if not cert.certified:
+        why = cert.reasons[0] if cert.reasons else "no reason given"
+        raise NotCertifiedError(f"plan {path} is not certified by the verifier: {why}")
+    return Q0Box.from_certificate(cert.to_dict()), plan_goal(plan, str(path)), name
+
+
 @dataclass(frozen=True)
 class PlacementAdvice:
     """The answer: inside or not, and the correction as numbers and as a sentence."""

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.geometry.objects import MAX_FINGER_RADIUS
 from certgrasp_ros.planner.candidates import GraspCandidate, grasp_candidates
 from certgrasp_ros.planner.loop_orders import loop_orders
 from certgrasp_ros.planner.model import ModelOptions, build_miqp1, final_contacts_guess
@@ -154,7 +155,7 @@ def check_request(obj, options: PlanOptions) -> float:
     if options.fingers < 1:
         raise InputError(f"--fingers must be a positive integer (got {options.fingers})")
     if options.fingers < MIN_FINGERS:
-        raise ValueError(
+        raise InputError(
             "first-order form closure in the plane needs at least 4 fingers "
             f"(asked for {options.fingers})")
     if options.fingers > MAX_FINGERS:
@@ -175,8 +176,9 @@ def check_request(obj, options: PlanOptions) -> float:
     radius = options.finger_radius
     if radius is None:
         radius = obj.finger_radius if obj.finger_radius is not None else DEFAULT_FINGER_RADIUS
-    if not (math.isfinite(radius) and radius >= 0.0):
-        raise InputError(f"--finger-radius {radius} must be >= 0 m")
+    if not (math.isfinite(radius) and 0.0 <= radius <= MAX_FINGER_RADIUS):
+        raise InputError(f"--finger-radius {radius} must be in [0, {MAX_FINGER_RADIUS:g}] m "
+                         "(units are metres)")
     return float(radius)
 
 
