@@ -71,6 +71,8 @@ def validate_plan(plan: Any, source: str = "plan") -> dict:
     plan_finger_radius(plan, source)
     plan_waypoints(plan, source)
     plan_goal(plan, source)
+    if plan.get("certificate") is not None and not isinstance(plan["certificate"], dict):
+        raise InputError(f"{source}: 'certificate' must be a JSON object (or absent)")
     return plan
 
 

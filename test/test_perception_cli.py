@@ -16,6 +16,7 @@ import pytest
 from certgrasp_ros.cli.main import main
 
 IMAGES = Path(__file__).parent / "data" / "images"
+PLANS = Path(__file__).parent / "data" / "plans"
 IMAGE = IMAGES / "tag36h11_0_T.jpg"
 TRUTH = json.loads(IMAGE.with_suffix(".json").read_text())
 
@@ -66,24 +67,33 @@ def test_tag_size_flag_scales_distance(capsys):
 
 
 def test_plan_gives_q0_advice(capsys, tmp_path):
-    plan = tmp_path / "plan.json"
-    cert = {"certified": True, "q0": {"inner_box": {"x": [-0.004, 0.004], "y": [-0.004, 0.004],
-                                                  "theta_deg": [-10, 10]}}}
-    plan.write_text(json.dumps({"goal": [0.0, 0.0, 0.0], "certificate": cert}))
-    code, out, _ = run(capsys, IMAGE, "--plan", plan)
+    from certgrasp_ros.verifier import verify_plan
+
+    plan = json.loads((PLANS / "t_grasp.json").read_text())
+    box = verify_plan(plan["object"]["pieces"], plan["finger_radius"],
+                      plan["waypoints"]).to_dict()["q0"]["inner_box"]
+    # a stored certificate is not used: the verifier's Q0 is, whatever the file says
+    plan["certificate"] = {"certified": True, "q0": {"inner_box": {
+        "x": [-0.1, 0.1], "y": [-0.1, 0.1], "theta_deg": [-40, 40]}}}
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(plan))
+    code, out, _ = run(capsys, IMAGE, "--plan", path)
     assert code == 0
-    # object at (12, -18) mm, 25°: back to x 2 mm, y -2 mm, θ 9°
+    # object at (12, -18) mm, 25°: back 2 mm (1°) inside the verifier's box
     m = re.fullmatch(
         r"Outside Q0\. Move the object ([\d.]+) mm towards the robot and ([\d.]+) mm to the "
         r"robot's left, then rotate it ([\d.]+)° clockwise \(seen from above\) about its "
         r"origin\.", out.splitlines()[-1])
     assert m, out
-    assert tuple(float(v) for v in m.groups()) == pytest.approx((10, 16, 16), abs=0.5)
-    _, out, _ = run(capsys, IMAGE, "--plan", plan, "--json")
+    expected = (12 - (1e3 * box["x"][1] - 2), (1e3 * box["y"][0] + 2) + 18,
+                25 - (box["theta_deg"][1] - 1))
+    assert tuple(float(v) for v in m.groups()) == pytest.approx(expected, abs=0.5)
+    _, out, _ = run(capsys, IMAGE, "--plan", path, "--json")
     assert json.loads(out)["q0"]["inside"] is False
-    plan.write_text(json.dumps({"certificate": {**cert, "certified": False}}))
-    code, _, err = run(capsys, IMAGE, "--plan", plan)
-    assert code == 1 and "not certified" in err
+    plan["waypoints"] = [[[x + 0.5, y] for x, y in step] for step in plan["waypoints"]]
+    path.write_text(json.dumps(plan))
+    code, out, err = run(capsys, IMAGE, "--plan", path)
+    assert code == 1 and "not certified by the verifier" in err and "Q0" not in out
 
 
 def test_no_tag_exits_1(capsys, tmp_path):

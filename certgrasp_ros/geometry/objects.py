@@ -38,6 +38,7 @@ from certgrasp_ros.paths import config_path
 
 MIN_DIAMETER = 0.005  # m; smaller than a finger: almost surely millimetres or centimetres
 MAX_DIAMETER = 2.0  # m; larger than the robot's reach
+MAX_COORD = 10.0  # m from the object frame's origin (the goal), as for plan files
 # m; a finger radius beyond this is a unit mistake (the YuMi's fingers are ~0.01 m). The
 # planner's --finger-radius and the object files' finger_radius share this bound.
 MAX_FINGER_RADIUS = 0.1
@@ -285,6 +286,9 @@ def _clean_ring(points, what: str) -> np.ndarray:
         raise InputError(f"{what}: vertices must be [x, y] number pairs")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{what}: non-finite coordinate (nan or inf)")
+    if np.max(np.abs(arr)) > MAX_COORD:  # before any norm: 1e300 squared overflows
+        raise InputError(f"{what}: a vertex is more than {MAX_COORD:g} m from the object "
+                         "frame's origin (units are metres)")
     ring = remove_duplicates(arr, tol=DUPLICATE_TOL)
     if len(ring) < 3:
         raise InputError(f"{what} has fewer than 3 distinct vertices ({len(ring)})")

@@ -155,8 +155,15 @@ class PlannerNode(Node):
                 return f"q0_box: {exc}"
         if "output_dir" in values and not str(values["output_dir"]).strip():
             return "output_dir must not be empty"
-        if values.get("plan_file") and not Path(values["plan_file"]).is_file():
-            return f"plan_file {values['plan_file']} does not exist"
+        if values.get("plan_file"):
+            if not Path(values["plan_file"]).is_file():
+                return f"plan_file {values['plan_file']} does not exist"
+            from certgrasp_ros.plan_file import load_plan
+
+            try:
+                load_plan(values["plan_file"])  # a readable plan; verified when planning
+            except InputError as exc:
+                return f"plan_file: {exc}"
         if "object" in values:
             from certgrasp_ros.geometry.objects import load_object
 

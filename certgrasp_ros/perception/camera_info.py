@@ -142,7 +142,9 @@ def load_camera_info(path: str | Path) -> CameraModel:
     source = str(path)
     text = read_text(path, "camera file")
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except RecursionError:
+        raise InputError(f"camera file {source} nests too deeply") from None
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = f" (line {line + 1})" if line is not None else ""

@@ -136,8 +136,10 @@ def _pose_entry(doc: dict, key: str, source: str) -> np.ndarray:
 
 def _read_yaml(path: Path) -> dict:
     text = read_text(path, "file")
-    try:
-        doc = yaml.safe_load(text)
+    try:  # the C loader when there is one: ~10x faster on apriltag.yaml
+        doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except RecursionError:
+        raise InputError(f"{path} nests too deeply") from None
     except yaml.YAMLError:
         raise InputError(f"{path} is not valid YAML") from None
     if not isinstance(doc, dict):
