@@ -18,4 +18,4 @@ def test_reach_rejects_bad_input(tmp_path, capsys):
     assert "unknown robot 'r2d2'" in capsys.readouterr().err
     assert main(["reach", "-o", str(tmp_path / "x.jpg")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "must be a .png file" in err
+    assert err.count("\n") == 1 and "must end in .png" in err
