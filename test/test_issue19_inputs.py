@@ -492,8 +492,10 @@ def test_issue19_item9_huge_plans_are_refused_quickly(capsys, tmp_path):
     long_plan.write_text(json.dumps({**plan, "waypoints": steps}))
     big_plan = tmp_path / "big.json"
     big_plan.write_text(json.dumps({**plan, "padding": "x" * MAX_PLAN_BYTES}))
-    for path, words in ((long_plan, f"more than the {MAX_STEPS} accepted"), (big_plan, "MB")):
+    cases = [([long_plan], f"more than the {MAX_STEPS} accepted"), ([big_plan], "MB"),
+             ([PLANS / "square_pinwheel_radius.json", "--dtheta", "1e-5"], "--dtheta")]
+    for argv, words in cases:
         t0 = time.perf_counter()
-        code, _, err = cli(capsys, "verify", path)
+        code, _, err = cli(capsys, "verify", *argv)
         assert code == 2 and time.perf_counter() - t0 < 5.0
         one_line_error(err, words)

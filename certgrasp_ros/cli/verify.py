@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 
+from certgrasp_ros.errors import InputError
 from certgrasp_ros.verifier import DEFAULTS, Certificate, verify_plan_file
 from certgrasp_ros.verifier.certificate import box_text, parse_q0_box
 
@@ -27,7 +28,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "m, deg, deg)")
 
 
+# The verifier's time grows as 1/dtheta and 1/max_finger_step; finer than a tenth of the
+# defaults runs for minutes on a plain plan, and nothing is gained.
+DTHETA_RANGE = (0.05, 10.0)  # deg
+FINGER_STEP_RANGE = (0.0002, 0.05)  # m
+
+
 def main(args: argparse.Namespace) -> int:
+    for flag, value, (lo, hi) in (("--dtheta", args.dtheta, DTHETA_RANGE),
+                                  ("--max-finger-step", args.max_finger_step,
+                                   FINGER_STEP_RANGE)):
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise InputError(f"{flag} must be in [{lo:g}, {hi:g}], got {value:g}")
     cert = verify_plan_file(args.plan, dtheta_deg=args.dtheta,
                             max_finger_step=args.max_finger_step, q0_box=parse_q0_box(args.q0))
     if args.json:

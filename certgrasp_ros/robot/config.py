@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.file_io import read_text
 from certgrasp_ros.paths import config_path, urdf_path
 
 _ERD_SCHEME = "example-robot-data://"
@@ -179,8 +180,11 @@ def load_robot_config(robot: str | Path | RobotConfig) -> RobotConfig:
         path = config_path(f"{text}.yaml")
     if not path.is_file():
         raise InputError(f"unknown robot {text!r}: no config/{text}.yaml and no such file")
+    content = read_text(path, "robot config")
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.safe_load(content)
+    except RecursionError:
+        raise InputError(f"{path}: nests too deeply") from None
     except yaml.YAMLError as exc:
         raise InputError(f"{path}: not valid YAML ({exc.__class__.__name__})") from None
     if not isinstance(raw, dict):
