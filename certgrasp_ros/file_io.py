@@ -31,7 +31,7 @@ from pathlib import Path
 
 from certgrasp_ros.errors import InputError
 
-MAX_INPUT_BYTES = 8 * 1024 * 1024  # larger than any plan, object or camera file (~50 kB)
+MAX_INPUT_BYTES = 8_000_000  # larger than any plan, object or camera file (~50 kB)
 
 
 class OutputWriteError(InputError):

@@ -22,7 +22,7 @@ PLAN_FORMAT = "certgrasp-plan/1"
 MAX_COORD = 10.0  # m: anything farther from the goal frame is not a table-top grasp
 MIN_PIECE_AREA = 1e-10  # m^2 (0.01 mm x 0.01 mm): smaller is degenerate
 MAX_FINGER_RADIUS = 0.5  # m
-MAX_PLAN_BYTES = 8 * 1024 * 1024  # a YuMi plan with its joint trajectory is ~50 kB
+MAX_PLAN_BYTES = 8_000_000  # a YuMi plan with its joint trajectory is ~50 kB
 # The verifier's time grows with the time steps (tens of ms each; the planner writes 5 by
 # default): a bound keeps `verify` of a hostile file to seconds, not hours.
 MAX_STEPS = 500
