@@ -21,6 +21,7 @@ import numpy as np
 import yaml
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.file_io import read_text
 from certgrasp_ros.paths import config_path
 from certgrasp_ros.perception.detection import (
     DetectorSettings,
@@ -139,10 +140,11 @@ def _pose_entry(doc: dict, key: str, source: str) -> np.ndarray:
 
 
 def _read_yaml(path: Path) -> dict:
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"file not found: {path}") from None
+    text = read_text(path, "file")
+    try:  # the C loader when there is one: ~10x faster on apriltag.yaml
+        doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except RecursionError:
+        raise InputError(f"{path} nests too deeply") from None
     except yaml.YAMLError:
         raise InputError(f"{path} is not valid YAML") from None
     if not isinstance(doc, dict):
