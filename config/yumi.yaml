@@ -31,22 +31,23 @@ velocity_scale: 0.25
 # ABB EGM streams joint references at 250 Hz.
 stream_rate_hz: 250
 
-# Gripper footprint on the plane: a rectangle around the gripper centre (midpoint of its two
-# fingers), [along the closing axis, across] in m: the URDF gripper body (0.05 x 0.035) with
-# the jaws at full opening (0.066). The planner and the trajectory check keep the two
-# footprints hand_clearance apart (a separating axis per segment; exact for yaws on the
-# 45-degree grid). Was a 0.08 m distance between centres (the footprints' circumscribed
-# circles), which also asked 80 mm of two hands side by side that need 40 mm.
-gripper_footprint: [0.066, 0.035]
+# Gripper footprint on the plane: the gripper's collision hull (collision: below) seen from
+# above, with the finger cylinders at full opening. The planner keeps the two footprints
+# hand_clearance (plus a margin of its own) apart along one of hand_separation_deg per
+# segment: directions (grasp frame) from the right hand to the left, so the left hand stays
+# on the left of the right one and the forearms do not cross over the object.
+gripper_footprint: collision
 hand_clearance: 0.005
+hand_separation_deg: [45.0, 90.0, 135.0]
 
 # Gripper yaw psi (grasp frame, rad) = direction from the gripper's first planner finger to its
-# second. The planner chooses one per gripper per plan; the reach regions hold for all. Every
-# 45 deg: the diagonals let one gripper hold two fingers on the two facets at a corner
-# (a "pinwheel" form-closure grasp of a box needs that); axis-aligned only would not.
+# second. The wrist turns: per segment the yaw stays in one sector of +-22.5 deg around one
+# of these centres (every 45 deg, so the sectors tile the circle) and may move to the next
+# sector at a waypoint. The reach regions are sampled at the centres.
 yaw_candidates: [0.0, 0.7853981633974483, 1.5707963267948966, 2.356194490192345,
                  3.141592653589793, -2.356194490192345, -1.5707963267948966,
                  -0.7853981633974483]
+yaw_sector_half_width_deg: 22.5
 
 # Finger -> jaw map. Planner fingers are numbered in cyclic order around the object. With a
 # 5 cm stroke and objects of about 10 cm, one gripper cannot span the object, so each gripper
@@ -100,3 +101,20 @@ trajectory:
   position_tolerance: 0.001     # m: FK vs planned finger positions
   vertical_tolerance_deg: 2.0   # finger axis vs grasp-plane normal
   interpolation_tolerance: 0.001  # m: joint-space midpoints vs straight finger segments
+
+# Collision model for the trajectory check: convex hulls of the real links' collision meshes
+# (yumi_collision.yaml, shapes in the URDF link frames), the URDF's own geometry for the
+# fingers and the body, and the table plane. Each arm's links 3-7, gripper and fingers are
+# checked against the other arm's, against the body and against the table.
+collision:
+  hulls: yumi_collision.yaml
+  links:
+    right: {link_3: yumi_link_3_r, link_4: yumi_link_4_r, link_5: yumi_link_5_r,
+            link_6: yumi_link_6_r, link_7: yumi_link_7_r, gripper_base: gripper_r_base}
+    left:  {link_3: yumi_link_3_l, link_4: yumi_link_4_l, link_5: yumi_link_5_l,
+            link_6: yumi_link_6_l, link_7: yumi_link_7_l, gripper_base: gripper_l_base}
+  urdf_links:                   # the thin cylindrical fingers, as in urdf/yumi.urdf
+    right: [gripper_r_finger_r, gripper_r_finger_l]
+    left: [gripper_l_finger_r, gripper_l_finger_l]
+  static: [yumi_body, yumi_base_link]
+  clearance: 0.0

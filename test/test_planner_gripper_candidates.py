@@ -26,16 +26,15 @@ RADIUS = 0.004  # YuMi's finger radius
 
 
 def holdable(points_m: np.ndarray, data: dict, tol: float = 1e-7) -> bool:
-    """The robot's own data, checked directly (footprints as polygons, yaw by angle)."""
+    """The robot's own data, checked directly: the opening within the stroke at whatever yaw
+    the fingers give (the wrist turns), the centre in reach, the footprints (polygons at that
+    yaw) apart."""
     from certgrasp_ros.robot.joint_trajectory import footprint
 
     hands = []
     for g in data["grippers"]:
         i, j = g["fingers"]
         d = points_m[j] - points_m[i]
-        yaw = np.arctan2(d[1], d[0])
-        if min(abs(np.angle(np.exp(1j * (yaw - y)))) for y in g["yaw_candidates"]) > 1e-6:
-            return False
         if not g["opening"][0] - tol <= np.linalg.norm(d) <= g["opening"][1] + tol:
             return False
         c = 0.5 * (points_m[i] + points_m[j])

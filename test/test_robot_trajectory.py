@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import numpy as np
 import pinocchio as pin
@@ -134,22 +135,46 @@ def test_opening_beyond_the_stroke_is_refused(cfg):
         plan_joint_trajectory(plan, cfg)
 
 
+def _final_gap(cfg, g: float) -> tuple[dict, float]:
+    """The squeeze plan ending 2 g apart in y, and its footprints' distance at the end,
+    computed here from the footprint polygon (the robot's collision hull seen from above)."""
+    from certgrasp_ros.robot.footprint import footprint_polygon
+    from certgrasp_ros.robot.model import RobotModel
+
+    plan = squeeze_plan(finger_radius=cfg.finger_radius, gap=(0.07, g))
+    polygon = footprint_polygon(RobotModel(cfg))
+    last = np.asarray(plan["waypoints"][-1])
+    hands = [footprint(last[0], last[1], polygon), footprint(last[2], last[3], polygon)]
+    return plan, hands[0].distance(hands[1])
+
+
 def test_hands_too_close_is_refused(cfg):
-    """Both hands close along x, 2 g apart in y; their footprints are 35 mm wide, so at the
-    last waypoint (g = 18.5 mm) they are 2 * 18.5 - 35 = 2.0 mm apart, under the 5 mm."""
-    plan = squeeze_plan(finger_radius=cfg.finger_radius, gap=(0.05, 0.0185))
+    """Both hands close along x, 2 g apart in y: 3 mm between their footprints at the last
+    waypoint, under the 5 mm."""
+    plan, gap = _final_gap(cfg, 0.04)
+    plan, _ = _final_gap(cfg, 0.04 + 0.5 * (0.003 - gap))
     with pytest.raises(KinematicsError,
-                       match=r"waypoint 4: the grippers' footprints are 2.0 mm apart, less than "
+                       match=r"waypoint 4: the grippers' footprints are 3.0 mm apart, less than "
                              r"hand_clearance 5.0 mm"):
         plan_joint_trajectory(plan, cfg)
 
 
-def test_hands_side_by_side_closer_than_their_length_pass(cfg):
-    """Centres 45 mm apart (g = 22.5 mm): 10 mm between the footprints, which is enough;
-    a distance between centres of twice the footprint's circumradius (80 mm) refused it."""
-    plan = squeeze_plan(finger_radius=cfg.finger_radius, gap=(0.05, 0.0225))
+def test_hands_side_by_side_with_their_footprints_apart_pass(cfg):
+    """10 mm between the footprints at the last waypoint is enough."""
+    _, gap = _final_gap(cfg, 0.04)
+    plan, _ = _final_gap(cfg, 0.04 + 0.5 * (0.010 - gap))
     out = plan_joint_trajectory(plan, cfg)
-    assert out["kinematics"]["min_hand_gap_m"] == pytest.approx(0.010, abs=1e-4)
+    assert out["kinematics"]["min_hand_gap_m"] == pytest.approx(0.010, abs=5e-4)  # FK vs plan
+    assert out["kinematics"]["min_link_distance_m"] > 0
+
+
+def test_arms_crossing_over_the_object_collide(cfg):
+    """The same squeeze with the hands swapped (the right hand on the left): the forearms
+    cross and the check names the two links that overlap."""
+    plan = squeeze_plan(finger_radius=cfg.finger_radius, rotation=np.pi)
+    with pytest.raises(KinematicsError, match=r"yumi_link_\d_r:link_\d and yumi_link_\d_l:link_\d "
+                                              r"overlap by \d+\.\d mm"):
+        plan_joint_trajectory(plan, cfg)
 
 
 def test_finger_radius_mismatch_is_refused(cfg):
@@ -222,6 +247,9 @@ def test_random_plans_inside_the_planner_constraints_pass(cfg):
     from certgrasp_ros.robot.planning_constraints import gripper_constraint_data
 
     data = gripper_constraint_data(cfg, compute=False)
+    # the planar constraints alone: no 3-D link collisions, the same footprint polygon
+    cfg = dataclasses.replace(cfg, collision=None,
+                              gripper_footprint=data["grippers"][0]["footprint"])
     rng = np.random.default_rng(11)
 
     def centre_in(g):

@@ -6,7 +6,7 @@ gripper (two fingers on its closing axis, 9-57 mm apart on YuMi, centre in the a
 cannot hold them, so every MIP built on them is infeasible before it starts. Here the same
 margin LP (contact parameters rho, margin m; linear because the facets are fixed) is
 re-solved with the gripper constraints of the FINAL waypoint added, for one choice of the
-discrete robot options at a time: each gripper's yaw candidate, each separating direction
+discrete robot options at a time: each gripper's yaw sector, each separating direction
 of the hand-distance condition, and each cyclic rotation of the facet tuple (which finger
 pair lands on which facets and which arm holds them; the free-finger enumeration keeps one
 rotation only because there all rotations are equivalent). The constraints are exactly
@@ -47,7 +47,7 @@ FEASIBILITY_TOL = 1e-7  # cm, slack allowed when checking a contact set
 @dataclass(frozen=True)
 class GripperGraspCandidate(GraspCandidate):
     """A GraspCandidate whose LP contacts satisfy the gripper constraints; records the
-    yaw index per gripper and the separating direction (or -1 if not needed) it used."""
+    yaw sector per gripper and the separating direction (or -1 if not needed) it used."""
 
     yaw_indices: tuple[int, ...] = ()
     separating_direction: int = -1
@@ -99,31 +99,25 @@ class _RhoLP:
         return float(res.x[-1]), np.asarray(res.x[: self.n])
 
 
-def _unit(psi: float) -> tuple[np.ndarray, np.ndarray]:
-    """Closing direction u(psi) and its normal n(psi)."""
-    return (np.array([math.cos(psi), math.sin(psi)]),
-            np.array([-math.sin(psi), math.cos(psi)]))
-
-
-def _add_gripper(lp: _RhoLP, g: Gripper, yaw: int) -> None:
-    """Closing axis, opening and reach of one gripper at the final grasp (cm)."""
+def _add_gripper(lp: _RhoLP, g: Gripper, sector: int) -> None:
+    """Yaw sector, stroke and reach of one gripper at the final grasp (cm)."""
     a, b = g.fingers
-    u, nrm = _unit(g.yaw_candidates[yaw])
-    lp.eq({b: nrm, a: -nrm}, 0.0)
-    lp.le({b: u, a: -u}, g.opening[1] * CM)
-    lp.le({b: -u, a: u}, -g.opening[0] * CM)
+    for r, lb in g.sector_rows(sector):
+        lp.le({b: -r, a: r}, -lb * CM)
+    for r, ub in g.stroke_rows():
+        lp.le({b: r, a: -r}, ub * CM)
     reach_a = np.asarray(g.reach_A, float)
     for row, rhs in zip(reach_a, np.asarray(g.reach_b, float) * CM, strict=True):
         lp.le({a: 0.5 * row, b: 0.5 * row}, float(rhs))
 
 
 def _add_hand_distance(lp: _RhoLP, gc: GripperConstraints, direction: int,
-                       yaws: tuple[float, float]) -> None:
+                       sectors: tuple[int, int]) -> None:
     """u_k . (c_2 - c_1) >= the footprints' separation along u_k (as the MIP has it)."""
     (a1, b1), (a2, b2) = (g.fingers for g in gc.grippers)
-    ang = separating_directions()[direction]
+    ang = separating_directions(gc)[direction]
     u = 0.5 * np.array([math.cos(ang), math.sin(ang)])
-    lp.le({a2: -u, b2: -u, a1: u, b1: u}, -required_separation(gc, ang, yaws) * CM)
+    lp.le({a2: -u, b2: -u, a1: u, b1: u}, -required_separation(gc, ang, sectors) * CM)
 
 
 def _tau_and_spacing(lp: _RhoLP, facets: list[ContactFacet], tup: tuple[int, ...],
@@ -165,37 +159,36 @@ def contacts(facets: list[ContactFacet], tup: tuple[int, ...], rho: np.ndarray) 
 
 def gripper_violation(points_cm: np.ndarray, gc: GripperConstraints) -> float:
     """Largest violation (cm) of the gripper constraints by final contacts, with each
-    gripper's best yaw candidate and the best separating direction (0 = satisfied)."""
+    gripper's best yaw sector and the best separating direction (0 = satisfied)."""
     worst = 0.0
-    centres, yaws = [], []
+    centres, sectors = [], []
     for g in gc.grippers:
         a, b = g.fingers
         d = points_cm[b] - points_cm[a]
-        best, best_psi = math.inf, g.yaw_candidates[0]
-        for psi in g.yaw_candidates:
-            u, nrm = _unit(psi)
-            v = max(abs(float(nrm @ d)), g.opening[0] * CM - float(u @ d),
-                    float(u @ d) - g.opening[1] * CM, 0.0)
+        stroke = max(float(r @ d) - ub * CM for r, ub in g.stroke_rows())
+        best, best_k = math.inf, 0
+        for k in range(len(g.yaw_candidates)):
+            v = max(lb * CM - float(r @ d) for r, lb in g.sector_rows(k))
             if v < best:
-                best, best_psi = v, psi
+                best, best_k = v, k
         c = 0.5 * (points_cm[a] + points_cm[b])
         reach = np.asarray(g.reach_A, float) @ c - np.asarray(g.reach_b, float) * CM
-        worst = max(worst, best, float(np.max(reach, initial=0.0)))
+        worst = max(worst, best, stroke, float(np.max(reach, initial=0.0)))
         centres.append(c)
-        yaws.append(best_psi)
+        sectors.append(best_k)
     if hands_apart(gc):
         diff = centres[1] - centres[0]
-        short = min(required_separation(gc, a, tuple(yaws)) * CM
+        short = min(required_separation(gc, a, tuple(sectors)) * CM
                     - float(np.array([math.cos(a), math.sin(a)]) @ diff)
-                    for a in separating_directions())
+                    for a in separating_directions(gc))
         worst = max(worst, short)
     return worst
 
 
-def _gripper_alone_feasible(facets, tup, g: Gripper, yaw: int) -> bool:
-    """Can this gripper alone hold its two fingers on their facets with this yaw? (LP)"""
+def _gripper_alone_feasible(facets, tup, g: Gripper, sector: int) -> bool:
+    """Can this gripper alone hold its two fingers on their facets in this yaw sector? (LP)"""
     lp = _RhoLP(facets, tup)
-    _add_gripper(lp, g, yaw)
+    _add_gripper(lp, g, sector)
     lp.rows.append(np.eye(lp.n + 1)[-1])  # m <= 0: a pure feasibility problem
     lp.rhs.append(0.0)
     return lp.solve() is not None
@@ -215,24 +208,23 @@ def _best_for_rotation(facets, tup, gc: GripperConstraints, gap_cm: float,
     two = hands_apart(gc)
     best: GripperGraspCandidate | None = None
     for yaws in itertools.product(*yaw_options):
-        psis = tuple(g.yaw_candidates[k] for g, k in zip(gc.grippers, yaws, strict=True))
         for jp, jn in itertools.permutations(range(len(rays)), 2):
             # Without the hand distance first: adding it cannot raise the margin, so when the
             # answer already keeps the hands apart it is the best over all directions.
-            for direction in (-1, *range(len(separating_directions()))) if two else (-1,):
+            for direction in (-1, *range(len(gc.directions))) if two else (-1,):
                 lp = _RhoLP(facets, tup)
                 _tau_and_spacing(lp, facets, tup, rays[jp], rays[jn], gap_cm)
                 for g, k in zip(gc.grippers, yaws, strict=True):
                     _add_gripper(lp, g, k)
                 if direction >= 0:
-                    _add_hand_distance(lp, gc, direction, psis)
+                    _add_hand_distance(lp, gc, direction, yaws)
                 got = lp.solve()
                 if got is None:
                     if direction < 0:
                         break  # infeasible without the hand distance: infeasible with it
                     continue
                 if direction < 0 and two:
-                    held = _separating(contacts(facets, tup, got[1]), gc, psis)
+                    held = _separating(contacts(facets, tup, got[1]), gc, yaws)
                     if held is None:
                         continue
                     direction = held
@@ -244,13 +236,13 @@ def _best_for_rotation(facets, tup, gc: GripperConstraints, gap_cm: float,
 
 
 def _separating(points_cm: np.ndarray, gc: GripperConstraints,
-                yaws: tuple[float, float]) -> int | None:
+                sectors: tuple[int, int]) -> int | None:
     """A separating direction k that keeps the footprints apart at these contacts, or None."""
     (a1, b1), (a2, b2) = (g.fingers for g in gc.grippers)
     diff = 0.5 * (points_cm[a2] + points_cm[b2] - points_cm[a1] - points_cm[b1])
-    for k, ang in enumerate(separating_directions()):
+    for k, ang in enumerate(separating_directions(gc)):
         if (math.cos(ang) * diff[0] + math.sin(ang) * diff[1]
-                >= required_separation(gc, ang, yaws) * CM - 1e-9):
+                >= required_separation(gc, ang, sectors) * CM - 1e-9):
             return k
     return None
 

@@ -9,6 +9,7 @@ whose origins are the point fingers. Bad files raise `InputError` naming the pro
 from __future__ import annotations
 
 import hashlib
+import math
 import json
 import os
 import site
@@ -83,6 +84,22 @@ class TrajectorySettings:
 
 
 @dataclass(frozen=True)
+class CollisionSettings:
+    """Which shapes stand for the robot's links in the collision check.
+
+    `hulls` names a file of convex hulls (vertices per shape name, in link frames); `links`
+    maps each arm to {shape name: URDF link}; `urdf_links` (per arm) and `static` (the body)
+    are URDF links whose own collision geometry is used. Every arm shape is checked against
+    the other arm's, the static links and the table, keeping `clearance` (m)."""
+
+    hulls: Path
+    links: dict[str, dict[str, str]]
+    urdf_links: dict[str, tuple[str, ...]]
+    static: tuple[str, ...]
+    clearance: float
+
+
+@dataclass(frozen=True)
 class RobotConfig:
     """A dual-arm robot as configuration. All lengths in metres, angles in radians."""
 
@@ -97,15 +114,21 @@ class RobotConfig:
     approach_height: float
     velocity_scale: float
     stream_rate_hz: float
-    gripper_footprint: tuple[float, float]  # m, along the closing axis and across
+    # m: polygon in the tool frame (x along the closing axis), or "collision": the gripper's
+    # collision hull seen from above (robot/footprint.py)
+    gripper_footprint: tuple[tuple[float, float], ...] | str
     hand_clearance: float  # m, between the two grippers' footprints
-    yaw_candidates: tuple[float, ...]
+    yaw_candidates: tuple[float, ...]  # rad: centres of the yaw sectors
     opening_margin: float
     arms: tuple[ArmConfig, ...]
     locked_joints: dict[str, float] = field(default_factory=dict)
+    yaw_half_width: float = 0.0  # rad: half-width of each yaw sector
+    # rad, grasp frame: axes along which the second arm's hand may be apart from the first's
+    hand_separation: tuple[float, ...] | None = None
     reach: ReachSampling | None = None
     ik: IKSettings | None = None
     trajectory: TrajectorySettings | None = None
+    collision: CollisionSettings | None = None
     source: Path | None = None
 
     def arm(self, name: str) -> ArmConfig:
@@ -206,6 +229,48 @@ def _floats(value, n: int | None, what: str, where: Path) -> tuple[float, ...]:
     return tuple(float(v) for v in arr)
 
 
+def _footprint(raw, where: Path) -> tuple[tuple[float, float], ...] | str:
+    """[length, width] (a rectangle), [[x, y], ...] (a convex polygon) or "collision"."""
+    if raw == "collision":
+        return raw
+    what = "gripper_footprint must be [length, width], [[x, y], ...] or 'collision' (m)"
+    try:
+        arr = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: {what}") from None
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{where}: gripper_footprint must be finite")
+    if arr.shape == (2,) and arr.min() >= 0:
+        hl, hw = 0.5 * float(arr[0]), 0.5 * float(arr[1])
+        return ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))
+    if arr.ndim == 2 and arr.shape[1] == 2 and len(arr) >= 3:
+        return tuple((float(x), float(y)) for x, y in arr)
+    raise InputError(f"{where}: {what}")
+
+
+def _collision(raw, where: Path) -> CollisionSettings | None:
+    if raw is None:
+        return None
+    if not isinstance(raw, dict):
+        raise InputError(f"{where}: 'collision' must be a mapping")
+    hulls = Path(str(_get(raw, "hulls", where)))
+    if not hulls.is_absolute():
+        hulls = where.parent / hulls
+    links = _get(raw, "links", where)
+    if not isinstance(links, dict) or not all(isinstance(v, dict) for v in links.values()):
+        raise InputError(f"{where}: collision.links must map each arm to {{shape: link}}")
+    clearance = float(raw.get("clearance", 0.0))
+    if not math.isfinite(clearance) or clearance < 0:
+        raise InputError(f"{where}: collision.clearance must be >= 0 (m)")
+    return CollisionSettings(
+        hulls=hulls,
+        links={str(arm): {str(k): str(v) for k, v in m.items()} for arm, m in links.items()},
+        urdf_links={str(arm): tuple(str(x) for x in v)
+                    for arm, v in (raw.get("urdf_links") or {}).items()},
+        static=tuple(str(s) for s in raw.get("static", [])),
+        clearance=clearance)
+
+
 def _parse(raw: dict, where: Path) -> RobotConfig:
     arms = []
     raw_arms = _get(raw, "arms", where)
@@ -253,10 +318,13 @@ def _parse(raw: dict, where: Path) -> RobotConfig:
         approach_height=float(_get(raw, "approach_height", where)),
         velocity_scale=float(_get(raw, "velocity_scale", where)),
         stream_rate_hz=float(_get(raw, "stream_rate_hz", where)),
-        gripper_footprint=_floats(_get(raw, "gripper_footprint", where), 2,
-                                  "gripper_footprint", where),
+        gripper_footprint=_footprint(_get(raw, "gripper_footprint", where), where),
         hand_clearance=float(_get(raw, "hand_clearance", where)),
         yaw_candidates=_floats(_get(raw, "yaw_candidates", where), None, "yaw_candidates", where),
+        yaw_half_width=math.radians(float(raw.get("yaw_sector_half_width_deg", 0.0))),
+        hand_separation=None if raw.get("hand_separation_deg") is None else tuple(
+            math.radians(v) for v in _floats(raw["hand_separation_deg"], None,
+                                             "hand_separation_deg", where)),
         opening_margin=float(raw.get("opening_margin", 0.0)),
         arms=tuple(arms),
         locked_joints={str(k): float(v) for k, v in (raw.get("locked_joints") or {}).items()},
@@ -283,6 +351,7 @@ def _parse(raw: dict, where: Path) -> RobotConfig:
             vertical_tolerance=float(np.deg2rad(traj.get("vertical_tolerance_deg", 2.0))),
             interpolation_tolerance=float(traj.get("interpolation_tolerance", 0.001)),
         ),
+        collision=_collision(raw.get("collision"), where),
         source=where,
     )
     if not cfg.yaw_candidates:

@@ -29,6 +29,7 @@ import numpy as np
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.robot.config import RobotConfig, load_robot_config
 from certgrasp_ros.robot.errors import KinematicsError
+from certgrasp_ros.robot.footprint import footprint_polygon
 from certgrasp_ros.robot.ik import arm_seeds, solve_arm_ik, solve_arm_ik_seeds
 from certgrasp_ros.robot.model import RobotModel
 from certgrasp_ros.robot.time_parametrization import segment_times
@@ -149,6 +150,7 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
     names = robot.joint_names()
     lower, upper = robot.model.lowerPositionLimit[idx], robot.model.upperPositionLimit[idx]
     worst_pos, worst_tilt, worst_mid, closest = 0.0, 0.0, 0.0, np.inf
+    polygon = footprint_polygon(robot)
     for k, (sample, q) in enumerate(zip(samples, qs, strict=True)):
         q_full = robot.q_neutral.copy()
         q_full[idx] = q
@@ -174,7 +176,7 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
                                       f"{np.rad2deg(tilt):.2f} deg from vertical (tolerance "
                                       f"{np.rad2deg(tr.vertical_tolerance):.1f} deg)")
             i, j = arm.config.planner_fingers
-            hands.append(footprint(fingers[i][:2], fingers[j][:2], cfg.gripper_footprint))
+            hands.append(footprint(fingers[i][:2], fingers[j][:2], polygon))
         gap = float(hands[0].distance(hands[1]))
         closest = min(closest, gap)
         if gap < cfg.hand_clearance - 1e-9:
@@ -203,14 +205,56 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
         k, j = np.unravel_index(np.argmax(ratio), ratio.shape)
         raise KinematicsError(f"{samples[k + 1].label}: joint {names[j]} moves at "
                               f"{speed[k, j]:.3f}, above its limit {v_max[j]:.3f}")
-    return {"max_finger_error_m": worst_pos, "max_tilt_deg": float(np.rad2deg(worst_tilt)),
-            "max_interpolation_error_m": worst_mid, "min_hand_gap_m": closest,
-            "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0}
+    summary = {"max_finger_error_m": worst_pos, "max_tilt_deg": float(np.rad2deg(worst_tilt)),
+               "max_interpolation_error_m": worst_mid, "min_hand_gap_m": closest,
+               "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0}
+    if cfg.collision is not None:
+        summary["min_link_distance_m"] = _check_collisions(robot, samples, qs, times)
+    return summary
 
 
-def footprint(finger_a: np.ndarray, finger_b: np.ndarray, size: tuple[float, float]):
-    """A gripper's footprint on the plane (shapely polygon): the rectangle of `size` (along
-    the closing axis, across) around the midpoint of its two fingers, turned with them."""
+def stream_samples(qs: np.ndarray, times: np.ndarray, rate_hz: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The joint points an executor streams at `rate_hz` (linear interpolation in joint
+    space between the trajectory's points), with the index of the point each one follows."""
+    t = np.arange(0.0, float(times[-1]), 1.0 / rate_hz)
+    t = np.append(t, times[-1]) if t.size == 0 or t[-1] < times[-1] else t
+    seg = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2) \
+        if len(times) > 1 else np.zeros(len(t), int)
+    if len(times) == 1:
+        return np.repeat(qs[:1], len(t), axis=0), seg
+    s = np.clip((t - times[seg]) / (times[seg + 1] - times[seg]), 0.0, 1.0)[:, None]
+    return (1 - s) * qs[seg] + s * qs[seg + 1], seg
+
+
+def _check_collisions(robot: RobotModel, samples: list[_Sample], qs: np.ndarray,
+                      times: np.ndarray) -> float:
+    """Least link distance (m) over every stream point; raises KinematicsError on contact."""
+    from certgrasp_ros.robot.collision import CollisionChecker
+
+    checker = CollisionChecker(robot)
+    idx = robot.joint_indices()
+    stream, follows = stream_samples(qs, times, robot.cfg.stream_rate_hz)
+    least = np.inf
+    for k, q in enumerate(stream):
+        q_full = robot.q_neutral.copy()
+        q_full[idx] = q
+        contact = checker.worst(q_full)
+        least = min(least, contact.distance)
+        if contact.distance < checker.clearance:
+            depth = -contact.distance * 1e3
+            raise KinematicsError(
+                f"{samples[int(follows[k])].label} (stream point {k}, t = "
+                f"{k / robot.cfg.stream_rate_hz:.3f} s): {contact.first} and {contact.second} "
+                + (f"overlap by {depth:.1f} mm" if depth > 0 else
+                   f"are {-depth:.1f} mm apart, less than the clearance "
+                   f"{checker.clearance * 1e3:.1f} mm"))
+    return float(least)
+
+
+def footprint(finger_a: np.ndarray, finger_b: np.ndarray, polygon):
+    """A gripper's footprint on the plane (shapely polygon): `polygon` (tool frame, x along
+    the closing axis) around the midpoint of its two fingers, turned with them."""
     from shapely.geometry import Polygon
 
     a, b = np.asarray(finger_a, float), np.asarray(finger_b, float)
@@ -218,9 +262,7 @@ def footprint(finger_a: np.ndarray, finger_b: np.ndarray, size: tuple[float, flo
     u = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else np.array([1.0, 0.0])
     n = np.array([-u[1], u[0]])
     c = 0.5 * (a + b)
-    hl, hw = 0.5 * size[0], 0.5 * size[1]
-    return Polygon([c + sl * hl * u + sw * hw * n
-                    for sl, sw in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
+    return Polygon([c + x * u + y * n for x, y in np.asarray(polygon, float)])
 
 
 def check_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:

@@ -18,8 +18,13 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.robot.config import RobotConfig, load_robot_config
+from certgrasp_ros.robot.footprint import footprint_polygon
 from certgrasp_ros.robot.model import RobotModel
 from certgrasp_ros.robot.reach import reach_regions
+
+# m the planner keeps beyond the trajectory check's hand clearance, so that a plan at the
+# planner's bound never fails the check by rounding
+CLEARANCE_MARGIN = 0.001
 
 
 def gripper_constraint_data(cfg: RobotConfig | str, *,
@@ -41,6 +46,7 @@ def gripper_constraint_data(cfg: RobotConfig | str, *,
         raise InputError("goal must be finite")
     rot = np.array([[math.cos(gyaw), -math.sin(gyaw)], [math.sin(gyaw), math.cos(gyaw)]])
     grippers = []
+    polygon = tuple(map(tuple, footprint_polygon(robot)))
     for arm in robot.arms.values():
         lo, hi = arm.opening_range()
         region = regions[arm.name]
@@ -52,9 +58,12 @@ def gripper_constraint_data(cfg: RobotConfig | str, *,
             "opening": (lo + cfg.opening_margin, hi - cfg.opening_margin),
             "reach_A": region.A @ rot,
             "reach_b": region.b - region.A @ np.array([gx, gy]),
-            "footprint": tuple(cfg.gripper_footprint),
+            "footprint": polygon,
+            "yaw_half_width": cfg.yaw_half_width,
         })
-    return {"grippers": grippers, "hand_clearance": cfg.hand_clearance}
+    directions = cfg.hand_separation or tuple(2 * math.pi * k / 8 for k in range(8))
+    return {"grippers": grippers, "hand_clearance": cfg.hand_clearance + CLEARANCE_MARGIN,
+            "directions": tuple(math.remainder(a - gyaw, 2 * math.pi) for a in directions)}
 
 
 def gripper_constraints(cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0, 0.0, 0.0),
@@ -67,6 +76,8 @@ def gripper_constraints(cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0,
     data = gripper_constraint_data(cfg, goal=goal, compute=compute)
     grippers = tuple(Gripper(fingers=g["fingers"], yaw_candidates=g["yaw_candidates"],
                              opening=g["opening"], reach_A=g["reach_A"], reach_b=g["reach_b"],
-                             name=g["name"], footprint=g["footprint"])
+                             name=g["name"], footprint=g["footprint"],
+                             yaw_half_width=g["yaw_half_width"])
                      for g in data["grippers"])
-    return GripperConstraints(grippers=grippers, hand_clearance=data["hand_clearance"])
+    return GripperConstraints(grippers=grippers, hand_clearance=data["hand_clearance"],
+                              directions=data["directions"])

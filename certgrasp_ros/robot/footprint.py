@@ -1,0 +1,44 @@
+"""A gripper's footprint on the grasp plane: what two hands side by side must keep apart.
+
+The planner keeps the two footprints apart (planner/gripper_constraints.py) and the
+trajectory check measures their distance; both read the polygon from here. With
+`gripper_footprint: collision` it is the gripper's own collision hull seen from above (the
+body at the height of the other hand's body), together with both finger cylinders at full
+opening, in the tool frame (x along the closing axis, origin between the fingers).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from certgrasp_ros.errors import InputError
+from certgrasp_ros.robot.model import RobotModel
+
+GRIPPER_HULL = "gripper_base"  # the collision-hull name of the gripper body
+
+
+def footprint_polygon(robot: RobotModel) -> np.ndarray:
+    """(k, 2) convex polygon (m, tool frame, counter-clockwise) of one gripper."""
+    cfg = robot.cfg
+    if cfg.gripper_footprint != "collision":
+        return np.asarray(cfg.gripper_footprint, float)
+    if cfg.collision is None:
+        raise InputError(f"{cfg.name}: gripper_footprint 'collision' needs a collision model")
+    from certgrasp_ros.robot.collision import load_hulls
+
+    hulls = load_hulls(cfg.collision.hulls)
+    if GRIPPER_HULL not in hulls:
+        raise InputError(f"{cfg.name}: no {GRIPPER_HULL!r} hull for the gripper footprint")
+    arm = next(iter(robot.arms.values()))
+    # hull vertices in the tool frame: gripper frame -> tool frame (a fixed placement)
+    model = robot.model
+    gripper = model.frames[model.getFrameId(arm.config.gripper_frame)].placement
+    tool = model.frames[arm.tool_frame].placement
+    toolMgripper = tool.inverse() * gripper
+    pts = [toolMgripper.act(p)[:2] for p in hulls[GRIPPER_HULL]]
+    half = 0.5 * arm.opening_range()[1] + cfg.finger_radius
+    r = cfg.finger_radius
+    pts += [np.array([sx * half, sy * r]) for sx in (-1, 1) for sy in (-1, 1)]
+    pts = np.asarray(pts)
+    return pts[ConvexHull(pts).vertices]
