@@ -75,5 +75,9 @@ def test_baxter_gripper_constraints_dataclasses(cfg):
 
     gc = gripper_constraints(cfg, compute=False)
     assert [g.name for g in gc.grippers] == ["right", "left"]
-    assert gc.hand_clearance == pytest.approx(0.005)
-    assert all(g.footprint == pytest.approx((0.135, 0.135)) for g in gc.grippers)
+    from certgrasp_ros.planner.gripper_constraints import rectangle
+    from certgrasp_ros.robot.planning_constraints import CLEARANCE_MARGIN
+
+    assert gc.hand_clearance == pytest.approx(0.005 + CLEARANCE_MARGIN)
+    assert all(g.footprint == rectangle(0.135, 0.135) for g in gc.grippers)
+    assert all(g.yaw_half_width == 0.0 for g in gc.grippers)  # Baxter: fixed closing axes

@@ -10,7 +10,11 @@ from certgrasp_ros.robot import reach as reach_mod
 from certgrasp_ros.robot.config import load_robot_config
 from certgrasp_ros.robot.ik import arm_seeds, solve_arm_ik_seeds
 from certgrasp_ros.robot.model import RobotModel
-from certgrasp_ros.robot.planning_constraints import gripper_constraint_data, gripper_constraints
+from certgrasp_ros.robot.planning_constraints import (
+    CLEARANCE_MARGIN,
+    gripper_constraint_data,
+    gripper_constraints,
+)
 from certgrasp_ros.robot.reach import convex_inner_polygon, reach_regions
 
 
@@ -114,8 +118,15 @@ def test_compute_then_cache(tmp_path, monkeypatch):
 def test_gripper_constraint_data():
     cfg = load_robot_config("yumi")
     data = gripper_constraint_data(cfg, compute=False)
-    assert data["hand_clearance"] == cfg.hand_clearance
-    assert all(g["footprint"] == cfg.gripper_footprint for g in data["grippers"])
+    # the planner keeps a margin beyond the trajectory check's clearance
+    assert data["hand_clearance"] == pytest.approx(cfg.hand_clearance + CLEARANCE_MARGIN)
+    footprint = np.asarray(data["grippers"][0]["footprint"])
+    assert all(np.array_equal(np.asarray(g["footprint"]), footprint) for g in data["grippers"])
+    # the gripper body's collision hull seen from above: about 90 mm along the jaws, 78 across
+    assert np.ptp(footprint[:, 0]) == pytest.approx(0.090, abs=0.002)
+    assert np.ptp(footprint[:, 1]) == pytest.approx(0.078, abs=0.002)
+    # the left hand is kept on the left of the right one (directions in the goal frame)
+    assert all(np.sin(a) > 0.5 for a in data["directions"])
     by_name = {g["name"]: g for g in data["grippers"]}
     assert by_name["right"]["fingers"] == (0, 1) and by_name["left"]["fingers"] == (2, 3)
     for g in data["grippers"]:
@@ -150,5 +161,6 @@ def test_gripper_constraints_dataclasses():
     gc = gripper_constraints("yumi", compute=False)
     assert isinstance(gc, module.GripperConstraints)
     assert [g.fingers for g in gc.grippers] == [(0, 1), (2, 3)]
-    assert gc.hand_clearance == pytest.approx(0.005)
-    assert [g.footprint for g in gc.grippers] == [(0.066, 0.035)] * 2
+    assert gc.hand_clearance == pytest.approx(0.005 + CLEARANCE_MARGIN)
+    assert all(g.yaw_half_width == pytest.approx(np.pi / 8) for g in gc.grippers)
+    assert all(len(g.footprint) >= 8 for g in gc.grippers)

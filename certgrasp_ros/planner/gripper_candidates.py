@@ -159,28 +159,28 @@ def contacts(facets: list[ContactFacet], tup: tuple[int, ...], rho: np.ndarray) 
 
 def gripper_violation(points_cm: np.ndarray, gc: GripperConstraints) -> float:
     """Largest violation (cm) of the gripper constraints by final contacts, with each
-    gripper's best yaw sector and the best separating direction (0 = satisfied)."""
+    gripper's best yaw sector (a jaw vector on a sector boundary may use either) and the best
+    separating direction (0 = satisfied)."""
     worst = 0.0
     centres, sectors = [], []
     for g in gc.grippers:
         a, b = g.fingers
         d = points_cm[b] - points_cm[a]
         stroke = max(float(r @ d) - ub * CM for r, ub in g.stroke_rows())
-        best, best_k = math.inf, 0
-        for k in range(len(g.yaw_candidates)):
-            v = max(lb * CM - float(r @ d) for r, lb in g.sector_rows(k))
-            if v < best:
-                best, best_k = v, k
+        per_sector = [max(lb * CM - float(r @ d) for r, lb in g.sector_rows(k))
+                      for k in range(len(g.yaw_candidates))]
+        best = min(per_sector)
         c = 0.5 * (points_cm[a] + points_cm[b])
         reach = np.asarray(g.reach_A, float) @ c - np.asarray(g.reach_b, float) * CM
         worst = max(worst, best, stroke, float(np.max(reach, initial=0.0)))
         centres.append(c)
-        sectors.append(best_k)
+        sectors.append([k for k, v in enumerate(per_sector) if v <= best + 1e-9])
     if hands_apart(gc):
         diff = centres[1] - centres[0]
-        short = min(required_separation(gc, a, tuple(sectors)) * CM
+        short = min(required_separation(gc, a, pair) * CM
                     - float(np.array([math.cos(a), math.sin(a)]) @ diff)
-                    for a in separating_directions(gc))
+                    for a in separating_directions(gc)
+                    for pair in itertools.product(*sectors))
         worst = max(worst, short)
     return worst
 

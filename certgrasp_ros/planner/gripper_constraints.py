@@ -158,6 +158,21 @@ def check_gripper_constraints(gc: GripperConstraints, fingers: int) -> None:
         raise InputError("no separating directions for the two hands")
 
 
+def near_sectors(gc: GripperConstraints, final: tuple[int, ...], reach: int = 1
+                 ) -> GripperConstraints:
+    """`gc` with each gripper's sectors cut to those within `reach` sectors of its sector at
+    the final grasp: the yaw then stays within (reach + 1/2) sector widths of the final one
+    over the whole plan, and the MIP has a third of the sector binaries."""
+    from dataclasses import replace
+
+    grippers = []
+    for g, k in zip(gc.grippers, final, strict=True):
+        m = len(g.yaw_candidates)
+        keep = sorted({(k + j) % m for j in range(-reach, reach + 1)})
+        grippers.append(replace(g, yaw_candidates=tuple(g.yaw_candidates[j] for j in keep)))
+    return replace(gc, grippers=tuple(grippers))
+
+
 def _segments(steps: int) -> list[tuple[int, int]]:
     """Waypoint pairs that share one yaw sector and one separating axis."""
     return [(t, t + 1) for t in range(steps - 1)] or [(0, 0)]

@@ -452,9 +452,11 @@ def _try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidat
     t0 = time.perf_counter()
     model = build_miqp1(om, schedule, cand, model_options, loop)
     if options.gripper_constraints is not None:
-        from certgrasp_ros.planner.gripper_constraints import add_gripper_constraints
+        from certgrasp_ros.planner.gripper_constraints import add_gripper_constraints, near_sectors
 
-        add_gripper_constraints(model, options.gripper_constraints)
+        gc = options.gripper_constraints
+        sectors = getattr(cand, "yaw_indices", ())  # the final grasp's, from the filter
+        add_gripper_constraints(model, near_sectors(gc, sectors) if sectors else gc)
     prog = model.program
     milp = solve(prog, solver=options.solver, time_limit=max(time_limit - 0.3, 0.5))
     if not milp.success:

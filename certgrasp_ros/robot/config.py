@@ -9,8 +9,8 @@ whose origins are the point fingers. Bad files raise `InputError` naming the pro
 from __future__ import annotations
 
 import hashlib
-import math
 import json
+import math
 import os
 import site
 import sys
