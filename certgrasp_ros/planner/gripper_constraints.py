@@ -37,7 +37,7 @@ from certgrasp_ros.planner.object_model import CM
 from certgrasp_ros.planner.program import total
 
 SEPARATING_DIRECTIONS = 8
-STROKE_EDGES = 16  # edges of the polygon inscribed in the stroke circle: cos(pi/16) = 0.981
+STROKE_EDGES = 48  # edges of the polygon inscribed in the stroke circle: cos(pi/48) = 0.998
 
 
 def rectangle(length: float, width: float) -> tuple[tuple[float, float], ...]:

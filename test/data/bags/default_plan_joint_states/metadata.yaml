@@ -3,23 +3,23 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1703540372
+    nanoseconds: 1832493756
   files:
   - duration:
-      nanoseconds: 1703540372
-    message_count: 830
+      nanoseconds: 1832493756
+    message_count: 866
     path: default_plan_joint_states.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797467651979462222
-  message_count: 830
+      nanoseconds_since_epoch: 1797588159423721316
+  message_count: 866
   relative_file_paths:
   - default_plan_joint_states.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797467651979462222
+    nanoseconds_since_epoch: 1797588159423721316
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 403
+  - message_count: 405
     topic_metadata:
       name: /yumi/joint_command
       offered_qos_profiles:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 425
+  - message_count: 459
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
