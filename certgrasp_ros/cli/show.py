@@ -67,9 +67,14 @@ def draw_plan(plan: dict, pieces, radius: float, wp: np.ndarray, out: Path, n_sa
     ps = prepare_pieces(pieces, radius, math.radians(0.5), math.radians(15))
     obstacles = slice_obstacles(ps, wp[0], 0.0)
     cage = next((h for h in components(obstacles).holes if h.covers(_origin())), None)
+    footprints = None
+    if plan.get("robot"):
+        from certgrasp_ros.robot.footprint import plan_footprints
+
+        footprints = plan_footprints(plan)
     save_plan_figure(out, pieces, radius, wp, cert, samples,
                      slice_data={"obstacles": obstacles, "cage": cage},
-                     layer_ranges=layer_ranges)
+                     layer_ranges=layer_ranges, footprints=footprints)
     return cert
 
 

@@ -17,10 +17,12 @@ from certgrasp_ros.plan_file import certified_box
 
 def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.ndarray,
                 cert: dict, samples: np.ndarray, slice_data: dict | None = None,
-                layer_ranges: list[tuple[float, float, float, float]] | None = None):
+                layer_ranges: list[tuple[float, float, float, float]] | None = None,
+                footprints: list[list[np.ndarray]] | None = None):
     """Build the figure. cert: Certificate.to_dict()-like; samples: (n,3) poses of Q0;
     slice_data: {"obstacles": shapely geometry, "cage": shapely polygon or None};
-    layer_ranges: (t_a, t_b, θ_lo, θ_hi) per time cell (radians, t from 1)."""
+    layer_ranges: (t_a, t_b, θ_lo, θ_hi) per time cell (radians, t from 1); footprints: per
+    waypoint, each gripper's footprint polygon (a robot plan: the hands must stay apart)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -42,6 +44,11 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
     for piece in pieces:
         ax.fill(piece[:, 0], piece[:, 1], color="#f3d9e6", zorder=2)
     _outline(ax, pieces, color="#7a1f5c", lw=2.2, zorder=3)
+    for t, hands in enumerate(footprints or []):
+        for k, poly in enumerate(hands):
+            ring = np.vstack([poly, poly[:1]])
+            ax.plot(ring[:, 0], ring[:, 1], color=("#c05621", "#2f855a")[k % 2],
+                    lw=1.6 if t == len(footprints) - 1 else 0.6, alpha=0.9, zorder=3)
     for i in range(n_f):
         pts = wp[:, i, :]
         if n_t > 1:
@@ -60,8 +67,9 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
         ax.annotate(str(i + 1), end, textcoords="offset points", xytext=(6, 6), fontsize=9)
     ax.set_aspect("equal")
     ax.autoscale_view()
-    ax.set_title("workspace: goal (bold), Q0 samples (grey), finger paths (colour = time)",
-                 fontsize=9)
+    ax.set_title("workspace: goal (bold), Q0 samples (grey), finger paths (colour = time)"
+                 + (",\ngripper footprints at every waypoint (orange right, green left)"
+                    if footprints else ""), fontsize=9)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
 

@@ -42,3 +42,23 @@ def footprint_polygon(robot: RobotModel) -> np.ndarray:
     pts += [np.array([sx * half, sy * r]) for sx in (-1, 1) for sy in (-1, 1)]
     pts = np.asarray(pts)
     return pts[ConvexHull(pts).vertices]
+
+
+def plan_footprints(plan: dict) -> list[list[np.ndarray]]:
+    """Per waypoint, each gripper's footprint (k, 2) in the plan's goal frame, at the yaw its
+    two fingers give: what `certgrasp show` draws of a robot plan."""
+    from certgrasp_ros.robot.config import load_robot_config
+
+    robot = RobotModel(load_robot_config(str(plan["robot"])))
+    polygon = footprint_polygon(robot)
+    out = []
+    for fingers in np.asarray(plan["waypoints"], float):
+        hands = []
+        for arm in robot.arms.values():
+            i, j = arm.config.planner_fingers
+            d = fingers[j] - fingers[i]
+            u = d / max(float(np.linalg.norm(d)), 1e-12)
+            n = np.array([-u[1], u[0]])
+            hands.append(0.5 * (fingers[i] + fingers[j]) + polygon @ np.array([u, n]))
+        out.append(hands)
+    return out
