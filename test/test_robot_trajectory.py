@@ -283,3 +283,19 @@ def test_random_plans_inside_the_planner_constraints_pass(cfg):
                                      "waypoints": waypoints}, cfg)
         assert out["kinematics"]["max_finger_error_m"] < 1e-3
         done += 1
+
+
+def test_plan_footprints_follow_the_fingers(result, cfg):
+    """What `show` draws of a robot plan: each gripper's footprint around its two fingers,
+    turned with them, apart from the other's by at least the trajectory check's clearance."""
+    from shapely.geometry import Point, Polygon
+
+    from certgrasp_ros.robot.footprint import plan_footprints
+
+    plan = {**result, "robot": "yumi"}
+    hands = plan_footprints(plan)
+    assert len(hands) == len(plan["waypoints"])
+    for fingers, (right, left) in zip(np.asarray(plan["waypoints"]), hands, strict=True):
+        assert Polygon(right).contains(Point(*(0.5 * (fingers[0] + fingers[1]))))
+        assert Polygon(left).contains(Point(*(0.5 * (fingers[2] + fingers[3]))))
+        assert Polygon(right).distance(Polygon(left)) >= cfg.hand_clearance - 1e-9
