@@ -11,6 +11,7 @@ by construction and are not checked against it.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import coal
@@ -19,6 +20,7 @@ import pinocchio as pin
 import yaml
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.file_io import read_text
 from certgrasp_ros.robot.model import RobotModel
 
 TABLE = "table"
@@ -115,24 +117,20 @@ class CollisionChecker:
 
 
 def load_hulls(path) -> dict[str, np.ndarray]:
+    """Convex-hull vertices per shape name (m, link frames) from a hull file, read once."""
+    return _load_hulls(str(path))
+
+
+@functools.lru_cache(maxsize=4)
+def _load_hulls(path: str) -> dict[str, np.ndarray]:
+    text = read_text(path, "collision hulls")
     try:
-        raw = yaml.safe_load(open(path, encoding="utf-8"))
+        raw = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
         hulls = {str(k): np.asarray(v, float) for k, v in raw["links"].items()}
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+    except (yaml.YAMLError, KeyError, TypeError, ValueError, AttributeError) as exc:
         raise InputError(f"collision hulls {path}: {exc}") from None
     for name, pts in hulls.items():
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4 or not np.isfinite(pts).all():
             raise InputError(f"collision hulls {path}: {name!r} must be >= 4 finite 3-D points")
+        pts.setflags(write=False)
     return hulls
-
-
-def full_configurations(robot: RobotModel, joint_names: list[str],
-                        positions: np.ndarray) -> np.ndarray:
-    """Pinocchio configurations from trajectory rows (the trajectory's joint order)."""
-    names = robot.joint_names()
-    if list(joint_names) != names:
-        raise InputError("joint trajectory joint names differ from the robot's")
-    idx = robot.joint_indices()
-    qs = np.tile(robot.q_neutral, (len(positions), 1))
-    qs[:, idx] = positions
-    return qs
