@@ -333,19 +333,21 @@ def publish_plan(
     return pubs
 
 
-# A 4 cm square squeezed by four fingers from 2 mm outside a form-closure grasp: the
-# verifier certifies it (the same hand-made plan the simulation tests use). Opened by
-# `spread` x 2 mm instead, the fingers no longer cage the square: not certified.
-SQUARE_A, SQUARE_R = 0.02, 0.004
+# A 10 cm square squeezed by a pinwheel of four fingers from 2 mm outside a form-closure
+# grasp: the verifier certifies it. Each YuMi gripper takes the two fingers at one corner
+# (right hand bottom right, left hand top left, so the arms do not cross and the gripper
+# bodies stay apart). Opened by `spread` x 2 mm instead, the fingers no longer cage the
+# square: not certified.
+SQUARE_A, SQUARE_R, SQUARE_ALONG = 0.05, 0.004, 0.025
 
 
 def fixture_plan(certified: bool = True, steps: int = 5, duration: float = 2.0) -> dict:
     """A plan-file dict (DESIGN §6) with waypoints and a synthetic YuMi joint trajectory."""
     import numpy as np
 
-    a, r = SQUARE_A, SQUARE_R
-    grasp = np.array([[a + r, 0.01], [0.01, a + r], [-(a + r), -0.01], [-0.01, -(a + r)]])
-    normals = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    a, r, s = SQUARE_A, SQUARE_R, SQUARE_ALONG
+    grasp = np.array([[s, -(a + r)], [a + r, -s], [-s, a + r], [-(a + r), s]])
+    normals = np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
     spread = 0.002 if certified else 0.03
     fractions = np.linspace(1.0, 0.0, steps) ** 1.5
     waypoints = np.array([grasp + f * spread * normals for f in fractions])

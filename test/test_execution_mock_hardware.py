@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import REPO, fixture_plan
+from conftest import REPO, SQUARE_A, fixture_plan
 
 from certgrasp_ros.bags import BagError, read_messages
 from certgrasp_ros.execution import trajectory_from_plan
@@ -106,7 +106,7 @@ def test_messages_round_trip_and_carry_the_certificate():
     ]
     first = markers.markers[1]  # object outline, closed, lifted into the base frame
     assert first.header.frame_id == "yumi_base_link" and len(first.points) == 5
-    assert first.points[0].x == pytest.approx(0.4 - 0.02) and first.points[0].z == 0.0
+    assert first.points[0].x == pytest.approx(0.4 - SQUARE_A) and first.points[0].z == 0.0
 
 
 def test_a_recording_of_another_plan_is_detected(tmp_path):
