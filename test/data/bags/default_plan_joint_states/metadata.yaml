@@ -3,23 +3,23 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1832493756
+    nanoseconds: 2350305345
   files:
   - duration:
-      nanoseconds: 1832493756
-    message_count: 866
+      nanoseconds: 2350305345
+    message_count: 1084
     path: default_plan_joint_states.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797588159423721316
-  message_count: 866
+      nanoseconds_since_epoch: 1797589787902171734
+  message_count: 1084
   relative_file_paths:
   - default_plan_joint_states.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797588159423721316
+    nanoseconds_since_epoch: 1797589787902171734
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 405
+  - message_count: 502
     topic_metadata:
       name: /yumi/joint_command
       offered_qos_profiles:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 459
+  - message_count: 580
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
