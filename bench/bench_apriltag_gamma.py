@@ -20,7 +20,7 @@ plane (what the Q0 check uses); time per frame (wall clock and process CPU time 
 detector's call, in this process); for this package the gamma it found.
 
     .venv/bin/python bench/bench_apriltag_gamma.py [--frames 40] [--opencv-frames 20]
-                     [--json bench/results/apriltag_gamma.json]
+                     [--json bench/results/latest/apriltag_gamma.json]
 """
 
 from __future__ import annotations

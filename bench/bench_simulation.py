@@ -2,12 +2,12 @@
 
 Run: .venv/bin/python bench/bench_simulation.py [--trials N] [--seeds K] [--replan]
 Plans: config/example_plan.json (the hand-made certified T), then the planner's plans in
-bench/results/simulation_plans/ (the T at +-15 and +-22.5 deg, rpg01..rpg12 at +-15 deg; made with
+bench/simulation_plans/ (the T at +-15 and +-22.5 deg, rpg01..rpg12 at +-15 deg; made with
 `certgrasp plan NAME --theta DEG --out ...` when missing or with --replan). For every plan
 the verifier certifies: N trials from its Q0, frictionless (timed: sampling, re-verification
 and the trials), then the same poses with finger friction 0.2 and 0.5. For the three T plans:
 certified vs. the force-closure baseline for K seeds (each seed: new poses; the baseline
-grasp, the best-quality one, is the same for all). Writes bench/results/simulation.json,
+grasp, the best-quality one, is the same for all). Writes bench/results/latest/simulation.json,
 docs/simulation.png (fig. 13), docs/simulation_benchmark.png (fig. 12) and
 docs/simulation_friction.png; prints tables.
 """
@@ -37,7 +37,7 @@ from certgrasp_ros.simulation import (
 from certgrasp_ros.simulation.figure import write_benchmark_figure, write_comparison_figure
 
 ROOT = Path(__file__).resolve().parents[1]
-PLANS = ROOT / "bench" / "results" / "simulation_plans"
+PLANS = ROOT / "bench" / "simulation_plans"
 # The T also at +-22.5 deg: what `certgrasp compare T` plans by default.
 PLANNED = [("T", 15.0), ("T", 22.5)] + [(f"rpg{i:02d}", 15.0) for i in range(1, 13)]
 FRICTIONS = (0.2, 0.5)
@@ -86,7 +86,8 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--seeds", type=int, default=5, help="baseline seeds on the T")
     parser.add_argument("--replan", action="store_true")
-    parser.add_argument("--out", default=str(ROOT / "bench" / "results" / "simulation.json"))
+    parser.add_argument("--out",
+                        default=str(ROOT / "bench" / "results" / "latest" / "simulation.json"))
     args = parser.parse_args()
     results = {"machine": machine(), "trials": args.trials, "objects": [], "t_baseline": []}
     panels = []

@@ -1,4 +1,4 @@
-"""bench/search_start_cage.py scores start cages with the verifier (a development tool, but
+"""tools/search_start_cage.py scores start cages with the verifier (a development tool, but
 the evidence in the README comes from it, so its score is tested)."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 from certgrasp_ros.geometry.objects import load_object
 from certgrasp_ros.robot.demo_plans import pinwheel_plan
 
-TOOL = Path(__file__).resolve().parents[1] / "bench" / "search_start_cage.py"
+TOOL = Path(__file__).resolve().parents[1] / "tools" / "search_start_cage.py"
 
 
 def _tool():
