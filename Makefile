@@ -1,12 +1,13 @@
 # Two entry points for a fresh machine (Debian 12, Python 3.11, no ROS):
 #   make demo   set up .venv and run the main job
 #   make test   set up .venv and run ruff + the test suite
+#   make test-quick   ruff + the tests without ROS graphs and long planning (about a minute)
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test test-quick lint bench clean
 
 $(STAMP): requirements.txt setup.py package.xml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +25,10 @@ lint: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q test
+
+test-quick: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q test -m "not slow and not ros"
 
 bench: $(STAMP)
 	$(BIN)/certgrasp bench

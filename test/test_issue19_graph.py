@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 
+import pytest
 from conftest import (
     START,
     YUMI_JOINTS,
@@ -25,6 +26,8 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from certgrasp_ros.execution import trajectory_digest
 from certgrasp_ros.nodes.node_support import LATCHED_QOS
 from certgrasp_ros.ros_messages import status_values, trajectory_from_msg
+
+pytestmark = pytest.mark.ros
 
 MOCK = {"mode": "mirror", "joint_names": YUMI_JOINTS, "initial_positions": START,
         "initial_from_trajectory": False}

@@ -38,6 +38,7 @@ def certificate(probe):
     return pub
 
 
+@pytest.mark.ros
 def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate):
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped
@@ -115,6 +116,7 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
     assert debug and (debug[0].width, debug[0].height, debug[0].encoding) == (1280, 720, "bgr8")
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize(
     "send_info, status, words",
     [(True, "not_synchronised", "image and camera_info are not synchronised"),
@@ -169,6 +171,7 @@ def test_unpaired_inputs_are_reported(probe, node_procs, send_info, status, word
         ({"plan_file": "UNCERTIFIED"}, "is not certified"),
     ],
 )
+@pytest.mark.ros
 def test_bad_parameters_stop_the_node_with_one_line(node_procs, tmp_path, params, words):
     if params.get("plan_file") == "UNCERTIFIED":
         plan = tmp_path / "plan.json"

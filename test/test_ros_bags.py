@@ -36,6 +36,7 @@ def record_states(probe, path, n=60):
     return counts
 
 
+@pytest.mark.ros
 def test_record_writes_a_rosbag2_mcap_with_qos_and_plays_it_back(probe, tmp_path):
     bag = tmp_path / "run"
     counts = record_states(probe, bag)
@@ -73,6 +74,7 @@ def test_record_writes_a_rosbag2_mcap_with_qos_and_plays_it_back(probe, tmp_path
     probe.node.destroy_subscription(sub)
 
 
+@pytest.mark.ros
 def test_bad_bags_give_one_clear_line(tmp_path, probe):
     with pytest.raises(BagError, match="does not exist"):
         read_messages(tmp_path / "nope")

@@ -4,12 +4,15 @@ publishes a plan on the latched topics)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from conftest import START, YUMI_JOINTS, fixture_trajectory, publish_plan, wait_for
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from certgrasp_ros.ros_messages import status_values
+
+pytestmark = pytest.mark.ros
 
 
 def executor_state(probe) -> dict:

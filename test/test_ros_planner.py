@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 
+import pytest
 from conftest import YUMI_JOINTS, set_remote_parameters, wait_for
 from diagnostic_msgs.msg import DiagnosticArray
 from std_srvs.srv import Trigger
@@ -13,6 +14,8 @@ from visualization_msgs.msg import MarkerArray
 
 from certgrasp_ros.nodes.node_support import LATCHED_QOS
 from certgrasp_ros.ros_messages import status_values
+
+pytestmark = pytest.mark.ros
 
 NODE = "certgrasp_planner"
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from conftest import REPO, certificate_naming, wait_for
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
@@ -17,6 +18,8 @@ from certgrasp_ros.bags import read_messages
 from certgrasp_ros.bags.player import BagPlayer
 from certgrasp_ros.nodes.node_support import LATCHED_QOS
 from certgrasp_ros.ros_messages import certificate_msg, status_values, to_seconds
+
+pytestmark = pytest.mark.ros
 
 BAG = REPO / "test" / "data" / "bags" / "fixture_square_joint_states"
 PLAN_TOPICS = ["/certified_grasp/joint_trajectory", "/certified_grasp/certificate"]

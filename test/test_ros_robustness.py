@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from conftest import (
     REPO,
     START,
@@ -24,6 +25,8 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from certgrasp_ros.ros_messages import status_values
+
+pytestmark = pytest.mark.ros
 
 BAG = REPO / "test" / "data" / "bags" / "fixture_square_joint_states"
 
