@@ -34,6 +34,7 @@ def reject_polished(monkeypatch, also_raw: bool = False) -> list[np.ndarray]:
     return shown
 
 
+@pytest.mark.slow
 def test_a_rejected_polish_falls_back_to_the_milp_answer_if_the_verifier_takes_it(monkeypatch):
     obj = load_object("rpg01")
     polished = plan_grasp(obj, PlanOptions(**OPTIONS))

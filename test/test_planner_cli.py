@@ -60,6 +60,7 @@ def test_the_certificate_is_the_verifiers_own(square_plan):
     assert cert.certified
 
 
+@pytest.mark.slow
 def test_t_shape_is_certified(tmp_path):
     out = tmp_path / "T.json"
     proc = run("plan", "T", "--theta", "10", "--time-limit", "120", "--out", str(out))
@@ -68,6 +69,7 @@ def test_t_shape_is_certified(tmp_path):
     assert load_plan(out)["certificate"]["certified"] is True
 
 
+@pytest.mark.slow
 def test_more_than_four_fingers_are_certified(tmp_path):
     """Five fingers, two on one facet of the square (every MIP was infeasible until the
     loop's sector layouts could put the first witness below the goal)."""
@@ -81,6 +83,7 @@ def test_more_than_four_fingers_are_certified(tmp_path):
     assert cert.certified
 
 
+@pytest.mark.slow
 def test_the_thin_bar_is_certified_with_six_fingers(tmp_path):
     """A 12 x 1.5 cm bar: its 6-finger cage is capped only by a triangulation across the
     bar's diagonal (no fan of one finger's C-obstacle covers it, test_cap_covers)."""
@@ -102,6 +105,7 @@ def test_two_fingers_cannot_give_form_closure():
     assert len(proc.stderr.strip().splitlines()) == 1  # no narrower range tried: no MIP was
 
 
+@pytest.mark.slow
 def test_without_theta_the_widest_range_that_certifies_is_planned(tmp_path):
     """The square on YuMi with 4 steps: +-22.5 deg is infeasible for its grippers, so a
     narrower range of WIDEST_FIRST is planned and the wider ones are named with reasons."""
@@ -122,6 +126,7 @@ def test_without_theta_the_widest_range_that_certifies_is_planned(tmp_path):
                        plan["waypoints"]).certified
 
 
+@pytest.mark.slow
 def test_an_explicit_theta_is_the_only_range_planned():
     proc = run("plan", "square", "--robot", "yumi", "--steps", "4", "--theta", "22.5",
                "--json")
@@ -142,6 +147,7 @@ def test_fingers_too_fat_to_fit_fail_with_a_reason():
 BOX = (-0.005, 0.005, -0.005, 0.005, -15.0, 15.0)  # m, m, m, m, deg, deg
 
 
+@pytest.mark.slow
 def test_a_requested_q0_box_is_planned_for_and_verified(square_plan, tmp_path):
     """±5 mm × ±15°: the plain plan's Q0 does not hold it, the plan asked for it does."""
     _, plain = square_plan

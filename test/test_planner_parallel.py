@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 import time
 
+import pytest
+
 from certgrasp_ros.geometry.objects import load_object
 from certgrasp_ros.planner.candidates import grasp_candidates
 from certgrasp_ros.planner.object_model import build_object_model
@@ -88,6 +90,7 @@ def test_no_time_left_ends_every_lane():
     assert q.take(1) is None and q.done and q.take(0) is None
 
 
+@pytest.mark.slow
 def test_two_workers_return_the_plan_one_worker_returns():
     """The demo's request (square, YuMi, 4 steps, +-10 deg): two level-3 attempts certify,
     and the second one often finishes first; the answer is still the first in order."""

@@ -30,6 +30,7 @@ def _group(pgid: int) -> list[int]:
     return pids
 
 
+@pytest.mark.slow
 def test_a_killed_call_ran_attempts_in_parallel_and_leaves_no_process():
     worker = PlanWorker()
     worker.start()
@@ -75,6 +76,7 @@ def test_worker_answers_and_stays_warm_after_a_plan(tmp_path):
         worker.stop()
 
 
+@pytest.mark.slow
 def test_a_request_without_a_range_plans_the_widest_that_certifies(tmp_path):
     """theta_range_deg 0 (the node's default), as `plan` without --theta: the square on
     YuMi with 4 steps is not certifiable at +-22.5 deg, a narrower range is planned."""
