@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from certgrasp_ros.cli.main import main
 
 
@@ -16,6 +18,7 @@ def _bench_json(capsys, *extra: str) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow
 def test_bench_with_robot_certifies_the_square_on_yumi(capsys):
     out = _bench_json(capsys, "--robot", "yumi")
     row = out["results"][0]
@@ -26,6 +29,7 @@ def test_bench_with_robot_certifies_the_square_on_yumi(capsys):
     assert lo <= -10.0 + 1e-9 and hi >= 10.0 - 1e-9
 
 
+@pytest.mark.slow
 def test_bench_with_robot_refuses_a_plan_without_trajectory(capsys, monkeypatch):
     import certgrasp_ros.planning as planning
 

@@ -99,6 +99,7 @@ def test_rotations_keep_shared_facets_inside_the_tuple():
     assert rotations((0, 0, 1, 2)) == [(0, 0, 1, 2), (1, 2, 0, 0), (2, 0, 0, 1)]
 
 
+@pytest.mark.slow
 def test_square_robot_plan_is_certified_and_runs_on_yumi(tmp_path):
     from certgrasp_ros.plan_file import load_plan
     from certgrasp_ros.robot.joint_trajectory import check_joint_trajectory

@@ -60,6 +60,7 @@ def test_a_killed_call_ran_attempts_in_parallel_and_leaves_no_process():
     assert _group(pgid) == [], "attempt processes outlived the stopped worker"
 
 
+@pytest.mark.slow
 def test_worker_answers_and_stays_warm_after_a_plan(tmp_path):
     worker = PlanWorker()
     try:
