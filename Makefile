@@ -1,7 +1,7 @@
 # Two entry points for a fresh machine (Debian 12, Python 3.11, no ROS):
 #   make demo   set up .venv and run the main job
 #   make test   set up .venv and run ruff + the test suite
-#   make test-quick   ruff + the tests without ROS graphs and long planning (about a minute)
+#   make test-quick   ruff + the tests without ROS graphs (ros) and long planning (slow)
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
