@@ -3,7 +3,7 @@
 # bad values are rejected with a reason and the node keeps running.
 certgrasp_planner:
   ros__parameters:
-    object: T                    # benchmark name, object file, or file#name
+    object: square               # benchmark name, object file, or file#name
     goal_x: 0.0                  # m, goal of the object in the grasp frame
     goal_y: 0.0                  # m
     goal_yaw: 0.0                # rad

@@ -46,7 +46,7 @@ SOLVERS = ("highs", "gurobi", "bonmin")  # certgrasp_ros.planner.program.SOLVERS
 class PlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("certgrasp_planner")
-        declare(self, "object", "T", "Object to grasp: a benchmark name, a file, or file#name")
+        declare(self, "object", "square", "Object to grasp: a benchmark name, a file, or file#name")
         declare(
             self, "goal_x", 0.0, "Goal x of the object in the grasp frame (m)", low=-1.0, high=1.0
         )

@@ -32,7 +32,7 @@ from certgrasp_ros.errors import InputError
 
 @dataclass(frozen=True)
 class PlanRequest:
-    object: str = "T"
+    object: str = "square"
     goal: tuple[float, float, float] = (0.0, 0.0, 0.0)  # x, y (m), yaw (rad) in the grasp frame
     steps: int = 5
     theta_range_deg: float = 0.0  # deg; 0: the widest of plan_ranges.WIDEST_FIRST that works
