@@ -23,6 +23,9 @@ setup(
         ],
     ],
     install_requires=["setuptools"],
+    # `certgrasp batch --ray`: the same jobs as Ray tasks on a cluster (same pin as
+    # requirements.txt)
+    extras_require={"ray": ["ray==2.60.0"]},
     zip_safe=True,
     maintainer="certgrasp_ros maintainers",
     maintainer_email="maintainers@certgrasp.invalid",

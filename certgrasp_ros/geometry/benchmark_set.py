@@ -53,13 +53,23 @@ def benchmark_polygon(index: int) -> tuple[np.ndarray, dict]:
     """Random polygon number `index` (1-based), centred, with its generation record."""
     n_vertices = 4 + (index - 1) % 3
     seed = RPG_BASE_SEED + index
-    rng = np.random.default_rng(seed)
-    for rejected in range(10_000):
+    v, rejected = acceptable_polygon(np.random.default_rng(seed), n_vertices)
+    if v is None:
+        raise RuntimeError(f"no acceptable polygon for rpg{index:02d}")
+    record = {"seed": seed, "n_vertices": n_vertices, **RPG_PARAMS, "rejected": rejected}
+    return v, record
+
+
+def acceptable_polygon(rng: np.random.Generator, n_vertices: int, max_draws: int = 10_000
+                       ) -> tuple[np.ndarray | None, int]:
+    """(centred polygon, draws rejected) with the benchmark set's parameters and filter, so
+    a generated load test holds the same kind of shapes as the benchmark; None if every
+    draw was rejected."""
+    for rejected in range(max_draws):
         v = random_polygon(rng, n_vertices, **RPG_PARAMS)
         if acceptable(v):
-            record = {"seed": seed, "n_vertices": n_vertices, **RPG_PARAMS, "rejected": rejected}
-            return _centred(v), record
-    raise RuntimeError(f"no acceptable polygon for rpg{index:02d}")
+            return _centred(v), rejected
+    return None, max_draws
 
 
 def t_shape() -> np.ndarray:
