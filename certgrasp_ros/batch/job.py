@@ -31,7 +31,7 @@ class JobSettings:
         planner's own grace, plus room for the imports and a robot's joint trajectory."""
         from certgrasp_ros.planner.solve import OVERRUN_GRACE
 
-        return len(self.ranges()) * (self.time_limit + OVERRUN_GRACE) * 1.5 + 60.0
+        return len(self.ranges()) * (self.time_limit + OVERRUN_GRACE) * 2.0 + 60.0
 
 
 def run_job(name: str, obj, settings: JobSettings) -> dict:

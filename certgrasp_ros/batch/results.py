@@ -65,7 +65,8 @@ def check_settings(out_dir: Path, settings: dict, resume: bool) -> None:
     path = out_dir / SETTINGS
     results = out_dir / RESULTS
     if not resume:
-        if results.exists() and results.stat().st_size > 0:
+        if results.exists() and results.read_text(errors="replace").strip() not in (
+                "", ",".join(COLUMNS)):  # anything beyond the header
             raise InputError(f"{results} exists: pass --resume to continue that batch, or "
                              "choose another -o")
         _write_atomic(path, json.dumps(settings, indent=2) + "\n")

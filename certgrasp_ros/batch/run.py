@@ -71,6 +71,10 @@ def run_batch(options: BatchOptions,
     the batch with the rows written so far and `interrupted` set."""
     settings, runner = _settings(options)
     entries = load_catalogue(options.input)
+    if options.ray:  # before anything is written: a cluster that is not there is bad input
+        from certgrasp_ros.batch.ray_runner import connect
+
+        connect(options.ray)
     out_dir = Path(options.out_dir)
     check_settings(out_dir, {"input": options.input, "theta_deg": options.theta_deg,
                              "robot": options.robot, "time_limit_s": options.time_limit},
@@ -94,9 +98,8 @@ def run_batch(options: BatchOptions,
     results = None
     try:
         if options.ray:
-            from certgrasp_ros.batch.ray_runner import connect, run_ray
+            from certgrasp_ros.batch.ray_runner import run_ray
 
-            connect(options.ray)
             results = run_ray(jobs, settings, job_fn)
         else:
             from certgrasp_ros.batch.local import run_local
