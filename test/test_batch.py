@@ -12,6 +12,7 @@ import csv
 import json
 import os
 import signal
+import socket
 import sys
 from pathlib import Path
 
@@ -132,9 +133,13 @@ def ray_session(markers):
 
 
 def test_ray_gives_the_local_rows_and_plans(local_batch, ray_session, tmp_path, capsys):
-    """Five of the local batch's rectangles and its malformed objects as Ray tasks."""
+    """Five of the local batch's rectangles and its malformed objects as Ray tasks. Not
+    rect11x11: its QP polish has the least time to spare (HiGHS for at most 1.75 s, then
+    ProxQP, whose optimum differs in the last digits), and on a loaded machine that
+    margin, not the runner, can decide the plan."""
     local_catalogue, local_out, *_ = local_batch
-    catalogue = write_catalogue(tmp_path / "five.yaml", sizes=SIZES[:5])
+    five = [size for size in SIZES if size != (11, 11)][:5]
+    catalogue = write_catalogue(tmp_path / "five.yaml", sizes=five)
     out = tmp_path / "ray"
     assert main(["batch", str(catalogue), "-o", str(out), "--ray", "auto", *ARGS]) == 1
     assert "Ray tasks" in capsys.readouterr().out
@@ -150,8 +155,11 @@ def test_ray_gives_the_local_rows_and_plans(local_batch, ray_session, tmp_path, 
 
     # the certified set, the reasons, Q0 and the plan files
     assert same(ray_rows, catalogue) == same(local_rows, local_catalogue)
-    assert plans(out, ray_rows) == plans(local_out, local_rows)
-    assert len(plans(out, ray_rows)) == 5
+    ray_plans, local_plans = plans(out, ray_rows), plans(local_out, local_rows)
+    assert len(ray_plans) == 5
+    differ = {name: (ray_plans[name]["solver"], local_plans[name]["solver"])
+              for name in ray_plans if ray_plans[name] != local_plans.get(name)}
+    assert not differ
 
 
 def dies_once(name: str, obj, settings):
@@ -217,3 +225,33 @@ def test_random_catalogue_is_reproducible_and_checked():
             load_catalogue(bad)
     with pytest.raises(InputError, match="no such directory"):
         load_catalogue("/nonexistent/catalogue")
+
+
+def test_a_directory_catalogue_names_objects_by_file(tmp_path):
+    (tmp_path / "plate.yaml").write_text(yaml.safe_dump(rectangle(10, 8)))
+    (tmp_path / "bar.json").write_text(json.dumps(rectangle(12, 1.5)))
+    (tmp_path / "bad.yaml").write_text("polygon: [[0, 0], [1")
+    (tmp_path / "notes.txt").write_text("not an object")
+    entries = {e.name: e for e in load_catalogue(str(tmp_path))}
+    assert sorted(entries) == ["bad", "bar", "plate"]
+    assert entries["plate"].obj.name == "plate" and entries["bar"].error == ""
+    assert entries["bad"].obj is None and "malformed YAML" in entries["bad"].error
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(InputError, match="no object files"):
+        load_catalogue(str(tmp_path / "empty"))
+
+
+def test_bad_input_or_no_ray_cluster_is_one_line_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["batch", str(tmp_path / "missing"), "-o", str(out)]) == 2
+    assert main(["batch", "random:2:1", "-o", str(out), "--ray", "auto", "--workers", "2"]) == 2
+    assert main(["batch", "random:2:1", "-o", str(out), "--theta", "75"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and all(line.startswith("certgrasp batch: error:") for line in err)
+    with socket.socket() as sock:  # a loopback port that nothing listens on
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    assert main(["batch", "random:2:1", "-o", str(out), "--ray", f"127.0.0.1:{port}"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot reach the Ray head" in err
+    assert not out.exists()

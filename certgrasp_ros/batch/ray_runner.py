@@ -10,6 +10,7 @@ hard limit can be timed from then. Ray is an optional extra (`pip install .[ray]
 from __future__ import annotations
 
 import logging
+import socket
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -30,6 +31,7 @@ def connect(address: str) -> None:
     except ImportError:
         raise InputError("--ray needs Ray: pip install '.[ray]' (in the certgrasp_ros "
                          "source tree) on every machine of the cluster") from None
+    _check_reachable(address)
     if ray.is_initialized():
         return
     try:
@@ -37,6 +39,21 @@ def connect(address: str) -> None:
     except (ConnectionError, RuntimeError, ValueError) as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise InputError(f"--ray {address}: cannot join the Ray cluster: {first}") from None
+
+
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """A HOST:PORT (or ray://HOST:PORT) that refuses or drops a TCP connection is bad input
+    now: ray.init retries such an address for minutes before it gives up."""
+    if address in ("auto", "local"):
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        raise InputError(f"--ray {address}: expected auto, local, HOST:PORT or ray://HOST:PORT")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise InputError(f"--ray {address}: cannot reach the Ray head ({exc.strerror or exc})"
+                         ) from None
 
 
 def run_ray(jobs: list[tuple[str, object]], settings: JobSettings,
