@@ -134,9 +134,9 @@ def ray_session(markers):
 
 def test_ray_gives_the_local_rows_and_plans(local_batch, ray_session, tmp_path, capsys):
     """Five of the local batch's rectangles and its malformed objects as Ray tasks. Not
-    rect11x11: its QP polish has the least time to spare (HiGHS for at most 1.75 s, then
-    ProxQP, whose optimum differs in the last digits), and on a loaded machine that
-    margin, not the runner, can decide the plan."""
+    rect11x11: its model is the smallest, so its QP polish has the smallest HiGHS time
+    budget (past it ProxQP answers, with an optimum that differs in the last digits), and
+    on a loaded machine that budget, not the runner, can decide the plan."""
     local_catalogue, local_out, *_ = local_batch
     five = [size for size in SIZES if size != (11, 11)][:5]
     catalogue = write_catalogue(tmp_path / "five.yaml", sizes=five)
