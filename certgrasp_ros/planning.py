@@ -23,16 +23,25 @@ def robot_gripper_constraints(name: str):
 
 
 def add_joint_trajectory(plan: dict, name: str) -> str | None:
-    """Add the joint trajectory to a certified plan; returns a reason when it fails."""
+    """Add the joint trajectory to a certified plan; returns a reason when it fails (a
+    `Collision` reason when only the arms' links touch)."""
+    from certgrasp_ros.robot.errors import CollisionError
     from certgrasp_ros.robot.joint_trajectory import plan_joint_trajectory
 
     try:
         extra = plan_joint_trajectory(plan, name)
+    except CollisionError as exc:
+        return Collision(str(exc))
     except (InputError, NotCertifiedError, RuntimeError, ValueError) as exc:
         return str(exc)
     plan.update(extra)
     plan["robot"] = name
     return None
+
+
+class Collision(str):
+    """The reason a joint trajectory failed when its links touch: the plan may succeed with
+    the hands kept further apart."""
 
 
 def certify_joint_trajectory(plan: dict) -> str | None:
@@ -55,9 +64,26 @@ def certify_joint_trajectory(plan: dict) -> str | None:
 def plan_range(obj, options, robot: str | None = None,
                goal: tuple[float, float, float] | None = None) -> RangeOutcome:
     """One range: plan and verify and, for a robot, add the joint trajectory (a certified
-    plan without one is not usable); payload (planner result, plan dict)."""
+    plan without one is not usable); payload (planner result, plan dict). When the arms of
+    a certified plan collide, the range is planned once more with the hands separated only
+    along the middle one of the robot's separating directions (YuMi: side by side), with
+    its own time limit."""
+    outcome, collided = _plan_range_once(obj, options, robot, goal)
+    gc = options.gripper_constraints
+    if collided and gc is not None and len(gc.directions) > 1:
+        middle = len(gc.directions) // 2
+        strict = replace(options, gripper_constraints=replace(
+            gc, directions=gc.directions[middle:middle + 1]))
+        retry, _ = _plan_range_once(obj, strict, robot, goal)
+        if retry.certified:
+            return retry
+    return outcome
+
+
+def _plan_range_once(obj, options, robot, goal) -> tuple[RangeOutcome, bool]:
     from certgrasp_ros.planner import plan_grasp
 
+    collided = False
     result = plan_grasp(obj, options)
     certified, reason = result.certified, result.reason
     plan = result.plan_dict(obj)
@@ -66,12 +92,12 @@ def plan_range(obj, options, robot: str | None = None,
     if certified and robot:
         failure = add_joint_trajectory(plan, robot)
         if failure:
-            certified = False
+            certified, collided = False, isinstance(failure, Collision)
             reason = f"certified plan, but no executable joint trajectory: {failure}"
         elif failure := certify_joint_trajectory(plan):
             certified = False
             reason = f"certified plan, but its joint trajectory is not: {failure}"
-    return RangeOutcome(certified, reason, bool(result.attempts), (result, plan))
+    return RangeOutcome(certified, reason, bool(result.attempts), (result, plan)), collided
 
 
 def plan_request(obj, options, ranges: list[float], robot: str | None = None,

@@ -35,7 +35,9 @@ stream_rate_hz: 250
 # above, with the finger cylinders at full opening. The planner keeps the two footprints
 # hand_clearance (plus a margin of its own) apart along one of hand_separation_deg per
 # segment: directions (grasp frame) from the right hand to the left, so the left hand stays
-# on the left of the right one and the forearms do not cross over the object.
+# on the left of the right one and the forearms do not cross over the object. When the
+# links of a plan still touch, the range is planned again with the middle direction alone
+# (90 deg: the hands side by side).
 gripper_footprint: collision
 hand_clearance: 0.005
 hand_separation_deg: [45.0, 90.0, 135.0]

@@ -1,4 +1,4 @@
-"""The one error the robot layer raises when kinematics say no."""
+"""The errors the robot layer raises when kinematics say no."""
 
 from __future__ import annotations
 
@@ -7,3 +7,8 @@ class KinematicsError(RuntimeError):
     """A plan cannot be turned into an executable joint trajectory; the message says why
     (which waypoint, which finger, by how much). IK non-convergence is reported this way,
     never hidden."""
+
+
+class CollisionError(KinematicsError):
+    """Two links of the robot (or a link and the table) touch at some stream point: the
+    finger plan holds, the arms do not."""

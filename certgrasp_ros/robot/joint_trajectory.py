@@ -28,7 +28,7 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.robot.config import RobotConfig, load_robot_config
-from certgrasp_ros.robot.errors import KinematicsError
+from certgrasp_ros.robot.errors import CollisionError, KinematicsError
 from certgrasp_ros.robot.footprint import footprint_polygon
 from certgrasp_ros.robot.ik import arm_seeds, solve_arm_ik, solve_arm_ik_seeds
 from certgrasp_ros.robot.model import RobotModel
@@ -243,7 +243,7 @@ def _check_collisions(robot: RobotModel, samples: list[_Sample], qs: np.ndarray,
         least = min(least, contact.distance)
         if contact.distance < checker.clearance:
             depth = -contact.distance * 1e3
-            raise KinematicsError(
+            raise CollisionError(
                 f"{samples[int(follows[k])].label} (stream point {k}, t = "
                 f"{k / robot.cfg.stream_rate_hz:.3f} s): {contact.first} and {contact.second} "
                 + (f"overlap by {depth:.1f} mm" if depth > 0 else
