@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from certgrasp_ros.cli.main import main
 
@@ -320,7 +321,10 @@ def test_issue19_item6_bag_play_and_ctrl_c_on_record_exit_0(tmp_path):
                           "0", "--topics", "/joint_states", "--rate", "4")
         play_out, play_err = play.communicate(timeout=60)
         assert play.returncode == 0, play_err
-        assert "published 425 messages" in play_out
+        counts = {t["topic_metadata"]["name"]: t["message_count"] for t in yaml.safe_load(
+            (BAGS / "default_plan_joint_states" / "metadata.yaml").read_text())[
+            "rosbag2_bagfile_information"]["topics_with_message_count"]}
+        assert f"published {counts['/joint_states']} messages" in play_out
         assert "terminate called" not in play_err and "Traceback" not in play_err
         record.send_signal(signal.SIGINT)  # Ctrl-C
         out, err = record.communicate(timeout=30)

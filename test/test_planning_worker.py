@@ -38,18 +38,19 @@ def test_a_killed_call_ran_attempts_in_parallel_and_leaves_no_process():
     seen: list[int] = []
 
     def watch() -> None:  # the group while the call runs: the worker and its attempt pool
-        deadline = time.monotonic() + 12.0
+        deadline = time.monotonic() + 25.0
         while time.monotonic() < deadline and len(seen) < 2:
             seen[:] = _group(pgid)
             time.sleep(0.2)
 
-    # The T on YuMi at +-10 deg takes several attempts (about 30 s): ended after 15 s.
+    # The T on YuMi at +-10 deg takes several attempts (about 60 s, its final-grasp filter
+    # first): ended after 30 s.
     request = PlanRequest(object="T", theta_range_deg=10.0, time_limit_s=60.0, robot="yumi")
     watcher = threading.Thread(target=watch)
     watcher.start()
     try:
         with pytest.raises(TimeoutError, match="worker was stopped"):
-            worker.run(request, timeout_s=15.0)
+            worker.run(request, timeout_s=30.0)
     finally:
         watcher.join()
         worker.stop()

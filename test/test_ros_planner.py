@@ -27,7 +27,7 @@ def test_plan_file_is_reverified_and_published_latched(probe, node_procs, plan_f
     answer = probe.call(Trigger, "/plan_grasp", timeout=120)
     assert answer.success, answer.message
     assert answer.message.startswith("certified grasp of square: loaded and re-verified")
-    assert "Q0 theta in [-9.0, 9.0] deg" in answer.message
+    assert "Q0 theta in [-3.5, 3.5] deg" in answer.message  # the fixture plan's Q0
     # subscribers that join after the answer still get the plan (transient local)
     for msg_type, topic in (
         (JointTrajectoryMsg, "/certified_grasp/joint_trajectory"),
@@ -42,7 +42,7 @@ def test_plan_file_is_reverified_and_published_latched(probe, node_procs, plan_f
     assert traj.header.stamp == cert.header.stamp == markers.markers[1].header.stamp
     values = status_values(cert)
     assert values["certificate.certified"] == "true" and values["object"] == "square"
-    assert values["certificate.q0.theta_range_deg"] == "[-9.0, 9.0]"
+    assert values["certificate.q0.theta_range_deg"] == "[-3.5, 3.5]"
     spaces = {m.ns for m in markers.markers}
     assert {"object", "finger_paths", "q0"} <= spaces
     assert markers.markers[1].header.frame_id == "yumi_base_link"
