@@ -120,3 +120,16 @@ def test_square_robot_plan_is_certified_and_runs_on_yumi(tmp_path):
     summary = check_joint_trajectory(plan, "yumi")
     assert summary["max_finger_error_m"] < 1e-3
     assert plan["kinematics"]["max_finger_error_m"] < 1e-3
+
+
+def test_no_holdable_final_grasp_is_said_so():
+    """rpg04's form-closure grasps all spread the fingers beyond what two YuMi hands can
+    hold: the planner says that it is the grippers, not the object's facets."""
+    import math
+
+    from certgrasp_ros.planner import PlanOptions, plan_grasp
+
+    result = plan_grasp(load_object("rpg04"), PlanOptions(
+        theta=math.radians(15), time_limit=30, gripper_constraints=gripper_constraints("yumi")))
+    assert not result.certified and not result.attempts
+    assert "grippers can hold" in result.reason

@@ -195,10 +195,14 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
     gap = 2.0 * radius * CM + 0.2
     candidates = grasp_candidates(om.facets, options.fingers, gap,
                                   deadline=t_start + options.time_limit)
-    if options.gripper_constraints is not None:  # only final grasps the grippers can hold
+    if options.gripper_constraints is not None and candidates:  # grasps the grippers can hold
         from certgrasp_ros.planner.gripper_candidates import gripper_grasp_candidates
 
         candidates = gripper_grasp_candidates(om, candidates, options.gripper_constraints, gap)
+        if not candidates:
+            return _failed("no final grasp in first-order form closure that the robot's "
+                           "grippers can hold (stroke, reach, the two hands' footprints)", [],
+                           t_start, options, radius)
     if not candidates:
         return _failed("no final grasp in first-order form closure exists on this object's "
                        "facets for the finger radius (contacts do not fit)", [], t_start,
