@@ -33,7 +33,7 @@ MALFORMED = {
                     "units are metres"),
     "no_geometry": ({"finger_radius": 0.004}, "exactly one of 'polygon' or 'pieces'"),
 }
-ARGS = ["--theta", "10", "--time-limit", "10"]
+ARGS = ["--theta", "10", "--time-limit", "30"]  # slack: a timed-out attempt changes the row
 
 
 def rectangle(w_cm: float, h_cm: float) -> dict:

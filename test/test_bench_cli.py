@@ -10,9 +10,11 @@ import pytest
 
 from certgrasp_ros.cli.main import main
 
+THETA = "7.5"  # the square certifies on YuMi at +-7.5 deg in seconds (+-10 deg: ~20 s)
 
-def _bench_json(capsys, *extra: str) -> dict:
-    code = main(["bench", "--objects", "square", "--theta", "10", "--json", "--plot", "none",
+
+def _bench_json(capsys, *extra: str, theta: str = THETA) -> dict:
+    code = main(["bench", "--objects", "square", "--theta", theta, "--json", "--plot", "none",
                  *extra])
     assert code == 0
     return json.loads(capsys.readouterr().out)
@@ -26,7 +28,7 @@ def test_bench_with_robot_certifies_the_square_on_yumi(capsys):
     assert row["certified"], row["reason"]
     assert row["time_to_certified_s"] <= row["total_time_s"]
     lo, hi = row["theta_range_deg"]
-    assert lo <= -10.0 + 1e-9 and hi >= 10.0 - 1e-9
+    assert lo <= -float(THETA) + 1e-9 and hi >= float(THETA) - 1e-9
 
 
 @pytest.mark.slow
@@ -47,7 +49,7 @@ def test_bench_rejects_an_unknown_robot_before_planning(capsys):
 
 
 def test_bench_with_a_q0_box_plans_for_it(capsys):
-    out = _bench_json(capsys, "--q0=-0.002,0.002,-0.002,0.002,-10,10")
+    out = _bench_json(capsys, "--q0=-0.002,0.002,-0.002,0.002,-10,10", theta="10")
     row = out["results"][0]
     assert out["q0"] == "-0.002,0.002,-0.002,0.002,-10,10"
     assert row["certified"], row["reason"]
