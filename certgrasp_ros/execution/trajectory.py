@@ -146,3 +146,21 @@ def max_segment_velocity(traj: JointTrajectory) -> np.ndarray:
 def points_at_rate(duration: float, rate_hz: float) -> int:
     """Number of references streamed for a trajectory: t = 0, 1/rate, ... and the end point."""
     return int(math.ceil(duration * rate_hz - 1e-9)) + 1
+
+
+_KNOT_GAP_S = 1e-9  # s: a stream sample this close to a trajectory point is that point
+
+
+def stream_samples(traj: JointTrajectory, rate_hz: float) -> JointTrajectory:
+    """The configurations the executor streams (t = k / rate, the end point) together with
+    the trajectory's own points, in time order."""
+    n = points_at_rate(traj.duration, rate_hz)
+    stream = np.minimum(np.arange(n) / rate_hz, traj.duration)
+    knots = traj.times
+    near = np.min(np.abs(stream[:, None] - knots[None, :]), axis=1) <= _KNOT_GAP_S
+    times = np.union1d(knots, stream[~near])
+    times = times[times >= knots[0]]  # before its first point the stream holds that point
+    positions = np.column_stack(
+        [np.interp(times, knots, traj.positions[:, j]) for j in range(traj.positions.shape[1])]
+    )
+    return JointTrajectory(traj.joint_names, times, positions)

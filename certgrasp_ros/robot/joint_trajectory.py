@@ -213,28 +213,19 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
     return summary
 
 
-def stream_samples(qs: np.ndarray, times: np.ndarray, rate_hz: float
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """The joint points an executor streams at `rate_hz` (linear interpolation in joint
-    space between the trajectory's points), with the index of the point each one follows."""
-    t = np.arange(0.0, float(times[-1]), 1.0 / rate_hz)
-    t = np.append(t, times[-1]) if t.size == 0 or t[-1] < times[-1] else t
-    seg = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2) \
-        if len(times) > 1 else np.zeros(len(t), int)
-    if len(times) == 1:
-        return np.repeat(qs[:1], len(t), axis=0), seg
-    s = np.clip((t - times[seg]) / (times[seg + 1] - times[seg]), 0.0, 1.0)[:, None]
-    return (1 - s) * qs[seg] + s * qs[seg + 1], seg
-
-
 def _check_collisions(robot: RobotModel, samples: list[_Sample], qs: np.ndarray,
                       times: np.ndarray) -> float:
     """Least link distance (m) over every stream point; raises KinematicsError on contact."""
+    from certgrasp_ros.execution.trajectory import JointTrajectory, stream_samples
     from certgrasp_ros.robot.collision import CollisionChecker
 
     checker = CollisionChecker(robot)
     idx = robot.joint_indices()
-    stream, follows = stream_samples(qs, times, robot.cfg.stream_rate_hz)
+    sampled = stream_samples(JointTrajectory(tuple(robot.joint_names()), times, qs),
+                             robot.cfg.stream_rate_hz)
+    stream = sampled.positions
+    follows = np.clip(np.searchsorted(times, sampled.times, side="right") - 1, 0,
+                      len(samples) - 1)
     least = np.inf
     for k, q in enumerate(stream):
         q_full = robot.q_neutral.copy()
@@ -244,8 +235,8 @@ def _check_collisions(robot: RobotModel, samples: list[_Sample], qs: np.ndarray,
         if contact.distance < checker.clearance:
             depth = -contact.distance * 1e3
             raise CollisionError(
-                f"{samples[int(follows[k])].label} (stream point {k}, t = "
-                f"{k / robot.cfg.stream_rate_hz:.3f} s): {contact.first} and {contact.second} "
+                f"{samples[int(follows[k])].label} (t = {sampled.times[k]:.3f} s): "
+                f"{contact.first} and {contact.second} "
                 + (f"overlap by {depth:.1f} mm" if depth > 0 else
                    f"are {-depth:.1f} mm apart, less than the clearance "
                    f"{checker.clearance * 1e3:.1f} mm"))

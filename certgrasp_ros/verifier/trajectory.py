@@ -29,9 +29,7 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution.certified_trajectory import trajectory_digest
-from certgrasp_ros.execution.trajectory import JointTrajectory, trajectory_from_plan
-
-_KNOT_GAP_S = 1e-9  # a stream sample this close to a trajectory point is that point
+from certgrasp_ros.execution.trajectory import stream_samples, trajectory_from_plan
 
 
 @dataclass
@@ -58,23 +56,6 @@ class TrajectoryCheck:
             "check_time_s": round(self.check_time_s, 3),
             **self.summary,
         }
-
-
-def stream_samples(traj: JointTrajectory, rate_hz: float) -> JointTrajectory:
-    """The configurations the executor streams (t = k / rate, the end point) together with
-    the trajectory's own points, in time order."""
-    from certgrasp_ros.execution.trajectory import points_at_rate
-
-    n = points_at_rate(traj.duration, rate_hz)
-    stream = np.minimum(np.arange(n) / rate_hz, traj.duration)
-    knots = traj.times
-    near = np.min(np.abs(stream[:, None] - knots[None, :]), axis=1) <= _KNOT_GAP_S
-    times = np.union1d(knots, stream[~near])
-    times = times[times >= knots[0]]  # before its first point the stream holds that point
-    positions = np.column_stack(
-        [np.interp(times, knots, traj.positions[:, j]) for j in range(traj.positions.shape[1])]
-    )
-    return JointTrajectory(traj.joint_names, times, positions)
 
 
 def _robot_config(plan: dict):
