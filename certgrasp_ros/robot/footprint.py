@@ -44,6 +44,17 @@ def footprint_polygon(robot: RobotModel) -> np.ndarray:
     return pts[ConvexHull(pts).vertices]
 
 
+def placed_footprint(finger_a, finger_b, polygon) -> np.ndarray:
+    """`polygon` (tool frame) placed around the midpoint of two fingers (plane coordinates),
+    its x axis along a -> b: where a gripper holding them covers the plane."""
+    a, b = np.asarray(finger_a, float)[:2], np.asarray(finger_b, float)[:2]
+    d = b - a
+    norm = float(np.linalg.norm(d))
+    u = d / norm if norm > 0 else np.array([1.0, 0.0])
+    n = np.array([-u[1], u[0]])
+    return 0.5 * (a + b) + np.asarray(polygon, float) @ np.array([u, n])
+
+
 def plan_footprints(plan: dict) -> list[list[np.ndarray]]:
     """Per waypoint, each gripper's footprint (k, 2) in the plan's goal frame, at the yaw its
     two fingers give: what `certgrasp show` draws of a robot plan."""
@@ -53,12 +64,7 @@ def plan_footprints(plan: dict) -> list[list[np.ndarray]]:
     polygon = footprint_polygon(robot)
     out = []
     for fingers in np.asarray(plan["waypoints"], float):
-        hands = []
-        for arm in robot.arms.values():
-            i, j = arm.config.planner_fingers
-            d = fingers[j] - fingers[i]
-            u = d / max(float(np.linalg.norm(d)), 1e-12)
-            n = np.array([-u[1], u[0]])
-            hands.append(0.5 * (fingers[i] + fingers[j]) + polygon @ np.array([u, n]))
-        out.append(hands)
+        out.append([placed_footprint(fingers[arm.config.planner_fingers[0]],
+                                     fingers[arm.config.planner_fingers[1]], polygon)
+                    for arm in robot.arms.values()])
     return out

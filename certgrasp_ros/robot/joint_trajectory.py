@@ -29,7 +29,7 @@ import numpy as np
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.robot.config import RobotConfig, load_robot_config
 from certgrasp_ros.robot.errors import CollisionError, KinematicsError
-from certgrasp_ros.robot.footprint import footprint_polygon
+from certgrasp_ros.robot.footprint import footprint_polygon, placed_footprint
 from certgrasp_ros.robot.ik import arm_seeds, solve_arm_ik, solve_arm_ik_seeds
 from certgrasp_ros.robot.model import RobotModel
 from certgrasp_ros.robot.time_parametrization import segment_times
@@ -248,12 +248,7 @@ def footprint(finger_a: np.ndarray, finger_b: np.ndarray, polygon):
     the closing axis) around the midpoint of its two fingers, turned with them."""
     from shapely.geometry import Polygon
 
-    a, b = np.asarray(finger_a, float), np.asarray(finger_b, float)
-    d = b - a
-    u = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else np.array([1.0, 0.0])
-    n = np.array([-u[1], u[0]])
-    c = 0.5 * (a + b)
-    return Polygon([c + x * u + y * n for x, y in np.asarray(polygon, float)])
+    return Polygon(placed_footprint(finger_a, finger_b, polygon))
 
 
 def check_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:

@@ -61,9 +61,11 @@ def gripper_constraint_data(cfg: RobotConfig | str, *,
             "footprint": polygon,
             "yaw_half_width": cfg.yaw_half_width,
         })
-    directions = cfg.hand_separation or tuple(2 * math.pi * k / 8 for k in range(8))
+    # None: the planner's own set of separating directions (all round, so any goal yaw)
+    directions = None if cfg.hand_separation is None else tuple(
+        math.remainder(a - gyaw, 2 * math.pi) for a in cfg.hand_separation)
     return {"grippers": grippers, "hand_clearance": cfg.hand_clearance + CLEARANCE_MARGIN,
-            "directions": tuple(math.remainder(a - gyaw, 2 * math.pi) for a in directions)}
+            "directions": directions}
 
 
 def gripper_constraints(cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0, 0.0, 0.0),
@@ -79,5 +81,6 @@ def gripper_constraints(cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0,
                              name=g["name"], footprint=g["footprint"],
                              yaw_half_width=g["yaw_half_width"])
                      for g in data["grippers"])
+    chosen = {} if data["directions"] is None else {"directions": data["directions"]}
     return GripperConstraints(grippers=grippers, hand_clearance=data["hand_clearance"],
-                              directions=data["directions"])
+                              **chosen)
