@@ -13,6 +13,8 @@ certgrasp_executor:
     duration_factor: 1.1           # abort if execution > duration x factor + margin
     duration_margin_s: 0.5
     require_certificate: true      # execute only with a certified certificate of the same stamp naming it (sha256)
+    require_object_in_q0: true     # with an /object_in_q0 publisher: start only on its latest verdict "inside" (after the certificate)
+    object_verdict_max_age_s: 10.0 # refuse an older verdict (s); 0: any age
     hold_stream: true              # keep streaming the held reference after end/abort/cancel
     busy_wait_s: 0.0002            # spin this long before each deadline (jitter vs CPU)
     realtime_priority: 50          # SCHED_FIFO for the stream, as ros2_control tries (warns if not permitted); 0 = off

@@ -40,6 +40,9 @@ class BagRecorder:
         self.topics = [t if t.startswith("/") else "/" + t for t in topics]
         self.counts = dict.fromkeys(self.topics, 0)
         self._lock = threading.Lock()
+        # discovery runs from the timer and once here: with the node already spinning in
+        # another thread both can meet a new topic at the same moment
+        self._discovery = threading.Lock()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
         self._connections: dict[str, object] = {}
@@ -49,6 +52,10 @@ class BagRecorder:
         self._discover()
 
     def _discover(self) -> None:
+        with self._discovery:
+            self._discover_new()
+
+    def _discover_new(self) -> None:
         types = dict(self.node.get_topic_names_and_types())
         for topic in self.topics:
             if topic in self._connections or topic not in types:

@@ -46,6 +46,17 @@ class MirrorHardware:
                 if math.isnan(self.position.get(n, math.nan)) and math.isfinite(v):
                     self.position[n] = float(v)
 
+    def reset(self, names: Sequence[str], positions: Sequence[float]) -> None:
+        """Put the joints at these positions, at rest: the mock's stand-in for moving the
+        robot back to a trajectory's start between runs."""
+        with self._lock:
+            for n, v in zip(names, positions, strict=True):
+                if n not in self.position:
+                    self.names.append(n)
+                self.position[n] = float(v)
+                self.velocity[n] = 0.0
+            self._last_time = None
+
     def command(self, names: Sequence[str], positions: Sequence[float], now: float) -> None:
         """Apply one position command at monotonic time `now` (s)."""
         with self._lock:

@@ -22,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
@@ -37,6 +38,7 @@ from certgrasp_ros.execution import (
     limits_from_urdf,
     start_state_problem,
 )
+from certgrasp_ros.execution.object_check import ObjectVerdict, object_problem
 from certgrasp_ros.nodes.node_support import (
     LATCHED_QOS,
     STREAM_QOS,
@@ -167,6 +169,21 @@ class ExecutorNode(Node):
             "Execute only a trajectory whose certificate (same stamp) is certified and names "
             "it by its digest",
         )
+        self.require_object = declare(
+            self,
+            "require_object_in_q0",
+            True,
+            "While a node publishes /object_in_q0 (apriltag_pose), start only on its latest "
+            "verdict 'inside', given after the current certificate",
+        )
+        self.verdict_max_age = declare(
+            self,
+            "object_verdict_max_age_s",
+            10.0,
+            "require_object_in_q0: refuse a verdict older than this (s); 0: any age",
+            low=0.0,
+            high=3600.0,
+        )
         self.hold_stream = declare(
             self,
             "hold_stream",
@@ -216,6 +233,8 @@ class ExecutorNode(Node):
         self.certificate_stamp: tuple[int, int] | None = None
         self.certificate_ok = False
         self.certificate_values: dict[str, str] = {}
+        self.certificate_received: float | None = None
+        self.object_verdict: ObjectVerdict | None = None
         self.streamer: TrajectoryStreamer | None = None
         self.tracking_error = float("nan")
         self.max_tracking_error = 0.0
@@ -235,6 +254,7 @@ class ExecutorNode(Node):
             DiagnosticArray, "/certified_grasp/certificate", self._on_certificate, LATCHED_QOS
         )
         self.create_subscription(JointState, "/joint_states", self._on_joint_state, STREAM_QOS)
+        self.create_subscription(Bool, "/object_in_q0", self._on_object_in_q0, 10)
         self.create_service(Trigger, "/execute_grasp", self._on_execute)
         self.create_service(Trigger, "/cancel_grasp", self._on_cancel)
         self.create_timer(1.0 / status_rate, self.publish_status)
@@ -265,6 +285,8 @@ class ExecutorNode(Node):
                 "duration_factor": "duration_factor",
                 "duration_margin_s": "duration_margin",
                 "require_certificate": "require_certificate",
+                "require_object_in_q0": "require_object",
+                "object_verdict_max_age_s": "verdict_max_age",
                 "hold_stream": "hold_stream",
                 "busy_wait_s": "spin_s",
             }.get(p.name)
@@ -294,6 +316,11 @@ class ExecutorNode(Node):
             self.certificate_stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
             self.certificate_ok = certificate_is_certified(msg)
             self.certificate_values = status_values(msg, CERTIFICATE_STATUS_NAME)
+            self.certificate_received = time.monotonic()
+
+    def _on_object_in_q0(self, msg: Bool) -> None:
+        with self._lock:
+            self.object_verdict = ObjectVerdict(bool(msg.data), time.monotonic())
 
     def _on_joint_state(self, msg: JointState) -> None:
         self.monitor.update(msg.name, msg.position, time.monotonic())
@@ -324,8 +351,18 @@ class ExecutorNode(Node):
             )
             if problem:
                 return problem
-        names = self.trajectory.joint_names
         now = time.monotonic()
+        problem = object_problem(
+            self.require_object,
+            self.count_publishers("/object_in_q0"),
+            self.object_verdict,
+            self.certificate_received,
+            now,
+            self.verdict_max_age,
+        )
+        if problem:
+            return problem
+        names = self.trajectory.joint_names
         age = self.monitor.age(names, now)
         if age > self.state_timeout:
             missing = self.monitor.missing(names)

@@ -1,6 +1,9 @@
 """Mock hardware node `certgrasp_mock_hardware`: `/yumi/joint_command` in, `/joint_states` out.
 
-Mode `mirror`: the state follows the command (ros2_control mock components: NaN ignored,
+Mode `twin`: mirror, plus the object on the table pushed by the fingers at the streamed
+joints (MuJoCo, forward kinematics of the URDF), its true pose and a colour camera looking at
+it (nodes/mock_hardware_twin.py). Mode `mirror`: the state follows the command
+(ros2_control mock components: NaN ignored,
 `position_state_following_offset`, `disable_commands`, initial values per joint from
 `initial_positions` or, if `initial_from_trajectory`, from the start of the latched
 certified trajectory). Mode `playback`: recorded fake joint states from an MCAP rosbag2
@@ -25,6 +28,7 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution import DeadlineTicker
 from certgrasp_ros.mock_hardware import MirrorHardware, PlaybackHardware, Recording
+from certgrasp_ros.nodes.mock_hardware_twin import TwinPart
 from certgrasp_ros.nodes.node_support import (
     LATCHED_QOS,
     STREAM_QOS,
@@ -44,9 +48,10 @@ class MockHardwareNode(Node):
             self,
             "mode",
             "mirror",
-            "mirror (state = command) or playback (bag)",
+            "mirror (state = command), twin (mirror + the object's physics and a camera) or "
+            "playback (bag)",
             read_only=True,
-            constraints="one of: mirror, playback",
+            constraints="one of: mirror, twin, playback",
         )
         rate = declare(
             self,
@@ -128,13 +133,16 @@ class MockHardwareNode(Node):
 
         self.mirror: MirrorHardware | None = None
         self.playback: PlaybackHardware | None = None
-        if self.mode == "mirror":
+        self.twin: TwinPart | None = None
+        if self.mode in ("mirror", "twin"):
             if initial and len(initial) != len(names):
                 raise InputError(
                     f"initial_positions has {len(initial)} values for {len(names)} joint_names"
                 )
             seed = dict(zip(names, initial, strict=True)) if initial else {}
             self.mirror = MirrorHardware(names, seed, offset, self.disable_commands)
+            if self.mode == "twin":
+                self.twin = TwinPart(self, self.mirror)
         elif self.mode == "playback":
             if not bag:
                 raise InputError("mode playback needs the parameter bag (a rosbag2 directory)")
@@ -145,7 +153,7 @@ class MockHardwareNode(Node):
                 f"{rec.duration:.2f} s after the {rec.aligned_to}"
             )
         else:
-            raise InputError(f"mode must be mirror or playback, got '{self.mode}'")
+            raise InputError(f"mode must be mirror, twin or playback, got '{self.mode}'")
         self.add_on_set_parameters_callback(self._on_parameters)
 
         self.state_pub = self.create_publisher(JointState, "/joint_states", STREAM_QOS)
@@ -195,7 +203,7 @@ class MockHardwareNode(Node):
         return SetParametersResult(successful=True)
 
     def _on_command(self, msg: JointState) -> None:
-        hardware = self.mirror or self.playback
+        hardware = (self.twin and self.twin.twin) or self.mirror or self.playback
         hardware.command(msg.name, msg.position, time.monotonic())
 
     def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
@@ -209,6 +217,8 @@ class MockHardwareNode(Node):
         clock = self.get_clock()
         while not self._stop.is_set():
             ticker.wait()
+            if self.twin is not None:
+                self.twin.tick(time.monotonic(), clock.now().to_msg())
             if self.mirror is not None:
                 names, pos, vel = self.mirror.state()
             else:
@@ -238,6 +248,8 @@ class MockHardwareNode(Node):
     def close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2.0)
+        if self.twin is not None:
+            self.twin.close()
 
 
 def main(args: list[str] | None = None) -> int:

@@ -52,6 +52,10 @@ class SceneOptions:
     inertia_time: float = 1e-3  # s: mass / damping, << the time a finger needs per mm
     contact_time: float = 1e-3  # s: solref time constant (>= 2 timesteps)
     height: float = 0.02  # m: extrusion height of the object
+    # Fingers also slide vertically (a third joint; cylinder from the finger tip upwards):
+    # a robot's fingers come down from above, and only touch the object's sides once their
+    # tips are below its top face.
+    vertical_fingers: bool = False
 
 
 def _mesh_vertices(piece: np.ndarray, height: float) -> str:
@@ -83,11 +87,16 @@ def scene_xml(pieces: list, props: MassProperties, finger_radius: float, n_finge
         geoms.append(f'<geom name="piece{i}" type="mesh" mesh="piece{i}" {contact} '
                      'contype="1" conaffinity="2" rgba="0.6 0.4 0.8 1"/>')
     half = options.height
+    body_z, geom_z, lift = options.height / 2, 0.0, ""
+    if options.vertical_fingers:
+        body_z, geom_z = 0.0, half
+        lift = '<joint name="finger{k}_z" type="slide" axis="0 0 1"/>'
     fingers = [
-        f'<body name="finger{k}" pos="0 0 {options.height / 2:.6g}">'
+        f'<body name="finger{k}" pos="0 0 {body_z:.6g}">'
         f'<joint name="finger{k}_x" type="slide" axis="1 0 0"/>'
-        f'<joint name="finger{k}_y" type="slide" axis="0 1 0"/>'
-        f'<geom name="finger{k}" type="cylinder" size="{finger_radius:.9g} {half:.6g}" '
+        f'<joint name="finger{k}_y" type="slide" axis="0 1 0"/>' + lift.format(k=k)
+        + f'<geom name="finger{k}" type="cylinder" pos="0 0 {geom_z:.6g}" '
+        f'size="{finger_radius:.9g} {half:.6g}" '
         f'mass="{FINGER_MASS:.6g}" {contact} contype="2" conaffinity="1" '
         'rgba="0.2 0.4 0.9 1"/></body>'
         for k in range(n_fingers)

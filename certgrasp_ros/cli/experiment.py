@@ -1,0 +1,302 @@
+"""Run the paper's robot experiment on the physics twin: plan once, then place, look, grasp.
+
+Brings the graph up as `demo` does, with the mock hardware in `twin` mode (the object on a
+MuJoCo table, pushed by fingers at the forward kinematics of the streamed joints, seen by a
+synthetic colour camera), plans through `/plan_grasp` (or loads --plan-file), and then per
+placement: joints back to the trajectory's start (`/mock_hardware/reset`), the object put at
+a pose (`/mock_hardware/set_object_pose`), apriltag_pose's verdict on the twin's camera
+frames, `/execute_grasp`, the end of the stream, the object's final pose. Inside placements
+come from the verifier's Q0 (within the box the camera judges against); `--outside N` adds N
+just outside Q0, which the camera must call outside and the executor must refuse. Writes one
+MCAP bag per placement, `summary.json` and `experiment.png` (Fig. 11 style) under -o DIR.
+Exit 0 when every inside placement ended at the goal (2 mm, 1 degree) and every outside one
+was refused; 1 otherwise; 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+from certgrasp_ros.errors import InputError, NotCertifiedError
+
+RUN_TOPICS = [
+    "/joint_states",
+    "/yumi/joint_command",
+    "/executor/status",
+    "/mock_hardware/object_pose",
+    "/mock_hardware/twin",
+    "/object_in_q0",
+    "/object_placement",
+    "/camera/camera/color/image_raw",
+    "/camera/camera/color/camera_info",
+    "/certified_grasp/joint_trajectory",
+    "/certified_grasp/certificate",
+]
+TERMINAL = ("succeeded", "aborted", "cancelled")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("object", help="benchmark name (T, rpg01, ..., square) or object file")
+    parser.add_argument("--robot", default="yumi", help="robot configuration (default yumi)")
+    parser.add_argument("--placements", type=int, default=10,
+                        help="placements inside the certified Q0 (default 10)")
+    parser.add_argument("--outside", type=int, default=0,
+                        help="placements just outside Q0, which must be refused (default 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the placements")
+    parser.add_argument("--friction", type=float, default=0.0,
+                        help="finger-object friction in the twin (default 0, frictionless)")
+    parser.add_argument("--theta", type=float, default=0.0,
+                        help="rotational range +-DEG to plan (default: the widest certified)")
+    parser.add_argument("--steps", type=int, default=5, help="time steps N_T (default 5)")
+    parser.add_argument("--q0", default="", metavar="x1,x2,y1,y2,th1,th2",
+                        help="box of initial poses the plan must hold (m, deg)")
+    parser.add_argument("--time-limit", type=float, default=60.0,
+                        help="planner time limit per range (s, default 60)")
+    parser.add_argument("--plan-file", default=None,
+                        help="use this plan (re-verified by the planner node) instead of planning")
+    parser.add_argument("-o", "--out", required=True,
+                        help="output directory (must be new or empty)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--timeout", type=float, default=900.0, help="give up after S seconds")
+
+
+def _check(args: argparse.Namespace) -> Path:
+    if args.placements < 0 or args.outside < 0 or args.placements + args.outside == 0:
+        raise InputError("--placements and --outside must be >= 0, and not both 0")
+    if not (math.isfinite(args.friction) and 0.0 <= args.friction <= 2.0):
+        raise InputError(f"--friction must be in [0, 2], got {args.friction}")
+    if not (math.isfinite(args.theta) and 0.0 <= args.theta <= 90.0):
+        raise InputError(f"--theta must be in [0, 90] degrees (0: widest), got {args.theta}")
+    if args.plan_file and not Path(args.plan_file).is_file():
+        raise InputError(f"plan file {args.plan_file} does not exist")
+    if args.q0:
+        from certgrasp_ros.verifier.certificate import parse_q0_box
+
+        parse_q0_box(args.q0, args.theta or None)
+    from certgrasp_ros.geometry.objects import load_object
+    from certgrasp_ros.paths import config_path
+
+    load_object(args.object)  # unknown object: one line, before any node starts
+    if not config_path(f"{args.robot}.yaml").is_file():
+        raise InputError(f"no robot configuration config/{args.robot}.yaml")
+    out = Path(args.out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise InputError(f"output directory {out} exists and is not empty")
+    return out
+
+
+def main(args: argparse.Namespace) -> int:
+    from certgrasp_ros.cli.demo import _Graph
+    from certgrasp_ros.paths import config_path
+
+    out = _check(args)
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    planner = {"object": args.object, "steps": str(args.steps),
+               "theta_range_deg": repr(float(args.theta)), "robot": args.robot,
+               "time_limit_s": repr(float(args.time_limit)),
+               "output_dir": str((out / "plans").resolve())}
+    if args.q0:
+        planner["q0_box"] = args.q0
+    if args.plan_file:
+        planner["plan_file"] = str(Path(args.plan_file).resolve())
+    graph = _Graph(out / "logs")
+    graph.start("mock_hardware", config_path("mock_hardware.params.yaml"),
+                {"mode": "twin", "object": args.object, "friction": repr(float(args.friction)),
+                 "robot_config": args.robot})
+    graph.start("planner", config_path("planner.params.yaml"), planner)
+    # the twin resets the joints between runs: a held final reference would undo that
+    graph.start("executor", config_path("executor.params.yaml"), {"hold_stream": "false"})
+    graph.start("apriltag_pose", None, {"image_qos": "reliable", "object": args.object})
+    try:
+        summary = _run(args, graph, out)
+    finally:
+        graph.stop()
+    _report(summary, out, args.json)
+    inside_ok = summary["success_rate"] in (None, 1.0)
+    return 0 if inside_ok and summary["outside_refused"] == summary["outside"] else 1
+
+
+def _run(args: argparse.Namespace, graph, out: Path) -> dict:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped
+    from std_msgs.msg import Bool
+
+    from certgrasp_ros.experiment.client import GraphClient
+    from certgrasp_ros.experiment.placements import PlacementPlan, summary
+    from certgrasp_ros.plan_file import load_plan
+
+    client = GraphClient("certgrasp_experiment", time.monotonic() + args.timeout, graph.dead)
+    try:
+        for msg_type, topic in ((DiagnosticArray, "/executor/status"),
+                                (DiagnosticArray, "/mock_hardware/twin"),
+                                (DiagnosticArray, "/object_placement"),
+                                (PoseStamped, "/mock_hardware/object_pose"),
+                                (Bool, "/object_in_q0")):
+            client.keep(msg_type, topic)
+        place_pub = client.node.create_publisher(PoseStamped, "/mock_hardware/set_object_pose", 10)
+        _say(f"certgrasp experiment: nodes up; planning {args.object} on {args.robot}")
+        planned = client.call("/plan_grasp")
+        _say(f"  /plan_grasp: {'OK' if planned.success else 'FAILED'} - {planned.message}")
+        if not planned.success:
+            raise NotCertifiedError(planned.message.removeprefix("not certified: "))
+        plan_path = Path(args.plan_file) if args.plan_file else _newest(out / "plans")
+        plan = load_plan(plan_path)
+        placement = PlacementPlan.from_plan(plan)
+        match = re.search(r"±([0-9.]+)°", planned.message)
+        theta = float(match.group(1)) if match else (args.theta or None)  # None: a loaded plan
+        import numpy as np
+
+        rng = np.random.default_rng(args.seed)
+        poses = [("inside", q) for q in placement.inside(args.placements, rng)] if \
+            args.placements else []
+        poses += [("outside", q) for q in placement.outside(args.outside)]
+        runs = []
+        for i, (kind, q) in enumerate(poses):
+            run = _one_run(client, place_pub, placement, kind, q, out / "bags" / f"run_{i:02d}")
+            runs.append(run)
+            _say(_run_line(i, len(poses), run))
+        result = summary(args.object, theta, args.friction, runs)
+        result["plan_file"] = str(plan_path)
+        result["figure"] = str(out / "experiment.png")
+        from certgrasp_ros.experiment.figure import write_experiment_figure
+        from certgrasp_ros.robot.config import load_robot_config
+
+        cfg = load_robot_config(args.robot)
+        write_experiment_figure(out / "experiment.png", result, plan["object"]["pieces"],
+                                plan["waypoints"], float(plan["finger_radius"]),
+                                placement.goal, cfg.grasp_xyz[:2])
+        return result
+    finally:
+        client.close()
+
+
+def _newest(directory: Path) -> Path:
+    plans = sorted(directory.glob("*.json"), key=lambda p: p.stat().st_mtime)
+    if not plans:
+        raise NotCertifiedError(f"the planner wrote no plan file to {directory}")
+    return plans[-1]
+
+
+def _status(client, topic: str) -> tuple[dict, float]:
+    from certgrasp_ros.ros_messages import status_values, to_seconds
+
+    msg, _ = client.latest.get(topic, (None, 0.0))
+    if msg is None:
+        return {}, 0.0
+    values = status_values(msg)
+    values["message"] = msg.status[0].message if msg.status else ""
+    return values, to_seconds(msg.header.stamp)
+
+
+def _object_pose(client) -> tuple[list[float], float] | None:
+    from certgrasp_ros.nodes.mock_hardware_twin import yaw_of
+    from certgrasp_ros.ros_messages import to_seconds
+
+    msg, _ = client.latest.get("/mock_hardware/object_pose", (None, 0.0))
+    if msg is None:
+        return None
+    pose = [msg.pose.position.x, msg.pose.position.y, yaw_of(msg.pose.orientation)]
+    return pose, to_seconds(msg.header.stamp)
+
+
+def _one_run(client, place_pub, placement, kind: str, q, bag: Path) -> dict:
+    """Reset, place, look, execute, read: one placement's record."""
+    from certgrasp_ros.bags.recorder import BagRecorder
+    from certgrasp_ros.experiment.placements import compose, score
+    from certgrasp_ros.nodes.mock_hardware_twin import planar_pose_msg
+
+    recorder = BagRecorder(client.node, bag, RUN_TOPICS)
+    try:
+        client.wait(lambda: recorder.matched(["/joint_states", "/mock_hardware/object_pose"]),
+                    "the recorder to connect", timeout=30.0)
+        reset = client.call("/mock_hardware/reset")
+        if not reset.success:
+            raise NotCertifiedError(f"/mock_hardware/reset refused: {reset.message}")
+        start = compose(placement.goal, q)
+        requested = client.now_s()
+        place_pub.publish(planar_pose_msg(start, client.node.get_clock().now().to_msg()))
+
+        def placed():
+            pose = _object_pose(client)
+            return pose is not None and pose[1] > requested and max(
+                abs(a - b) for a, b in zip(pose[0], start, strict=True)) < 1e-6
+
+        client.wait(placed, "the twin to place the object", timeout=30.0)
+        placed_at = client.now_s()
+
+        def verdict():
+            values, stamp = _status(client, "/object_placement")
+            return values if stamp > placed_at and "in_q0" in values else None
+
+        seen = client.wait(verdict, "apriltag_pose's verdict on the new placement", timeout=60.0)
+        camera = "inside" if seen["in_q0"] == "true" else "outside"
+        client.wait(lambda: client.latest.get("/object_in_q0", (None, 0))[1] > 0,
+                    "/object_in_q0", timeout=10.0)
+        called = client.now_s()
+        executed = client.call("/execute_grasp")
+        run = {"kind": kind, "start": [float(v) for v in start], "in_q0": placement.in_q0(q),
+               "camera_verdict": camera, "camera_message": seen.get("message", ""),
+               "executed": bool(executed.success), "executor_message": executed.message}
+        if executed.success:
+            def ended():
+                values, stamp = _status(client, "/executor/status")
+                return values if stamp > called and values.get("state") in TERMINAL else None
+
+            status = client.wait(ended, "the end of the stream", timeout=120.0)
+            run["execution"] = status["state"] + (f" ({status['reason']})"
+                                                  if status.get("reason") else "")
+            time.sleep(0.3)  # the held reference settles the object; a fresh pose arrives
+        ended_at = client.now_s()
+        final = client.wait(lambda: (p := _object_pose(client)) and p[1] > ended_at and p,
+                            "the object's final pose", timeout=10.0)[0]
+        twin, _ = _status(client, "/mock_hardware/twin")
+        run["final"] = [float(v) for v in final]
+        run["max_penetration_mm"] = float(twin.get("max_penetration_mm", "nan"))
+        if executed.success:
+            run.update(score(final, placement.goal))
+        else:
+            run.update({"error_l1": None, "success": kind == "outside"})
+        run["bag"] = str(bag)
+        return run
+    finally:
+        recorder.close()
+
+
+def _run_line(i: int, n: int, run: dict) -> str:
+    x, y, th = run["start"]
+    head = (f"  run {i + 1}/{n} {run['kind']:7s} start x {x * 1e3:+6.2f} mm y {y * 1e3:+6.2f} mm "
+            f"θ {math.degrees(th):+6.2f}°: camera {run['camera_verdict']}, ")
+    if not run["executed"]:
+        return head + f"refused ({run['executor_message']})"
+    return head + (f"{run['execution']}, error L1 {run['error_l1']:.3f} -> "
+                   + ("at the goal" if run["success"] else "NOT at the goal"))
+
+
+def _say(line: str) -> None:
+    print(line, flush=True)
+
+
+def _report(summary: dict, out: Path, as_json: bool) -> None:
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if as_json:
+        json.dump(summary, sys.stdout, indent=2)
+        print()
+        return
+    inside = [r for r in summary["placements"] if r["kind"] == "inside"]
+    good = sum(bool(r["success"]) for r in inside)
+    median = summary["median_error_l1"]
+    theta = summary["theta_deg"]
+    where = f"at ±{theta:g}°" if theta else "(loaded plan)"
+    print(f"certgrasp experiment: {summary['object']} {where}, friction "
+          f"{summary['friction']:g}: {good}/{len(inside)} inside placements at the goal"
+          + (f" (median L1 {median:.3f})" if median is not None else "")
+          + f"; {summary['outside_refused']}/{summary['outside']} outside placements refused; "
+          f"{out / 'summary.json'}, {summary['figure']}")
