@@ -97,6 +97,7 @@ def main(args: argparse.Namespace) -> int:
     from certgrasp_ros.paths import config_path
 
     out = _check(args)
+    _PROGRESS["stream"] = sys.stderr if args.json else sys.stdout
     (out / "logs").mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     planner = {"object": args.object, "steps": str(args.steps),
@@ -141,6 +142,9 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
                                 (PoseStamped, "/mock_hardware/object_pose"),
                                 (Bool, "/object_in_q0")):
             client.keep(msg_type, topic)
+        from certgrasp_ros.nodes.node_support import LATCHED_QOS
+
+        client.keep(DiagnosticArray, "/certified_grasp/certificate", LATCHED_QOS)
         place_pub = client.node.create_publisher(PoseStamped, "/mock_hardware/set_object_pose", 10)
         _say(f"certgrasp experiment: nodes up; planning {args.object} on {args.robot}")
         planned = client.call("/plan_grasp")
@@ -149,7 +153,7 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
             raise NotCertifiedError(planned.message.removeprefix("not certified: "))
         plan_path = Path(args.plan_file) if args.plan_file else _newest(out / "plans")
         plan = load_plan(plan_path)
-        placement = PlacementPlan.from_plan(plan)
+        placement = PlacementPlan.from_plan(plan, _camera_box(client))
         match = re.search(r"±([0-9.]+)°", planned.message)
         theta = float(match.group(1)) if match else (args.theta or None)  # None: a loaded plan
         import numpy as np
@@ -176,6 +180,16 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
         return result
     finally:
         client.close()
+
+
+def _camera_box(client):
+    """The box apriltag_pose judges placements against: the published certificate's."""
+    from certgrasp_ros.perception.q0_guidance import Q0Box
+    from certgrasp_ros.ros_messages import CERTIFICATE_STATUS_NAME, status_values
+
+    msg, _ = client.wait(lambda: client.latest.get("/certified_grasp/certificate"),
+                         "the published certificate", timeout=30.0)
+    return Q0Box.from_key_values(status_values(msg, CERTIFICATE_STATUS_NAME))
 
 
 def _newest(directory: Path) -> Path:
@@ -280,8 +294,11 @@ def _run_line(i: int, n: int, run: dict) -> str:
                    + ("at the goal" if run["success"] else "NOT at the goal"))
 
 
+_PROGRESS = {"stream": sys.stdout}  # stderr with --json: stdout is then the summary alone
+
+
 def _say(line: str) -> None:
-    print(line, flush=True)
+    print(line, file=_PROGRESS["stream"], flush=True)
 
 
 def _report(summary: dict, out: Path, as_json: bool) -> None:

@@ -58,8 +58,11 @@ class PlacementPlan:
     initial_set: object  # verifier.initial_set.InitialSet
 
     @classmethod
-    def from_plan(cls, plan: dict) -> PlacementPlan:
-        """Re-verify the plan; NotCertifiedError if the verifier does not certify it."""
+    def from_plan(cls, plan: dict, camera_box=None) -> PlacementPlan:
+        """Re-verify the plan; NotCertifiedError if the verifier does not certify it.
+
+        camera_box: the `perception.q0_guidance.Q0Box` the camera node judges against (from
+        the published certificate); default: the plan certificate's own box."""
         from certgrasp_ros.plan_file import certified_box, requested_box
         from certgrasp_ros.robot.joint_trajectory import plan_goal
         from certgrasp_ros.verifier.certificate import verify_plan_dict
@@ -68,10 +71,16 @@ class PlacementPlan:
         if not cert.certified or cert.initial_set is None or cert.initial_set.empty:
             reasons = "; ".join(cert.reasons) or "empty Q0"
             raise NotCertifiedError(f"the verifier does not certify this plan: {reasons}")
-        box = certified_box(cert.to_dict())
-        if not box:
-            raise NotCertifiedError("the certificate has no box of initial poses")
-        arr = np.array([box["x"], box["y"], np.radians(box["theta_deg"])], dtype=float)
+        if camera_box is not None:
+            arr = np.array([camera_box.x, camera_box.y, camera_box.theta], dtype=float)
+        else:
+            box = certified_box(cert.to_dict())
+            if not box:
+                raise NotCertifiedError("the certificate has no box of initial poses")
+            arr = np.array([box["x"], box["y"], np.radians(box["theta_deg"])], dtype=float)
+        if not cert.initial_set.holds_box((*arr[0], *arr[1], *arr[2])):
+            raise NotCertifiedError("the camera's box of initial poses is not inside the "
+                                    "verifier's Q0")
         return cls(plan_goal(plan), arr, cert.initial_set)
 
     def in_q0(self, q) -> bool:

@@ -9,9 +9,10 @@ a stream moves the joints). Outputs: `/mock_hardware/object_pose` (PoseStamped, 
 synthetic camera, and `/mock_hardware/twin` (DiagnosticArray: object, pose, penetration,
 last placement).
 
-The camera renders only while no stream moves the joints: a real camera's view of the tag
-is blocked by the arms during a grasp, and a 0.2 s render must not compete with the 250 Hz
-state stream for the CPU.
+The camera renders only while no stream moves the joints (a real camera's view of the tag
+is blocked by the arms during a grasp), and in a worker process of its own: a 0.2 s render
+in this process would hold the GIL the 250 Hz state stream needs, and the executor's
+watchdog would read the gaps as lost hardware.
 """
 
 from __future__ import annotations
@@ -20,10 +21,8 @@ import math
 import threading
 import time
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
@@ -48,22 +47,6 @@ def planar_pose_msg(pose, stamp, frame_id: str = GRASP_FRAME) -> PoseStamped:
     msg.pose.orientation.z = math.sin(float(pose[2]) / 2.0)
     msg.pose.orientation.w = math.cos(float(pose[2]) / 2.0)
     return msg
-
-
-def camera_msgs(rgb: np.ndarray, camera, stamp, frame_id: str) -> tuple[Image, CameraInfo]:
-    """One colour frame and its camera_info, stamped alike (what image_proc pairs)."""
-    image = Image(height=rgb.shape[0], width=rgb.shape[1], encoding="rgb8", is_bigendian=0,
-                  step=rgb.shape[1] * 3, data=np.ascontiguousarray(rgb).tobytes())
-    info = CameraInfo(height=camera.height, width=camera.width,
-                      distortion_model=camera.distortion_model,
-                      d=[float(v) for v in np.ravel(camera.D)],
-                      k=[float(v) for v in np.ravel(camera.K)],
-                      r=[float(v) for v in np.ravel(camera.R)],
-                      p=[float(v) for v in np.ravel(camera.P)],
-                      roi=RegionOfInterest())
-    for msg in (image, info):
-        msg.header.stamp, msg.header.frame_id = stamp, frame_id
-    return image, info
 
 
 class TwinPart:
@@ -99,7 +82,7 @@ class TwinPart:
         self.trajectory_start: tuple[list[str], list[float]] | None = None
         self._lock = threading.Lock()
         self._ticks = 0
-        self._frames = 0
+        self._moving = False
         if self.object_param:
             self._build(self.object_param)
         node.create_subscription(DiagnosticArray, "/certified_grasp/certificate",
@@ -189,6 +172,10 @@ class TwinPart:
         twin.advance(now)
         self._ticks += 1
         if self._ticks % POSE_EVERY_TICKS == 0:
+            moving = twin.moving(now)
+            if moving != self._moving:  # the camera pauses while a stream moves the arms
+                self._moving = moving
+                self.publish_status()
             try:
                 self.pose_pub.publish(planar_pose_msg(twin.object_pose(), stamp))
             except RuntimeError:  # the context is shutting down
@@ -197,7 +184,7 @@ class TwinPart:
     def publish_status(self) -> None:
         twin = self.twin
         values: dict[str, object] = {"object": self.object_name, "placement": self.placement,
-                                     "friction": self.friction, "camera_frames": self._frames}
+                                     "friction": self.friction, "streaming": self._moving}
         if twin is not None:
             x, y, th = twin.object_pose()
             values.update({"x": float(x), "y": float(y), "theta_deg": math.degrees(th),
@@ -207,55 +194,26 @@ class TwinPart:
         self.status_pub.publish(status_msg(TWIN_STATUS_NAME, level, message, values,
                                            self.node.get_clock().now().to_msg()))
 
-    # --- camera -------------------------------------------------------------------------
+    # --- camera ---------------------------------------------------------------------
     def _setup_camera(self) -> None:
-        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        """The camera is a node process of its own (twin_camera_node), so that neither its
+        renders nor the transport of 2.7 MB frames hold this process's GIL, which the 250 Hz
+        state stream needs (the executor's watchdog would read the gaps as lost hardware)."""
+        import subprocess
+        import sys
 
-        from certgrasp_ros.paths import config_path
-        from certgrasp_ros.perception.camera_info import load_camera_info
-        from certgrasp_ros.perception.pose import load_perception_config
-
-        # the RealSense wrapper's image QoS: reliable, keep last 5 (a lost fragment of a
-        # best-effort 2.7 MB frame loses the frame)
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                         reliability=ReliabilityPolicy.RELIABLE)
-        self.perception = load_perception_config(
-            robot_config=config_path(f"{self.robot_config}.yaml"))
-        self.camera = load_camera_info(
-            config_path(self.perception.camera_info_file or "camera_d415.yaml"))
-        self.image_pub = self.node.create_publisher(
-            Image, "/camera/camera/color/image_raw", qos)
-        self.info_pub = self.node.create_publisher(
-            CameraInfo, "/camera/camera/color/camera_info", qos)
-        self._stop = threading.Event()
-        self._camera = threading.Thread(target=self._camera_loop, daemon=True,
-                                        name="twin_camera")
-        self._camera.start()
-
-    def _camera_loop(self) -> None:
-        from certgrasp_ros.perception.synthetic_camera import render_object_frame
-
-        period = 1.0 / self.camera_rate
-        next_frame = time.monotonic()
-        while not self._stop.wait(max(0.0, next_frame - time.monotonic())):
-            next_frame += period
-            twin = self.twin
-            if twin is None or twin.moving(time.monotonic()):
-                continue
-            pose = tuple(float(v) for v in twin.object_pose())
-            frame = render_object_frame(self.object_name, pose, config=self.perception,
-                                        camera=self.camera, rng=self._frames)
-            stamp = self.node.get_clock().now().to_msg()
-            image, info = camera_msgs(frame.image, self.camera, stamp,
-                                      self.perception.camera_frame)
-            try:
-                self.image_pub.publish(image)
-                self.info_pub.publish(info)
-            except RuntimeError:
-                return
-            self._frames += 1
+        args = [sys.executable, "-m", "certgrasp_ros.nodes.twin_camera_node", "--ros-args",
+                "-p", f"robot_config:={self.robot_config}",
+                "-p", f"rate_hz:={self.camera_rate!r}"]
+        self._camera = subprocess.Popen(args)
 
     def close(self) -> None:
-        if self._camera is not None:
-            self._stop.set()
-            self._camera.join(timeout=2.0)
+        if self._camera is not None and self._camera.poll() is None:
+            import signal
+            import subprocess
+
+            self._camera.send_signal(signal.SIGINT)
+            try:
+                self._camera.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                self._camera.kill()
