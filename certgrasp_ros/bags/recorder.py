@@ -16,6 +16,7 @@ from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import QosDurability
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from certgrasp_ros.bags.qos import bag_qos
@@ -46,6 +47,8 @@ class BagRecorder:
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
         self._connections: dict[str, object] = {}
+        self._specs: dict[str, tuple[str, object]] = {}  # topic -> (msgtype, offered QoS)
+        self._latched: dict[str, bytes] = {}  # the last message of each latched topic
         self._subscriptions: dict[str, object] = {}
         self._closed = False
         self._timer = node.create_timer(0.05, self._discover)
@@ -73,13 +76,8 @@ class BagRecorder:
             with self._lock:
                 if self._closed:
                     return
-                self._connections[topic] = self._writer.add_connection(
-                    topic,
-                    msgtype,
-                    typestore=TYPESTORE,
-                    serialization_format="cdr",
-                    offered_qos_profiles=[bag_qos(latched, reliable, 1 if latched else 10)],
-                )
+                self._specs[topic] = (msgtype, bag_qos(latched, reliable, 1 if latched else 10))
+                self._connections[topic] = self._connect(topic)
             qos = QoSProfile(
                 history=HistoryPolicy.KEEP_LAST,
                 depth=1 if latched else 10000,  # deep: a recorder lagging for a while loses nothing
@@ -98,6 +96,36 @@ class BagRecorder:
                 raw=True,
             )
 
+    def _connect(self, topic: str):
+        msgtype, qos = self._specs[topic]
+        return self._writer.add_connection(topic, msgtype, typestore=TYPESTORE,
+                                           serialization_format="cdr",
+                                           offered_qos_profiles=[qos])
+
+    def split(self, path: str | Path) -> dict[str, int]:
+        """Finish this bag and go on recording into a new one at `path`, with the same
+        subscriptions (destroying subscriptions while another thread spins the node is a
+        race in rclpy). Latched topics start the new bag with their last message, as a
+        recorder started now would get them. Returns the finished bag's counts."""
+        path = Path(path)
+        if path.exists():
+            raise BagError(f"bag output {path} already exists (rosbag2 refuses to overwrite)")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with self._lock:
+            if self._closed:
+                raise BagError("the recorder is closed")
+            self._writer.close()
+            done = dict(self.counts)
+            self.path, self.counts = path, dict.fromkeys(self.topics, 0)
+            self._writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+            self._writer.open()
+            self._connections = {t: self._connect(t) for t in self._specs}
+            t_ns = self.node.get_clock().now().nanoseconds
+            for topic, raw in self._latched.items():
+                self._writer.write(self._connections[topic], t_ns, raw)
+                self.counts[topic] += 1
+        return done
+
     def matched(self, topics: Sequence[str]) -> bool:
         """True once these topics are subscribed and connected to a publisher (DDS matching
         takes a moment after discovery: messages published before it are not recorded)."""
@@ -111,6 +139,8 @@ class BagRecorder:
                 return
             self._writer.write(self._connections[topic], t_ns, raw)
             self.counts[topic] += 1
+            if self._specs[topic][1].durability == QosDurability.TRANSIENT_LOCAL:
+                self._latched[topic] = raw
 
     def close(self) -> dict[str, int]:
         """Finish the bag (writes metadata.yaml); returns messages written per topic."""

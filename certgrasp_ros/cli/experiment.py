@@ -163,10 +163,22 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
             args.placements else []
         poses += [("outside", q) for q in placement.outside(args.outside)]
         runs = []
-        for i, (kind, q) in enumerate(poses):
-            run = _one_run(client, place_pub, placement, kind, q, out / "bags" / f"run_{i:02d}")
-            runs.append(run)
-            _say(_run_line(i, len(poses), run))
+        from certgrasp_ros.bags.recorder import BagRecorder
+
+        recorder = BagRecorder(client.node, out / "bags" / "run_00", RUN_TOPICS)
+        try:
+            client.wait(lambda: recorder.matched(RUN_TOPICS[:5]), "the recorder to connect",
+                        timeout=30.0)
+            for i, (kind, q) in enumerate(poses):
+                if i:
+                    recorder.split(out / "bags" / f"run_{i:02d}")
+                run = _one_run(client, place_pub, placement, kind, q)
+                _drain(recorder, run.pop("commands_sent", 0))
+                run["bag"] = str(recorder.path)
+                runs.append(run)
+                _say(_run_line(i, len(poses), run))
+        finally:
+            recorder.close()
         result = summary(args.object, theta, args.friction, runs)
         result["plan_file"] = str(plan_path)
         result["figure"] = str(out / "experiment.png")
@@ -221,67 +233,70 @@ def _object_pose(client) -> tuple[list[float], float] | None:
     return pose, to_seconds(msg.header.stamp)
 
 
-def _one_run(client, place_pub, placement, kind: str, q, bag: Path) -> dict:
+def _one_run(client, place_pub, placement, kind: str, q) -> dict:
     """Reset, place, look, execute, read: one placement's record."""
-    from certgrasp_ros.bags.recorder import BagRecorder
     from certgrasp_ros.experiment.placements import compose, score
     from certgrasp_ros.nodes.mock_hardware_twin import planar_pose_msg
 
-    recorder = BagRecorder(client.node, bag, RUN_TOPICS)
-    try:
-        client.wait(lambda: recorder.matched(["/joint_states", "/mock_hardware/object_pose"]),
-                    "the recorder to connect", timeout=30.0)
-        reset = client.call("/mock_hardware/reset")
-        if not reset.success:
-            raise NotCertifiedError(f"/mock_hardware/reset refused: {reset.message}")
-        start = compose(placement.goal, q)
-        requested = client.now_s()
-        place_pub.publish(planar_pose_msg(start, client.node.get_clock().now().to_msg()))
+    reset = client.call("/mock_hardware/reset")
+    if not reset.success:
+        raise NotCertifiedError(f"/mock_hardware/reset refused: {reset.message}")
+    start = compose(placement.goal, q)
+    requested = client.now_s()
+    place_pub.publish(planar_pose_msg(start, client.node.get_clock().now().to_msg()))
 
-        def placed():
-            pose = _object_pose(client)
-            return pose is not None and pose[1] > requested and max(
-                abs(a - b) for a, b in zip(pose[0], start, strict=True)) < 1e-6
+    def placed():
+        pose = _object_pose(client)
+        return pose is not None and pose[1] > requested and max(
+            abs(a - b) for a, b in zip(pose[0], start, strict=True)) < 1e-6
 
-        client.wait(placed, "the twin to place the object", timeout=30.0)
-        placed_at = client.now_s()
+    client.wait(placed, "the twin to place the object", timeout=30.0)
+    placed_at = client.now_s()
 
-        def verdict():
-            values, stamp = _status(client, "/object_placement")
-            return values if stamp > placed_at and "in_q0" in values else None
+    def verdict():
+        values, stamp = _status(client, "/object_placement")
+        return values if stamp > placed_at and "in_q0" in values else None
 
-        seen = client.wait(verdict, "apriltag_pose's verdict on the new placement", timeout=60.0)
-        camera = "inside" if seen["in_q0"] == "true" else "outside"
-        client.wait(lambda: client.latest.get("/object_in_q0", (None, 0))[1] > 0,
-                    "/object_in_q0", timeout=10.0)
-        called = client.now_s()
-        executed = client.call("/execute_grasp")
-        run = {"kind": kind, "start": [float(v) for v in start], "in_q0": placement.in_q0(q),
-               "camera_verdict": camera, "camera_message": seen.get("message", ""),
-               "executed": bool(executed.success), "executor_message": executed.message}
-        if executed.success:
-            def ended():
-                values, stamp = _status(client, "/executor/status")
-                return values if stamp > called and values.get("state") in TERMINAL else None
+    seen = client.wait(verdict, "apriltag_pose's verdict on the new placement", timeout=60.0)
+    camera = "inside" if seen["in_q0"] == "true" else "outside"
+    client.wait(lambda: client.latest.get("/object_in_q0", (None, 0))[1] > 0,
+                "/object_in_q0", timeout=10.0)
+    called = client.now_s()
+    executed = client.call("/execute_grasp")
+    run = {"kind": kind, "start": [float(v) for v in start], "in_q0": placement.in_q0(q),
+           "camera_verdict": camera, "camera_message": seen.get("message", ""),
+           "executed": bool(executed.success), "executor_message": executed.message}
+    if executed.success:
+        def ended():
+            values, stamp = _status(client, "/executor/status")
+            return values if stamp > called and values.get("state") in TERMINAL else None
 
-            status = client.wait(ended, "the end of the stream", timeout=120.0)
-            run["execution"] = status["state"] + (f" ({status['reason']})"
-                                                  if status.get("reason") else "")
-            time.sleep(0.3)  # the held reference settles the object; a fresh pose arrives
-        ended_at = client.now_s()
-        final = client.wait(lambda: (p := _object_pose(client)) and p[1] > ended_at and p,
-                            "the object's final pose", timeout=10.0)[0]
-        twin, _ = _status(client, "/mock_hardware/twin")
-        run["final"] = [float(v) for v in final]
-        run["max_penetration_mm"] = float(twin.get("max_penetration_mm", "nan"))
-        if executed.success:
-            run.update(score(final, placement.goal))
-        else:
-            run.update({"error_l1": None, "success": kind == "outside"})
-        run["bag"] = str(bag)
-        return run
-    finally:
-        recorder.close()
+        status = client.wait(ended, "the end of the stream", timeout=120.0)
+        run["commands_sent"] = int(status.get("seq", 0))
+        run["execution"] = status["state"] + (f" ({status['reason']})"
+                                              if status.get("reason") else "")
+        time.sleep(0.3)  # the held reference settles the object; a fresh pose arrives
+    ended_at = client.now_s()
+    final = client.wait(lambda: (p := _object_pose(client)) and p[1] > ended_at and p,
+                        "the object's final pose", timeout=10.0)[0]
+    twin = client.wait(lambda: (st := _status(client, "/mock_hardware/twin"))[1] > ended_at
+                       and st[0], "the twin's status after the run", timeout=10.0)
+    run["final"] = [float(v) for v in final]
+    run["max_penetration_mm"] = float(twin.get("max_penetration_mm", "nan"))
+    if executed.success:
+        run.update(score(final, placement.goal))
+    else:
+        run.update({"error_l1": None, "success": kind == "outside"})
+    return run
+
+
+def _drain(recorder, sent: int, timeout: float = 10.0) -> None:
+    """A loaded machine delays this process's callbacks: the bag gets every command of the
+    run (and the states that came with them) before it is closed."""
+    end = time.monotonic() + timeout
+    while recorder.counts.get("/yumi/joint_command", 0) < sent and time.monotonic() < end:
+        time.sleep(0.05)
+    time.sleep(0.2)
 
 
 def _run_line(i: int, n: int, run: dict) -> str:

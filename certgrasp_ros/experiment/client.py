@@ -27,6 +27,8 @@ class GraphClient:
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.latest: dict[str, tuple[object, float]] = {}
+        # clients are kept: destroying one while the executor spins in another thread races
+        self._clients: dict[str, object] = {}
         self.node.create_timer(0.05, lambda: None)  # keeps the executor waking for new clients
         self._spinner = threading.Thread(target=self.executor.spin, daemon=True)
         self._spinner.start()
@@ -54,14 +56,13 @@ class GraphClient:
         """Call a std_srvs/Trigger (or `srv_type`) service once it is there."""
         if srv_type is None:
             from std_srvs.srv import Trigger as srv_type
-        client = self.node.create_client(srv_type, name)
-        try:
-            self.wait(client.service_is_ready, f"the service {name}")
-            future = client.call_async(srv_type.Request())
-            self.wait(future.done, f"the answer of {name}")
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+        client = self._clients.get(name)
+        if client is None:
+            client = self._clients[name] = self.node.create_client(srv_type, name)
+        self.wait(client.service_is_ready, f"the service {name}")
+        future = client.call_async(srv_type.Request())
+        self.wait(future.done, f"the answer of {name}")
+        return future.result()
 
     def now_s(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9
