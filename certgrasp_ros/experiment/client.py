@@ -48,6 +48,8 @@ class GraphClient:
                 return value
             if self.dead():
                 raise NotCertifiedError(f"{self.dead()} while waiting for {what}")
+            if not self._spinner.is_alive():
+                raise NotCertifiedError(f"this client stopped spinning while waiting for {what}")
             if time.monotonic() > end:
                 raise NotCertifiedError(f"timed out waiting for {what}")
             time.sleep(0.02)

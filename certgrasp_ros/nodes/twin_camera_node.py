@@ -12,6 +12,7 @@ the tag is blocked then, and a render would compete with the stream for the CPU.
 from __future__ import annotations
 
 import functools
+import os
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -76,6 +77,13 @@ class TwinCameraNode(Node):
         self.info_pub = self.create_publisher(CameraInfo, "/camera/camera/color/camera_info",
                                               IMAGE_QOS)
         self.create_timer(1.0 / rate, self._frame)
+        self._parent = os.getppid()
+        self.create_timer(0.5, self._check_parent)
+
+    def _check_parent(self) -> None:
+        """The mock hardware started this camera: when it is gone (even killed), so is it."""
+        if os.getppid() != self._parent:
+            raise KeyboardInterrupt
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         values = status_values(msg, TWIN_STATUS_NAME)
