@@ -17,6 +17,7 @@ import numpy as np
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.file_io import read_text, write_text
+from certgrasp_ros.q0_box import box_text, check_q0_box
 
 PLAN_FORMAT = "certgrasp-plan/1"
 MAX_COORD = 10.0  # m: anything farther from the goal frame is not a table-top grasp
@@ -90,7 +91,12 @@ def plan_goal(plan: dict, source: str = "plan") -> tuple[float, float, float]:
 
 def plan_pieces(plan: dict, source: str = "plan") -> list[np.ndarray]:
     """The object's convex pieces as CCW (k,2) float arrays, validated."""
-    raw = plan["object"]["pieces"]
+    return check_pieces(plan["object"]["pieces"], source)
+
+
+def check_pieces(raw: Any, source: str = "plan") -> list[np.ndarray]:
+    """`raw` (a JSON list of polygons) as convex CCW (k,2) float arrays, or InputError; the
+    verifier's own input check, since its half-plane geometry relies on convex CCW pieces."""
     if not isinstance(raw, list) or not raw:
         raise InputError(f"{source}: 'object.pieces' must be a non-empty list of polygons")
     pieces = [_convex_piece(p, f"{source}: object.pieces[{i}]") for i, p in enumerate(raw)]
@@ -108,7 +114,11 @@ def plan_finger_radius(plan: dict, source: str = "plan") -> float:
     """The finger radius in metres (>= 0), validated."""
     if "finger_radius" not in plan:
         raise InputError(f"{source}: missing key 'finger_radius' (metres, 0 for point fingers)")
-    r = plan["finger_radius"]
+    return check_finger_radius(plan["finger_radius"], source)
+
+
+def check_finger_radius(r: Any, source: str = "plan") -> float:
+    """`r` as a finger radius in metres (finite, 0 to MAX_FINGER_RADIUS), or InputError."""
     if isinstance(r, bool) or not isinstance(r, int | float) or not math.isfinite(r):
         raise InputError(f"{source}: 'finger_radius' must be a finite number, got {r!r}")
     if r < 0:
@@ -122,7 +132,12 @@ def plan_waypoints(plan: dict, source: str = "plan") -> np.ndarray:
     """Waypoints as an (N_T, N, 2) float array, validated (same finger count every step)."""
     if "waypoints" not in plan:
         raise InputError(f"{source}: missing key 'waypoints'")
-    raw = plan["waypoints"]
+    return check_waypoints(plan["waypoints"], source)
+
+
+def check_waypoints(raw: Any, source: str = "plan") -> np.ndarray:
+    """`raw` (a JSON list of time steps of [x, y] points) as an (N_T, N, 2) float array with
+    the same finger count at every step, or InputError."""
     if not isinstance(raw, list) or not raw:
         raise InputError(f"{source}: 'waypoints' must be a non-empty list of time steps")
     if len(raw) > MAX_STEPS:
@@ -164,8 +179,6 @@ def requested_box(certificate: Any) -> tuple[float, ...] | None:
     """The `plan --q0` box a stored certificate names, (x1, x2, y1, y2 in m, th1, th2 in deg),
     or None when it names none or a malformed one. Re-verifying a plan with it checks again
     that Q0 holds the box the plan was made for; the stored verdict itself is not used."""
-    from certgrasp_ros.verifier.certificate import check_q0_box
-
     q0 = certificate.get("q0") if isinstance(certificate, dict) else None
     box = q0.get("required_box") if isinstance(q0, dict) else None
     if not isinstance(box, dict):
@@ -188,8 +201,6 @@ def q0_theta_text(q0: dict) -> str:
         text += f" ([{goal[0]:.1f}, {goal[1]:.1f}] at the goal position)"
     box = q0.get("required_box")
     if box:  # only certified plans are described here, and their Q0 holds the box
-        from certgrasp_ros.verifier.certificate import box_text
-
         text += f", holding the requested box {box_text((*box['x'], *box['y'], *box['theta_deg']))}"
     return text
 

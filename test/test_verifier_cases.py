@@ -200,3 +200,29 @@ def test_verify_cli_checks_a_box_when_asked(capsys):
     assert cli(["verify", plan, "--q0=1,2"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "expected six numbers" in err
+
+
+def test_options_are_one_frozen_checked_record():
+    from dataclasses import FrozenInstanceError
+
+    from certgrasp_ros.errors import InputError
+    from certgrasp_ros.verifier import DEFAULTS
+    from certgrasp_ros.verifier.certificate import VerifierOptions
+
+    opt = VerifierOptions.given(dtheta_deg=None, eps_xy=2e-3, q0_box=[-0.001, 0, 0, 0, -1, 1])
+    assert opt.dtheta_deg == DEFAULTS["dtheta_deg"] and opt.eps_xy == 2e-3
+    assert opt.q0_box == (-0.001, 0.0, 0.0, 0.0, -1.0, 1.0)
+    assert isinstance(VerifierOptions(contact_tol=1).contact_tol, float)
+    with pytest.raises(FrozenInstanceError):
+        opt.dtheta_deg = 1.0
+    for bad, message in [({"dtheta_deg": 0}, "dtheta_deg must be a positive number"),
+                         ({"eps_xy": True}, "eps_xy must be a positive number"),
+                         ({"dtheta_deg": 11, "eps_theta_deg": 12}, "too coarse"),
+                         ({"eps_theta_deg": 0.25}, "at least dtheta"),
+                         ({"theta_max_deg": 200}, "theta_max"),
+                         ({"max_finger_step": 0.2}, "max finger step"),
+                         ({"q0_box": (0.001, 0.002, 0, 0, 0, 0)}, "must contain the goal")]:
+        with pytest.raises(InputError, match=message):
+            VerifierOptions(**bad)
+        with pytest.raises(InputError, match=message):  # verify_plan checks before any work
+            verify_plan([SQUARE], 0.0, np.zeros((2, 4, 2)), **bad)

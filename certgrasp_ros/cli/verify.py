@@ -13,8 +13,8 @@ import json
 import math
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.q0_box import box_text, parse_q0_box
 from certgrasp_ros.verifier import DEFAULTS, Certificate, verify_plan_file
-from certgrasp_ros.verifier.certificate import box_text, parse_q0_box
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -170,7 +170,7 @@ def check_request(obj, options: PlanOptions) -> float:
     if not (options.time_limit > 0):
         raise InputError("--time-limit must be > 0 s")
     if options.q0_box is not None:
-        from certgrasp_ros.verifier.certificate import check_q0_box
+        from certgrasp_ros.q0_box import check_q0_box
 
         check_q0_box(options.q0_box, math.degrees(options.theta))
     radius = options.finger_radius

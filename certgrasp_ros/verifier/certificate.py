@@ -30,28 +30,97 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.plan_file import (
+    check_finger_radius,
+    check_pieces,
+    check_waypoints,
+    load_plan,
+    plan_finger_radius,
+    plan_pieces,
+    plan_waypoints,
+)
+from certgrasp_ros.q0_box import box_text, check_q0_box, parse_q0_box
 from certgrasp_ros.verifier.cspace_cells import prepare_pieces
 from certgrasp_ros.verifier.form_closure import FormClosure, form_closure
 from certgrasp_ros.verifier.initial_set import InitialSet, certified_initial_set
 from certgrasp_ros.verifier.reach import Reach, ReachResult
 
-DEFAULTS = {
-    "dtheta_deg": 0.5,
-    "max_finger_step": 0.002,  # m
-    "theta_max_deg": 90.0,
-    "eps_xy": 1.5e-3,  # m
-    "eps_theta_deg": 1.5,
-    "contact_tol": 5e-4,  # m
-    "penetration_tol": 1e-6,  # m
-    "disc_step_deg": 15.0,
-}
+# parse_q0_box and box_text are imported here by callers that predate certgrasp_ros.q0_box.
+__all__ = ["DEFAULTS", "Certificate", "VerifierOptions", "box_text", "check_q0_box",
+           "parse_q0_box", "verify_plan", "verify_plan_dict", "verify_plan_file"]
+
+# The checks of every certificate, in the order the certificate lists them; a requested Q0
+# box adds q0_holds_box and a joint trajectory trajectory_matches_fingers after them.
+CHECKS = ("goal_free", "caged_at_start", "compact_throughout", "unique_throughout",
+          "monotone_shrinking", "converges_to_goal", "form_closure", "q0_nonempty")
+
+
+@dataclass(frozen=True)
+class VerifierOptions:
+    """The verifier's resolution and tolerances, checked when made (InputError), and the box
+    of initial poses Q0 must contain (q0_box: x1, x2, y1, y2 in m, θ1, θ2 in degrees)."""
+
+    dtheta_deg: float = 0.5
+    max_finger_step: float = 0.002  # m
+    theta_max_deg: float = 90.0
+    eps_xy: float = 1.5e-3  # m
+    eps_theta_deg: float = 1.5
+    contact_tol: float = 5e-4  # m
+    penetration_tol: float = 1e-6  # m
+    disc_step_deg: float = 15.0
+    q0_box: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for key in DEFAULTS:
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not math.isfinite(value) or value <= 0:
+                raise InputError(f"verifier option {key} must be a positive number, "
+                                 f"got {value!r}")
+            object.__setattr__(self, key, float(value))
+        if self.dtheta_deg > 10:
+            raise InputError(f"dtheta {self.dtheta_deg}° is too coarse (at most 10°)")
+        if self.eps_theta_deg < self.dtheta_deg:
+            raise InputError(f"eps_theta ({self.eps_theta_deg}°) must be at least dtheta "
+                             f"({self.dtheta_deg}°): the final set is at least one Δθ wide")
+        if self.theta_max_deg < 2 * self.dtheta_deg or self.theta_max_deg > 180:
+            raise InputError("theta_max must be between 2·dtheta and 180°")
+        if self.max_finger_step > 0.1:
+            raise InputError(f"max finger step {self.max_finger_step} m is too coarse")
+        object.__setattr__(self, "q0_box", check_q0_box(self.q0_box))
+
+    @classmethod
+    def given(cls, **options) -> VerifierOptions:
+        """The options as verify_plan takes them, where None stands for the default."""
+        return cls(**{key: value for key, value in options.items() if value is not None})
+
+    @property
+    def dtheta(self) -> float:
+        """The orientation cell width in radians."""
+        return math.radians(self.dtheta_deg)
+
+    def resolution(self) -> dict:
+        """The certificate's record of the resolution the verdict holds at (SI names)."""
+        return {
+            "dtheta_deg": self.dtheta_deg,
+            "max_finger_step_m": self.max_finger_step,
+            "theta_max_deg": self.theta_max_deg,
+            "eps_xy_m": self.eps_xy,
+            "eps_theta_deg": self.eps_theta_deg,
+            "contact_tol_m": self.contact_tol,
+            "penetration_tol_m": self.penetration_tol,
+            "disc_chord_deg": self.disc_step_deg,
+        }
+
+
+DEFAULTS = {f.name: f.default for f in fields(VerifierOptions) if f.name != "q0_box"}
 
 
 @dataclass
@@ -99,6 +168,11 @@ class Certificate:
         }
 
 
+# A check's outcome: whether it holds, and the reasons it does not (none when it holds, and
+# none when an earlier failure already says why it cannot be decided).
+Verdict = tuple[bool, list[str]]
+
+
 def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | None = None,
                 max_finger_step: float | None = None, theta_max_deg: float | None = None,
                 eps_xy: float | None = None, eps_theta_deg: float | None = None,
@@ -110,119 +184,57 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
     q0_box (x1, x2, y1, y2 in m, θ1, θ2 in degrees): a box of initial poses the plan is asked
     to certify; then Q0 must contain it (check `q0_holds_box`)."""
     t_start = time.perf_counter()
-    opt = _options(locals())
-    box = check_q0_box(q0_box)
-    # Same validation as plan files: convex pieces made CCW (the half-plane geometry
-    # relies on it), finite waypoints of one finger count, radius >= 0.
-    from certgrasp_ros.plan_file import plan_finger_radius, plan_pieces, plan_waypoints
+    opt = VerifierOptions.given(
+        dtheta_deg=dtheta_deg, max_finger_step=max_finger_step, theta_max_deg=theta_max_deg,
+        eps_xy=eps_xy, eps_theta_deg=eps_theta_deg, contact_tol=contact_tol,
+        penetration_tol=penetration_tol, disc_step_deg=disc_step_deg, q0_box=q0_box)
+    pieces, radius, wp = _checked_input(pieces, finger_radius, waypoints)
+    return _certificate(pieces, radius, wp, opt, t_start)
 
-    as_plan = {"object": {"pieces": [np.asarray(p, dtype=float).tolist() for p in pieces]},
-               "finger_radius": finger_radius.item() if isinstance(finger_radius, np.generic)
-               else finger_radius,
-               "waypoints": np.asarray(waypoints, dtype=float).tolist()}
-    pieces = plan_pieces(as_plan, "verify_plan")
-    radius = plan_finger_radius(as_plan, "verify_plan")
-    wp = plan_waypoints(as_plan, "verify_plan")
-    if wp.ndim != 3 or wp.shape[2] != 2:
-        raise InputError("verify_plan: waypoints must have shape (time steps, fingers, 2)")
-    dtheta = math.radians(opt["dtheta_deg"])
-    checks = dict.fromkeys(
-        ("goal_free", "caged_at_start", "compact_throughout", "unique_throughout",
-         "monotone_shrinking", "converges_to_goal", "form_closure", "q0_nonempty"), False)
-    reasons: list[str] = []
 
-    obj = shapely.union_all([Polygon(p) for p in pieces])
-    goal_reasons = _goal_free(obj, radius, wp, opt["penetration_tol"])
-    checks["goal_free"] = not goal_reasons
-    reasons += goal_reasons
-
-    ps = prepare_pieces(pieces, radius, dtheta, math.radians(opt["disc_step_deg"]))
-    reach = Reach(ps, wp, dtheta, math.radians(opt["theta_max_deg"]), opt["max_finger_step"])
-    res = reach.run()
-    fail = res.failure
+def _certificate(pieces: list[np.ndarray], radius: float, wp: np.ndarray,
+                 opt: VerifierOptions, t_start: float) -> Certificate:
+    """verify_plan on checked input: the reachability, then each check on its results."""
     n_t = len(wp)
-
-    checks["caged_at_start"] = res.start is not None
-    if fail is not None:
-        reasons.append(fail.text)
-    checks["compact_throughout"] = fail is None
-    split = [lr for lr in res.layers if lr.groups > 1]
-    checks["unique_throughout"] = fail is None and not split
-    if split:
-        reasons.append(f"the caging component splits at t = {split[0].layer.ta + 1:.2f}")
-
-    # Limit orientations per waypoint (instants), and the final set.
-    snaps = ([res.start] if res.start is not None else []) + res.instants
-    limits: list[tuple[float, float] | None] = [None] * n_t
-    for w, snap in enumerate(snaps[:n_t]):
-        limits[w] = reach.theta_range(snap)
-    final_mm = final_deg = None
-    if fail is None and len(snaps) == n_t:
-        last = snaps[-1]
-        lo, hi = reach.theta_range(last)
-        final_deg = math.degrees(max(abs(lo), abs(hi)))
-        final_mm = 1e3 * max(_max_norm(r) for r in reach.regions(last))
-        checks["converges_to_goal"] = (final_mm <= opt["eps_xy"] * 1e3
-                                       and final_deg <= opt["eps_theta_deg"] + 1e-9)
-        if not checks["converges_to_goal"]:
-            reasons.append(
-                f"the reachable set at the end does not shrink to the goal: it spans "
-                f"{final_mm:.2f} mm and ±{final_deg:.2f}° (allowed {opt['eps_xy'] * 1e3:.2f} mm"
-                f" and ±{opt['eps_theta_deg']:.2f}°)")
-        widths = [hi - lo for lo, hi in (x for x in limits if x is not None)]
-        grow = [w for w in range(1, len(widths)) if widths[w] > widths[w - 1] + dtheta + 1e-12]
-        checks["monotone_shrinking"] = not grow
-        if grow:
-            w = grow[0]
-            reasons.append(
-                f"the limit orientations widen from t = {w} to t = {w + 1} "
-                f"({math.degrees(widths[w - 1]):.1f}° to {math.degrees(widths[w]):.1f}°)")
-
-    closure = form_closure(pieces, radius, wp[-1], opt["contact_tol"])
-    checks["form_closure"] = closure.closed
-    if not closure.closed:
-        reasons.append(closure.reason)
-
-    q0 = InitialSet(dtheta=dtheta)
+    goal_free = _check_goal_free(pieces, radius, wp, opt)
+    ps = prepare_pieces(pieces, radius, opt.dtheta, math.radians(opt.disc_step_deg))
+    reach = Reach(ps, wp, opt.dtheta, math.radians(opt.theta_max_deg), opt.max_finger_step)
+    res = reach.run()
+    limits = _limit_orientations(reach, res, n_t)
+    final = _final_extent(reach, res, n_t)  # (mm, deg), None when the end is not reached
+    closure = form_closure(pieces, radius, wp[-1], opt.contact_tol)
+    q0 = InitialSet(dtheta=opt.dtheta)
     if res.start is not None:
-        q0 = certified_initial_set(ps, wp[0], dtheta, res.start.k_range)
-    q0_dict = _q0_dict(q0)
-    checks["q0_nonempty"] = not q0.empty
-    if res.start is not None and q0.empty:
-        reasons.append("the certified initial set Q0 is empty: no pose with any slack around "
-                       "the goal is guaranteed (the fingers start in contact)")
-    if box is not None:
-        x1, x2, y1, y2, t1, t2 = box
-        q0_dict["required_box"] = {"x": [x1, x2], "y": [y1, y2], "theta_deg": [t1, t2]}
-        checks["q0_holds_box"] = q0.holds_box((x1, x2, y1, y2, math.radians(t1),
-                                               math.radians(t2)))
-        if not checks["q0_holds_box"]:
-            reasons.append(f"the certified initial set Q0 does not contain the requested box "
-                           f"{box_text(box)}")
+        q0 = certified_initial_set(ps, wp[0], opt.dtheta, res.start.k_range)
 
-    certified = all(checks.values())
-    if certified and reasons:  # defensive: a reason always means not certified
-        certified = False
+    # In the order their reasons are listed; the certificate lists the checks as CHECKS.
+    verdicts: dict[str, Verdict] = {
+        "goal_free": goal_free,
+        "caged_at_start": (res.start is not None, []),
+        "compact_throughout": _check_compact(res),
+        "unique_throughout": _check_unique(res),
+        "converges_to_goal": _check_converges(final, opt),
+        "monotone_shrinking": _check_monotone(limits, final, opt),
+        "form_closure": (closure.closed, [] if closure.closed else [closure.reason]),
+        "q0_nonempty": _check_q0_nonempty(q0, res),
+    }
+    if opt.q0_box is not None:
+        verdicts["q0_holds_box"] = _check_q0_holds_box(q0, opt.q0_box)
+    order = [*CHECKS, *(name for name in verdicts if name not in CHECKS)]
+    checks = {name: verdicts[name][0] for name in order}
+    reasons = [reason for _, why in verdicts.values() for reason in why]
     return Certificate(
-        certified=certified,
+        # a reason always means not certified, even if every check claims to hold
+        certified=all(checks.values()) and not reasons,
         checks=checks,
         form_closure_margin=float(closure.margin),
-        q0=q0_dict,
+        q0=_q0_dict(q0, opt.q0_box),
         limit_orientations=limits,
-        final_extent_mm=final_mm,
-        final_extent_deg=final_deg,
+        final_extent_mm=None if final is None else final[0],
+        final_extent_deg=None if final is None else final[1],
         reasons=reasons,
         verify_time_s=round(time.perf_counter() - t_start, 3),
-        resolution={
-            "dtheta_deg": opt["dtheta_deg"],
-            "max_finger_step_m": opt["max_finger_step"],
-            "theta_max_deg": opt["theta_max_deg"],
-            "eps_xy_m": opt["eps_xy"],
-            "eps_theta_deg": opt["eps_theta_deg"],
-            "contact_tol_m": opt["contact_tol"],
-            "penetration_tol_m": opt["penetration_tol"],
-            "disc_chord_deg": opt["disc_step_deg"],
-        },
+        resolution=opt.resolution(),
         stats={"cells": res.cells_evaluated, "time_intervals": len(reach.layers),
                "contacts": len(closure.contacts)},
         initial_set=q0,
@@ -233,15 +245,12 @@ def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | 
 
 def verify_plan_file(path, **options) -> Certificate:
     """Load a plan file (InputError on bad input) and verify it (verify_plan_dict)."""
-    from certgrasp_ros.plan_file import load_plan
-
     return verify_plan_dict(load_plan(path), **options)
 
 
 def verify_plan_dict(plan: dict, **options) -> Certificate:
     """Verify a loaded plan: its waypoints (verify_plan) and, when it carries one, its joint
     trajectory against them (trajectory_matches_fingers); certified only if both hold."""
-    from certgrasp_ros.plan_file import plan_finger_radius, plan_pieces, plan_waypoints
     from certgrasp_ros.verifier.trajectory import check_plan_trajectory, mismatch_reason
 
     check = check_plan_trajectory(plan)  # first: a malformed trajectory fails fast
@@ -257,70 +266,108 @@ def verify_plan_dict(plan: dict, **options) -> Certificate:
     return cert
 
 
-def _options(given: dict) -> dict:
-    opt = {}
-    for key, default in DEFAULTS.items():
-        value = given.get(key)
-        value = default if value is None else value
-        if isinstance(value, bool) or not isinstance(value, int | float) \
-                or not math.isfinite(value) or value <= 0:
-            raise InputError(f"verifier option {key} must be a positive number, got {value!r}")
-        opt[key] = float(value)
-    if opt["dtheta_deg"] > 10:
-        raise InputError(f"dtheta {opt['dtheta_deg']}° is too coarse (at most 10°)")
-    if opt["eps_theta_deg"] < opt["dtheta_deg"]:
-        raise InputError(f"eps_theta ({opt['eps_theta_deg']}°) must be at least dtheta "
-                         f"({opt['dtheta_deg']}°): the final set is at least one Δθ wide")
-    if opt["theta_max_deg"] < 2 * opt["dtheta_deg"] or opt["theta_max_deg"] > 180:
-        raise InputError("theta_max must be between 2·dtheta and 180°")
-    if opt["max_finger_step"] > 0.1:
-        raise InputError(f"max finger step {opt['max_finger_step']} m is too coarse")
-    return opt
+def _checked_input(pieces, finger_radius, waypoints) -> tuple[list[np.ndarray], float,
+                                                              np.ndarray]:
+    """The plan-file checks on verify_plan's arguments: convex pieces made CCW (the
+    half-plane geometry relies on it), finite waypoints of one finger count, radius >= 0."""
+    if isinstance(finger_radius, np.generic):
+        finger_radius = finger_radius.item()
+    pieces = check_pieces([np.asarray(p, dtype=float).tolist() for p in pieces], "verify_plan")
+    radius = check_finger_radius(finger_radius, "verify_plan")
+    wp = check_waypoints(np.asarray(waypoints, dtype=float).tolist(), "verify_plan")
+    if wp.ndim != 3 or wp.shape[2] != 2:
+        raise InputError("verify_plan: waypoints must have shape (time steps, fingers, 2)")
+    return pieces, radius, wp
 
 
-def check_q0_box(q0_box, theta: float | None = None) -> tuple[float, ...] | None:
-    """The box as six floats (m, m, m, m, deg, deg), or InputError; None stays None. With
-    `theta` (deg) its θ range must also lie within ±theta, the range a plan certifies."""
-    if q0_box is None:
+def _check_goal_free(pieces, radius: float, wp: np.ndarray, opt: VerifierOptions) -> Verdict:
+    reasons = _goal_free(shapely.union_all([Polygon(p) for p in pieces]), radius, wp,
+                         opt.penetration_tol)
+    return not reasons, reasons
+
+
+def _check_compact(res: ReachResult) -> Verdict:
+    """No reachable pose escapes or turns to ±θ_max (the reachability's failure)."""
+    return res.failure is None, [] if res.failure is None else [res.failure.text]
+
+
+def _check_unique(res: ReachResult) -> Verdict:
+    """One linked group of reachable poses in every time interval."""
+    split = [lr for lr in res.layers if lr.groups > 1]
+    reasons = [f"the caging component splits at t = {split[0].layer.ta + 1:.2f}"] if split else []
+    return res.failure is None and not split, reasons
+
+
+def _snapshots(res: ReachResult) -> list:
+    """The reachable set at each waypoint reached: the caged start, then each instant."""
+    return ([res.start] if res.start is not None else []) + res.instants
+
+
+def _limit_orientations(reach: Reach, res: ReachResult,
+                        n_t: int) -> list[tuple[float, float] | None]:
+    """The reachable orientation range at each waypoint (radians), None past the last one
+    reached."""
+    limits: list[tuple[float, float] | None] = [None] * n_t
+    for w, snap in enumerate(_snapshots(res)[:n_t]):
+        limits[w] = reach.theta_range(snap)
+    return limits
+
+
+def _final_extent(reach: Reach, res: ReachResult, n_t: int) -> tuple[float, float] | None:
+    """How far the final reachable set spreads from the goal (mm, degrees); None when the
+    reachability failed or stopped before the last waypoint, so there is no final set."""
+    snaps = _snapshots(res)
+    if res.failure is not None or len(snaps) != n_t:
         return None
-    try:
-        box = tuple(float(v) for v in q0_box)
-    except (TypeError, ValueError):
-        raise InputError(f"q0_box must be six numbers x1,x2,y1,y2,th1,th2, got {q0_box!r}") \
-            from None
-    if len(box) != 6 or not all(math.isfinite(v) for v in box):
-        raise InputError(f"q0_box must be six finite numbers x1,x2,y1,y2,th1,th2, got "
-                         f"{q0_box!r}")
+    lo, hi = reach.theta_range(snaps[-1])
+    final_deg = math.degrees(max(abs(lo), abs(hi)))
+    final_mm = 1e3 * max(_max_norm(r) for r in reach.regions(snaps[-1]))
+    return final_mm, final_deg
+
+
+def _check_converges(final: tuple[float, float] | None, opt: VerifierOptions) -> Verdict:
+    """Every final reachable pose within eps of q*; undecided (False, no reason of its own)
+    without a final set."""
+    if final is None:
+        return False, []
+    final_mm, final_deg = final
+    if final_mm <= opt.eps_xy * 1e3 and final_deg <= opt.eps_theta_deg + 1e-9:
+        return True, []
+    return False, [f"the reachable set at the end does not shrink to the goal: it spans "
+                   f"{final_mm:.2f} mm and ±{final_deg:.2f}° (allowed {opt.eps_xy * 1e3:.2f} mm"
+                   f" and ±{opt.eps_theta_deg:.2f}°)"]
+
+
+def _check_monotone(limits: list[tuple[float, float] | None],
+                    final: tuple[float, float] | None, opt: VerifierOptions) -> Verdict:
+    """The limit orientations' width never grows by more than one Δθ from one waypoint to
+    the next; undecided (False, no reason of its own) without a final set."""
+    if final is None:
+        return False, []
+    widths = [hi - lo for lo, hi in (x for x in limits if x is not None)]
+    grow = [w for w in range(1, len(widths)) if widths[w] > widths[w - 1] + opt.dtheta + 1e-12]
+    if not grow:
+        return True, []
+    w = grow[0]
+    return False, [f"the limit orientations widen from t = {w} to t = {w + 1} "
+                   f"({math.degrees(widths[w - 1]):.1f}° to {math.degrees(widths[w]):.1f}°)"]
+
+
+def _check_q0_nonempty(q0: InitialSet, res: ReachResult) -> Verdict:
+    """Q0 holds poses besides q*; the reason is given only when the start is caged (else
+    caged_at_start already fails)."""
+    if res.start is not None and q0.empty:
+        return False, ["the certified initial set Q0 is empty: no pose with any slack around "
+                       "the goal is guaranteed (the fingers start in contact)"]
+    return not q0.empty, []
+
+
+def _check_q0_holds_box(q0: InitialSet, box: tuple[float, ...]) -> Verdict:
     x1, x2, y1, y2, t1, t2 = box
-    if not (x1 <= 0 <= x2 and y1 <= 0 <= y2 and t1 <= 0 <= t2):
-        raise InputError("the Q0 box must contain the goal (x1 <= 0 <= x2, y1 <= 0 <= y2, "
-                         "th1 <= 0 <= th2)")
-    if theta is not None and (t1 < -theta - 1e-9 or t2 > theta + 1e-9):
-        raise InputError(f"--q0 θ range [{t1:g}, {t2:g}]° must lie within the certified "
-                         f"range ±{theta:g}° (--theta)")
-    return box
-
-
-def parse_q0_box(text: str | None, theta: float | None = None) -> tuple[float, ...] | None:
-    """A --q0 / q0_box text as (x1, x2, y1, y2 in m, th1, th2 in degrees), or InputError;
-    here, not in a CLI module, because the nodes parse the same text. With `theta` (deg)
-    its θ range must also lie within ±theta, the range a plan certifies."""
-    if text is None:
-        return None
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) != 6:
-        raise InputError(f"--q0 '{text}': expected six numbers x1,x2,y1,y2,th1,th2")
-    return check_q0_box(vals, theta)
-
-
-def box_text(box: tuple[float, ...]) -> str:
-    """x [a, b] mm, y [c, d] mm, θ [e, f]° for a box in m, m, m, m, deg, deg."""
-    x1, x2, y1, y2, t1, t2 = box
-    return (f"x [{x1 * 1e3:g}, {x2 * 1e3:g}] mm, y [{y1 * 1e3:g}, {y2 * 1e3:g}] mm, "
-            f"θ [{t1:g}, {t2:g}]°")
+    if q0.holds_box((x1, x2, y1, y2, math.radians(t1), math.radians(t2))):
+        return True, []
+    return False, [f"the certified initial set Q0 does not contain the requested box "
+                   f"{box_text(box)}"]
 
 
 def _goal_free(obj, radius: float, wp: np.ndarray, tol: float) -> list[str]:
@@ -358,7 +405,8 @@ def _max_norm(region) -> float:
     return float(np.max(np.linalg.norm(corners, axis=1)))
 
 
-def _q0_dict(q0: InitialSet) -> dict:
+def _q0_dict(q0: InitialSet, required: tuple[float, ...] | None) -> dict:
+    """The certificate's record of Q0 and, when one was asked, of the box it must hold."""
     lo, hi = q0.theta_range()
     box = None
     if q0.inner_box is not None:
@@ -366,9 +414,13 @@ def _q0_dict(q0: InitialSet) -> dict:
         box = {"x": [float(x1), float(x2)], "y": [float(y1), float(y2)],
                "theta_deg": [math.degrees(t1), math.degrees(t2)]}
     g_lo, g_hi = q0.goal_theta_range()
-    return {
+    record = {
         "theta_range_deg": [math.degrees(lo), math.degrees(hi)],
         "goal_theta_range_deg": [math.degrees(g_lo), math.degrees(g_hi)],
         "area_at_theta0_m2": float(q0.area_at_theta0),
         "inner_box": box,
     }
+    if required is not None:
+        x1, x2, y1, y2, t1, t2 = required
+        record["required_box"] = {"x": [x1, x2], "y": [y1, y2], "theta_deg": [t1, t2]}
+    return record
