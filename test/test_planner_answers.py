@@ -10,7 +10,7 @@ import pytest
 
 from certgrasp_ros.geometry.objects import load_object
 from certgrasp_ros.planner import PlanOptions, plan_grasp, trajectory_cost
-from certgrasp_ros.planner import solve as solve_module
+from certgrasp_ros.planner import attempt as attempt_module
 from certgrasp_ros.verifier import verify_plan
 
 # rpg01 at +-15 deg: its first MILP answer passes the verifier before and after the polish
@@ -21,7 +21,7 @@ OPTIONS = dict(theta=math.radians(15.0), time_limit=60.0, workers=1)
 def reject_polished(monkeypatch, also_raw: bool = False) -> list[np.ndarray]:
     """Make the verifier reject every attempt's first (polished) answer; returns the
     trajectories it was shown."""
-    real = solve_module._verify
+    real = attempt_module._verify
     shown: list[np.ndarray] = []
 
     def verify(obj, radius, waypoints, options):
@@ -30,7 +30,7 @@ def reject_polished(monkeypatch, also_raw: bool = False) -> list[np.ndarray]:
             return {"certified": False, "reasons": ["rejected by the test"]}
         return real(obj, radius, waypoints, options)
 
-    monkeypatch.setattr(solve_module, "_verify", verify)
+    monkeypatch.setattr(attempt_module, "_verify", verify)
     return shown
 
 

@@ -8,17 +8,16 @@ import time
 import pytest
 
 from certgrasp_ros.geometry.objects import load_object
+from certgrasp_ros.planner import PlanOptions, plan_grasp
 from certgrasp_ros.planner.candidates import grasp_candidates
-from certgrasp_ros.planner.object_model import build_object_model
-from certgrasp_ros.planner.solve import (
+from certgrasp_ros.planner.levels import (
     LEVELS,
     ONE_JUNCTION_LEVEL,
     SHARED_LEVELS,
-    PlanOptions,
-    _attempt_lanes,
-    _Lanes,
-    plan_grasp,
+    Lanes,
+    attempt_lanes,
 )
+from certgrasp_ros.planner.object_model import build_object_model
 
 
 def _attempted(workers: int):
@@ -45,7 +44,7 @@ def test_parallel_plan_is_verified():
 def _lanes(name: str):
     om = build_object_model(load_object(name), 0.004)
     opts = PlanOptions(theta=math.radians(15.0))
-    return _attempt_lanes(om, grasp_candidates(om.facets, 4, 1.0), opts, time.perf_counter())
+    return attempt_lanes(om, grasp_candidates(om.facets, 4, 1.0), opts, time.perf_counter())
 
 
 def test_the_cheap_levels_come_pair_by_pair_then_the_rest_level_by_level():
@@ -76,7 +75,7 @@ def test_junction_attempts_get_a_lane_of_their_own_for_multi_piece_objects():
 def test_lanes_share_the_cheap_levels_then_each_worker_takes_its_own():
     lanes = [[("a", None, 0, {}), ("b", None, 2, {}), ("c", None, 2, {})],
              [("j1", None, 3, {}), ("j2", None, 4, {})]]
-    q = _Lanes(lanes, lambda name, loop, level, variant: name)
+    q = Lanes(lanes, lambda name, loop, level, variant: name)
     assert SHARED_LEVELS == 2
     assert q.take(1) == ((0, 1), "a")  # lane 0 still at level 1: the junction worker helps
     assert q.take(1) == ((1, 1), "j1") and q.take(0) == ((0, 2), "b")
@@ -86,7 +85,7 @@ def test_lanes_share_the_cheap_levels_then_each_worker_takes_its_own():
 
 
 def test_no_time_left_ends_every_lane():
-    q = _Lanes([[("a", None, 2, {})], [("j", None, 3, {})]], lambda *job: None)
+    q = Lanes([[("a", None, 2, {})], [("j", None, 3, {})]], lambda *job: None)
     assert q.take(1) is None and q.done and q.take(0) is None
 
 
@@ -113,11 +112,12 @@ def test_two_workers_return_the_plan_one_worker_returns():
 def test_a_pair_whose_cheap_level_runs_out_of_time_gets_level_3_next():
     from types import SimpleNamespace
 
-    from certgrasp_ros.planner.solve import ESCALATE_TO, Attempt
+    from certgrasp_ros.planner.attempt import Attempt
+    from certgrasp_ros.planner.levels import ESCALATE_TO
 
     a, b = SimpleNamespace(facets=(0, 1, 2, 3)), SimpleNamespace(facets=(1, 2, 3, 4))
     lane = [(b, (0, 1, 2, 3), 0, {}), (a, (0, 1, 2, 3), 2, {}), (b, (0, 1, 2, 3), 2, {})]
-    q = _Lanes([lane], lambda cand, loop, level, variant: (cand.facets, level))
+    q = Lanes([lane], lambda cand, loop, level, variant: (cand.facets, level))
     q.escalate(Attempt((1, 2, 3, 4), "Infeasible", "", 1.0, loop=(0, 1, 2, 3)), 0)
     assert q.take(0)[1] == ((1, 2, 3, 4), 0)  # infeasible: the order stays
     q.escalate(Attempt((1, 2, 3, 4), "Time limit reached", "", 10.0, loop=(0, 1, 2, 3)), 0)
@@ -133,12 +133,12 @@ def _sleep_then_echo(seconds: float):
 def test_attempts_still_running_past_the_deadline_are_stopped():
     """An attempt can outlive its share (the polish's ProxQP has no time limit): past the
     deadline the call stops waiting, reports it as stopped and ends its worker."""
-    from certgrasp_ros.planner.solve import _completed_attempts
+    from certgrasp_ros.planner.scheduler import completed_attempts
 
-    q = _Lanes([[(0.0, None, 2, {}), (30.0, None, 2, {})]],
+    q = Lanes([[(0.0, None, 2, {}), (30.0, None, 2, {})]],
                lambda seconds, loop, level, variant: (seconds,))
     t0 = time.perf_counter()
-    got = list(_completed_attempts(q, 2, deadline=t0 + 3.0, run=_sleep_then_echo))
+    got = list(completed_attempts(q, 2, run=_sleep_then_echo, deadline=t0 + 3.0))
     assert [outcome for _, outcome, _ in got] == [0.0, None]
     assert time.perf_counter() - t0 < 15.0  # not the 30 s the second attempt wanted
     assert q.done
@@ -149,7 +149,7 @@ def test_a_grasp_without_a_loop_at_its_lp_contacts_still_gets_its_mips_if_none_h
     so every attempt used to be skipped and the reason said the time limit was reached."""
     om = build_object_model(load_object("thin_bar"), 0.002)
     opts = PlanOptions(theta=math.radians(10.0))
-    (lane,) = _attempt_lanes(om, grasp_candidates(om.facets, 4, 0.6), opts, time.perf_counter())
+    (lane,) = attempt_lanes(om, grasp_candidates(om.facets, 4, 0.6), opts, time.perf_counter())
     assert {(lv, loop) for _, loop, lv, _ in lane} == {(0, (0, 1, 2, 3)), (1, (0, 1, 2, 3)),
                                                       (2, (0, 1, 2, 3))}
 

@@ -22,14 +22,16 @@ import math
 import time
 
 from certgrasp_ros.geometry.objects import load_object
-from certgrasp_ros.planner import solve as planner
+from certgrasp_ros.planner import PlanOptions
 from certgrasp_ros.planner.candidates import grasp_candidates
 from certgrasp_ros.planner.gripper_candidates import gripper_grasp_candidates
 from certgrasp_ros.planner.gripper_constraints import add_gripper_constraints
+from certgrasp_ros.planner.levels import LEVELS, attempt_lanes
 from certgrasp_ros.planner.model import ModelOptions, build_miqp1
 from certgrasp_ros.planner.object_model import CM, build_object_model
 from certgrasp_ros.planner.program import solve
 from certgrasp_ros.planner.schedule import make_schedule
+from certgrasp_ros.planner.solve import check_request
 from certgrasp_ros.robot.planning_constraints import gripper_constraints
 
 
@@ -42,15 +44,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("object")
     ap.add_argument("theta", type=float, help="rotation range +-DEG")
-    ap.add_argument("--level", type=int, default=1, choices=range(1, len(planner.LEVELS) + 1))
+    ap.add_argument("--level", type=int, default=1, choices=range(1, len(LEVELS) + 1))
     ap.add_argument("--pairs", type=int, default=2, help="(grasp, loop) pairs to diagnose")
     ap.add_argument("--time-limit", type=float, default=10.0, help="per MILP (s)")
     ap.add_argument("--robot", default=None, help="config/NAME.yaml or a robot YAML path")
     ap.add_argument("--fingers", type=int, default=4)
     args = ap.parse_args()
     obj = load_object(args.object)
-    opts = planner.PlanOptions(theta=math.radians(args.theta), fingers=args.fingers)
-    radius = planner.check_request(obj, opts)
+    opts = PlanOptions(theta=math.radians(args.theta), fingers=args.fingers)
+    radius = check_request(obj, opts)
     om = build_object_model(obj, radius)
     gap = 2.0 * radius * CM + 0.2
     cands = grasp_candidates(om.facets, opts.fingers, gap)
@@ -59,10 +61,10 @@ def main() -> None:
         gc = gripper_constraints(args.robot)
         cands = gripper_grasp_candidates(om, cands, gc, gap)
     level = args.level - 1
-    lanes = planner._attempt_lanes(om, cands, opts, time.perf_counter())
+    lanes = attempt_lanes(om, cands, opts, time.perf_counter())
     pairs = [(c, lp, var) for lane in lanes for c, lp, lv, var in lane
              if lv == level][: args.pairs]
-    settings, schedule_settings, _ = planner.LEVELS[level]
+    settings, schedule_settings, _ = LEVELS[level]
     schedule = make_schedule(opts.theta, opts.steps, **schedule_settings)
     for cand, loop, variant in pairs:
         model = build_miqp1(om, schedule, cand,
