@@ -316,32 +316,50 @@ def locate_object(
     detections = sorted([*detections, *rejected], key=lambda d: d.id)
     seen = tuple(d.id for d in detections)
     if object_name is None and len(config.objects) != 1:
-        by_tag = {o.tag_id: o for o in config.objects.values()}
-        in_view = sorted({by_tag[d.id].object_name for d in detections if d.id in by_tag})
-        if len(in_view) == 1:
-            object_name = in_view[0]
-        elif not detections:
-            return ObjectLocation(NO_TAG, "no tag seen", "", -1)
-        elif not in_view:
-            ids = ", ".join(str(i) for i in seen)
-            return ObjectLocation(
-                WRONG_TAG, f"tag(s) {ids} seen but none marks a configured object", "", -1,
-                seen_ids=seen,
-            )
-        else:
-            return ObjectLocation(
-                SEVERAL_TAGS,
-                f"tags of several objects seen ({', '.join(in_view)}): name the object",
-                "", -1, seen_ids=seen,
-            )
+        object_name = _object_in_view(detections, config, seen)
+        if isinstance(object_name, ObjectLocation):
+            return object_name
     spec = config.object_tag(object_name)
     frame = config.tags.frame_of(spec.tag_id)
+    mine = [d for d in detections if d.id == spec.tag_id]
+    problem = _tag_problem(detections, mine, spec, frame, seen)
+    if problem is not None:
+        return problem
+    return _located(mine[0], spec, frame, config, seen)
+
+
+def _object_in_view(detections: list, config: PerceptionConfig,
+                    seen: tuple[int, ...]) -> str | ObjectLocation:
+    """The one configured object whose tag is in view, or the no-pose answer saying why
+    there is none or more than one."""
+    by_tag = {o.tag_id: o for o in config.objects.values()}
+    in_view = sorted({by_tag[d.id].object_name for d in detections if d.id in by_tag})
+    if len(in_view) == 1:
+        return in_view[0]
+    if not detections:
+        return ObjectLocation(NO_TAG, "no tag seen", "", -1)
+    if not in_view:
+        ids = ", ".join(str(i) for i in seen)
+        return ObjectLocation(
+            WRONG_TAG, f"tag(s) {ids} seen but none marks a configured object", "", -1,
+            seen_ids=seen,
+        )
+    return ObjectLocation(
+        SEVERAL_TAGS,
+        f"tags of several objects seen ({', '.join(in_view)}): name the object",
+        "", -1, seen_ids=seen,
+    )
+
+
+def _tag_problem(detections: list, mine: list, spec, frame: str,
+                 seen: tuple[int, ...]) -> ObjectLocation | None:
+    """The no-pose answer when the object's tag is not seen exactly once and located; None
+    when it is."""
     if not detections:
         return ObjectLocation(
             NO_TAG, f"no tag seen (object {spec.object_name!r} is {frame})", spec.object_name,
             spec.tag_id,
         )
-    mine = [d for d in detections if d.id == spec.tag_id]
     if not mine:
         others = ", ".join(
             f"{d.id}{'' if d.configured else ' (not configured)'}" for d in detections
@@ -364,15 +382,20 @@ def locate_object(
             spec.tag_id,
             seen_ids=seen,
         )
-    tag = mine[0]
-    if isinstance(tag, RejectedTag):
+    if isinstance(mine[0], RejectedTag):
         return ObjectLocation(
             TAG_NOT_LOCATED,
-            f"{frame} seen but not located, no pose: {tag.reason}",
+            f"{frame} seen but not located, no pose: {mine[0].reason}",
             spec.object_name,
             spec.tag_id,
             seen_ids=seen,
         )
+    return None
+
+
+def _located(tag, spec, frame: str, config: PerceptionConfig,
+             seen: tuple[int, ...]) -> ObjectLocation:
+    """The object's pose from its one located tag."""
     base_T_object = config.base_T_camera @ tag.transform @ invert(spec.object_T_tag)
     grasp_T_object = invert(config.base_T_grasp) @ base_T_object
     tilt = math.acos(max(-1.0, min(1.0, float(grasp_T_object[2, 2]))))

@@ -27,13 +27,30 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), gridspec_kw={"width_ratios": [1.2, 1, 1]})
+    _workspace_panel(axes[0], pieces, finger_radius, np.asarray(waypoints, float), samples,
+                     footprints)
+    _slice_panel(axes[1], cert, slice_data)
+    _orientation_panel(axes[2], cert, layer_ranges)
+    verdict = "CERTIFIED" if cert.get("certified") else "NOT CERTIFIED"
+    reasons = cert.get("reasons") or []
+    why = reasons[0] if reasons else _certified_line(cert)
+    fig.suptitle(f"{verdict}: {why}", fontsize=11, color="#1a7f37" if cert.get("certified")
+                 else "#b42318")
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return fig
+
+
+def _workspace_panel(ax, pieces: list[np.ndarray], finger_radius: float, wp: np.ndarray,
+                     samples: np.ndarray, footprints: list[list[np.ndarray]] | None) -> None:
+    """Left: the object at the goal over its Q0 samples, the gripper footprints and the
+    finger paths coloured by time."""
+    import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle
 
-    wp = np.asarray(waypoints, float)
     n_t, n_f = wp.shape[:2]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), gridspec_kw={"width_ratios": [1.2, 1, 1]})
-    ax = axes[0]
     cmap = plt.get_cmap("viridis")
     for q in samples:
         c, s = math.cos(q[2]), math.sin(q[2])
@@ -73,7 +90,9 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
 
-    ax = axes[1]
+
+def _slice_panel(ax, cert: dict, slice_data: dict | None) -> None:
+    """Middle: the C-space slice at t = 1, θ = 0 with q*'s component and the Q0 box."""
     if slice_data is not None:
         _fill(ax, slice_data.get("obstacles"), color="0.55", alpha=0.9)
         cage = slice_data.get("cage")
@@ -97,7 +116,10 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
     ax.set_xlabel("object x [m]")
     ax.set_ylabel("object y [m]")
 
-    ax = axes[2]
+
+def _orientation_panel(ax, cert: dict,
+                       layer_ranges: list[tuple[float, float, float, float]] | None) -> None:
+    """Right: the verifier's reachable orientations per time cell and per waypoint."""
     if layer_ranges:
         for ta, tb, lo, hi in layer_ranges:
             ax.fill_between([ta, tb], math.degrees(lo), math.degrees(hi), color="#e05d9a",
@@ -117,14 +139,6 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
     ax.set_xlabel("t (waypoint)")
     ax.set_ylabel("reachable θ [deg]")
     ax.set_title("limit orientations (verifier, conservative)", fontsize=9)
-
-    verdict = "CERTIFIED" if cert.get("certified") else "NOT CERTIFIED"
-    reasons = cert.get("reasons") or []
-    why = reasons[0] if reasons else _certified_line(cert)
-    fig.suptitle(f"{verdict}: {why}", fontsize=11, color="#1a7f37" if cert.get("certified")
-                 else "#b42318")
-    fig.tight_layout(rect=(0, 0, 1, 0.94))
-    return fig
 
 
 def save_plan_figure(path, *args, **kwargs) -> None:

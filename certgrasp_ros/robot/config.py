@@ -275,41 +275,80 @@ def _collision(raw, where: Path) -> CollisionSettings | None:
         clearance=clearance)
 
 
-def _parse(raw: dict, where: Path) -> RobotConfig:
-    arms = []
+def _arms(raw: dict, where: Path) -> tuple[ArmConfig, ...]:
+    """The two arms, each driving two planner fingers; 0..3 used once each."""
     raw_arms = _get(raw, "arms", where)
     if not isinstance(raw_arms, dict) or len(raw_arms) != 2:
         raise InputError(f"{where}: 'arms' must map exactly two arm names to arm settings")
-    for arm_name, a in raw_arms.items():
-        joints = tuple(str(j) for j in _get(a, "joints", where))
-        tips = tuple(str(t) for t in _get(a, "jaw_tips", where))
-        fingers = tuple(int(i) for i in _get(a, "planner_fingers", where))
-        if len(tips) != 2 or len(fingers) != 2:
-            raise InputError(f"{where}: arm {arm_name}: jaw_tips and planner_fingers need "
-                             "2 entries each")
-        arms.append(ArmConfig(
-            name=str(arm_name),
-            joints=joints,
-            gripper_joint=str(_get(a, "gripper_joint", where)),
-            gripper_frame=str(_get(a, "gripper_frame", where)),
-            jaw_tips=(tips[0], tips[1]),
-            planner_fingers=(fingers[0], fingers[1]),
-            finger_direction=_floats(a.get("finger_direction", [0, 0, 1]), 3, "finger_direction",
-                                     where),
-            seed=_floats(_get(a, "seed", where), len(joints), f"arm {arm_name} seed", where),
-            preferred=_floats(a.get("preferred", a["seed"]), len(joints),
-                              f"arm {arm_name} preferred", where),
-            reach_x=_floats(a["reach_x"], 2, "reach_x", where) if "reach_x" in a else None,
-            reach_y=_floats(a["reach_y"], 2, "reach_y", where) if "reach_y" in a else None,
-        ))
+    arms = [_arm(arm_name, a, where) for arm_name, a in raw_arms.items()]
     used = sorted(i for arm in arms for i in arm.planner_fingers)
     if used != list(range(len(used))):
         raise InputError(f"{where}: planner_fingers of both arms must be 0..{len(used) - 1}, "
                          "each once")
+    return tuple(arms)
+
+
+def _arm(arm_name, a: dict, where: Path) -> ArmConfig:
+    joints = tuple(str(j) for j in _get(a, "joints", where))
+    tips = tuple(str(t) for t in _get(a, "jaw_tips", where))
+    fingers = tuple(int(i) for i in _get(a, "planner_fingers", where))
+    if len(tips) != 2 or len(fingers) != 2:
+        raise InputError(f"{where}: arm {arm_name}: jaw_tips and planner_fingers need "
+                         "2 entries each")
+    return ArmConfig(
+        name=str(arm_name),
+        joints=joints,
+        gripper_joint=str(_get(a, "gripper_joint", where)),
+        gripper_frame=str(_get(a, "gripper_frame", where)),
+        jaw_tips=(tips[0], tips[1]),
+        planner_fingers=(fingers[0], fingers[1]),
+        finger_direction=_floats(a.get("finger_direction", [0, 0, 1]), 3, "finger_direction",
+                                 where),
+        seed=_floats(_get(a, "seed", where), len(joints), f"arm {arm_name} seed", where),
+        preferred=_floats(a.get("preferred", a["seed"]), len(joints),
+                          f"arm {arm_name} preferred", where),
+        reach_x=_floats(a["reach_x"], 2, "reach_x", where) if "reach_x" in a else None,
+        reach_y=_floats(a["reach_y"], 2, "reach_y", where) if "reach_y" in a else None,
+    )
+
+
+def _reach(reach: dict | None, robot, where: Path) -> ReachSampling | None:
+    if reach is None:
+        return None
+    return ReachSampling(
+        x=_floats(reach["x"], 2, "reach.x", where),
+        y=_floats(reach["y"], 2, "reach.y", where),
+        step=float(reach["step"]),
+        validation_samples=int(reach.get("validation_samples", 200)),
+        cache=str(reach.get("cache", f"reach_{robot}.json")),
+    )
+
+
+def _ik(ik: dict) -> IKSettings:
+    return IKSettings(
+        damping=float(ik.get("damping", 1e-3)),
+        max_iterations=int(ik.get("max_iterations", 200)),
+        tol_position=float(ik.get("tol_position", 1e-5)),
+        tol_rotation=float(ik.get("tol_rotation", 1e-4)),
+        posture_gain=float(ik.get("posture_gain", 0.05)),
+        joint_margin=float(ik.get("joint_margin", 0.02)),
+        max_step=float(ik.get("max_step", 0.3)),
+    )
+
+
+def _trajectory(traj: dict) -> TrajectorySettings:
+    return TrajectorySettings(
+        cartesian_step=float(traj.get("cartesian_step", 0.002)),
+        accel_time=float(traj.get("accel_time", 0.2)),
+        position_tolerance=float(traj.get("position_tolerance", 0.001)),
+        vertical_tolerance=float(np.deg2rad(traj.get("vertical_tolerance_deg", 2.0))),
+        interpolation_tolerance=float(traj.get("interpolation_tolerance", 0.001)),
+    )
+
+
+def _parse(raw: dict, where: Path) -> RobotConfig:
+    arms = _arms(raw, where)
     grasp = _get(raw, "grasp_frame", where)
-    reach = raw.get("reach")
-    ik = raw.get("ik", {})
-    traj = raw.get("trajectory", {})
     cfg = RobotConfig(
         name=str(_get(raw, "robot", where)),
         urdf=resolve_urdf(str(_get(raw, "urdf", where)), where.parent),
@@ -330,31 +369,11 @@ def _parse(raw: dict, where: Path) -> RobotConfig:
             math.radians(v) for v in _floats(raw["hand_separation_deg"], None,
                                              "hand_separation_deg", where)),
         opening_margin=float(raw.get("opening_margin", 0.0)),
-        arms=tuple(arms),
+        arms=arms,
         locked_joints={str(k): float(v) for k, v in (raw.get("locked_joints") or {}).items()},
-        reach=None if reach is None else ReachSampling(
-            x=_floats(reach["x"], 2, "reach.x", where),
-            y=_floats(reach["y"], 2, "reach.y", where),
-            step=float(reach["step"]),
-            validation_samples=int(reach.get("validation_samples", 200)),
-            cache=str(reach.get("cache", f"reach_{raw['robot']}.json")),
-        ),
-        ik=IKSettings(
-            damping=float(ik.get("damping", 1e-3)),
-            max_iterations=int(ik.get("max_iterations", 200)),
-            tol_position=float(ik.get("tol_position", 1e-5)),
-            tol_rotation=float(ik.get("tol_rotation", 1e-4)),
-            posture_gain=float(ik.get("posture_gain", 0.05)),
-            joint_margin=float(ik.get("joint_margin", 0.02)),
-            max_step=float(ik.get("max_step", 0.3)),
-        ),
-        trajectory=TrajectorySettings(
-            cartesian_step=float(traj.get("cartesian_step", 0.002)),
-            accel_time=float(traj.get("accel_time", 0.2)),
-            position_tolerance=float(traj.get("position_tolerance", 0.001)),
-            vertical_tolerance=float(np.deg2rad(traj.get("vertical_tolerance_deg", 2.0))),
-            interpolation_tolerance=float(traj.get("interpolation_tolerance", 0.001)),
-        ),
+        reach=_reach(raw.get("reach"), raw["robot"], where),  # "robot" read above: present
+        ik=_ik(raw.get("ik", {})),
+        trajectory=_trajectory(raw.get("trajectory", {})),
         collision=_collision(raw.get("collision"), where),
         source=where,
     )
