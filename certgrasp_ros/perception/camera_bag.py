@@ -89,6 +89,38 @@ def _qos_yaml() -> list[Qos]:
     )]
 
 
+def _shot_messages(store, shot: Shot, t_ns: int, camera: CameraModel,
+                   config: PerceptionConfig, by_tag: dict, rng: np.random.Generator):
+    """One shot rendered as an Image (mono8) and its CameraInfo, both stamped t_ns."""
+    Image = store.types["sensor_msgs/msg/Image"]
+    CameraInfo = store.types["sensor_msgs/msg/CameraInfo"]
+    Header = store.types["std_msgs/msg/Header"]
+    Time = store.types["builtin_interfaces/msg/Time"]
+    RegionOfInterest = store.types["sensor_msgs/msg/RegionOfInterest"]
+    placed: list[PlacedTag] = []
+    for tag_id, planar in shot.tags:
+        spec = by_tag.get(tag_id)
+        object_T_tag = spec.object_T_tag if spec else np.eye(4)
+        placed.append(object_tag(tag_id, config.tags.size_of(tag_id),
+                                 config.base_T_grasp, planar, object_T_tag))
+    frame = render_tags(camera, config.base_T_camera, placed, rng=rng)
+    gray = cv2.cvtColor(frame.image, cv2.COLOR_RGB2GRAY)
+    header = Header(stamp=Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9),
+                    frame_id=OPTICAL_FRAME)
+    image = Image(header=header, height=camera.height, width=camera.width,
+                  encoding="mono8", is_bigendian=0, step=camera.width,
+                  data=gray.reshape(-1))
+    info = CameraInfo(
+        header=header, height=camera.height, width=camera.width,
+        distortion_model=camera.distortion_model, d=camera.D.astype(np.float64),
+        k=camera.K.reshape(-1), r=camera.R.reshape(-1), p=camera.P.reshape(-1),
+        binning_x=0, binning_y=0,
+        roi=RegionOfInterest(x_offset=0, y_offset=0, height=0, width=0,
+                             do_rectify=False),
+    )
+    return image, info
+
+
 def write_camera_bag(
     path: str | Path,
     shots: tuple[Shot, ...] = DEFAULT_SHOTS,
@@ -107,9 +139,6 @@ def write_camera_bag(
     store = get_typestore(Stores.ROS2_JAZZY)
     Image = store.types["sensor_msgs/msg/Image"]
     CameraInfo = store.types["sensor_msgs/msg/CameraInfo"]
-    Header = store.types["std_msgs/msg/Header"]
-    Time = store.types["builtin_interfaces/msg/Time"]
-    RegionOfInterest = store.types["sensor_msgs/msg/RegionOfInterest"]
     rng = np.random.default_rng(seed)
     truth = []
     writer = Writer(Path(path), version=9, storage_plugin=StoragePlugin.MCAP)
@@ -125,27 +154,7 @@ def write_camera_bag(
         )
         for k, shot in enumerate(shots):
             t_ns = start_ns + int(round(k * period_s * 1e9))
-            placed: list[PlacedTag] = []
-            for tag_id, planar in shot.tags:
-                spec = by_tag.get(tag_id)
-                object_T_tag = spec.object_T_tag if spec else np.eye(4)
-                placed.append(object_tag(tag_id, config.tags.size_of(tag_id),
-                                         config.base_T_grasp, planar, object_T_tag))
-            frame = render_tags(camera, config.base_T_camera, placed, rng=rng)
-            gray = cv2.cvtColor(frame.image, cv2.COLOR_RGB2GRAY)
-            header = Header(stamp=Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9),
-                            frame_id=OPTICAL_FRAME)
-            image = Image(header=header, height=camera.height, width=camera.width,
-                          encoding="mono8", is_bigendian=0, step=camera.width,
-                          data=gray.reshape(-1))
-            info = CameraInfo(
-                header=header, height=camera.height, width=camera.width,
-                distortion_model=camera.distortion_model, d=camera.D.astype(np.float64),
-                k=camera.K.reshape(-1), r=camera.R.reshape(-1), p=camera.P.reshape(-1),
-                binning_x=0, binning_y=0,
-                roi=RegionOfInterest(x_offset=0, y_offset=0, height=0, width=0,
-                                     do_rectify=False),
-            )
+            image, info = _shot_messages(store, shot, t_ns, camera, config, by_tag, rng)
             writer.write(image_conn, t_ns, store.serialize_cdr(image, Image.__msgtype__))
             writer.write(info_conn, t_ns, store.serialize_cdr(info, CameraInfo.__msgtype__))
             truth.append({

@@ -207,36 +207,13 @@ def load_perception_config(
     if "pose_in_base" not in camera_doc:
         raise InputError(f"{source}: camera.pose_in_base (camera extrinsics) is required")
     base_T_camera = _pose_entry(camera_doc, "pose_in_base", source)
-
-    skip_robot = robot_config is not None and str(robot_config).lower() in ("none", "")
-    robot_path = Path(robot_config) if robot_config is not None and not skip_robot else None
-    if robot_path is not None and not robot_path.is_file():
-        raise InputError(f"robot config not found: {robot_path}")
-    base_T_grasp = None if skip_robot else grasp_frame_from_robot_config(robot_path)
-    grasp_source = str(robot_path or config_path("yumi.yaml"))
-    if base_T_grasp is None:
-        if "grasp_frame" not in doc:
-            raise InputError(f"{source}: no grasp_frame here nor in the robot config")
-        base_T_grasp = _pose_entry(doc, "grasp_frame", source)
-        grasp_source = source
-
-    objects = {}
-    for name, entry in (doc.get("objects") or {}).items():
-        if not isinstance(entry, dict) or "tag_id" not in entry:
-            raise InputError(f"{source}: objects.{name} needs tag_id and tag_pose_in_object")
-        objects[str(name)] = ObjectTag(
-            object_name=str(name),
-            tag_id=int(entry["tag_id"]),
-            object_T_tag=_pose_entry(entry, "tag_pose_in_object", f"{source}: objects.{name}")
-            if "tag_pose_in_object" in entry
-            else np.eye(4),
-        )
+    base_T_grasp, grasp_source = _grasp_frame(doc, source, robot_config)
     return PerceptionConfig(
         detector=detector,
         tags=tags,
         base_T_camera=base_T_camera,
         base_T_grasp=base_T_grasp,
-        objects=objects,
+        objects=_object_tags(doc, source),
         base_frame=str(camera_doc.get("base_frame", "yumi_base_link")),
         camera_frame=str(camera_doc.get("frame", "camera_color_optical_frame")),
         camera_info_file=camera_doc.get("info"),
@@ -299,6 +276,40 @@ class ObjectLocation:
                 }
             )
         return d
+
+
+def _grasp_frame(doc: dict, source: str,
+                 robot_config: str | Path | None) -> tuple[np.ndarray, str]:
+    """base_T_grasp and the file it comes from: the robot config's grasp frame, else this
+    file's (load_perception_config says when)."""
+    skip_robot = robot_config is not None and str(robot_config).lower() in ("none", "")
+    robot_path = Path(robot_config) if robot_config is not None and not skip_robot else None
+    if robot_path is not None and not robot_path.is_file():
+        raise InputError(f"robot config not found: {robot_path}")
+    base_T_grasp = None if skip_robot else grasp_frame_from_robot_config(robot_path)
+    grasp_source = str(robot_path or config_path("yumi.yaml"))
+    if base_T_grasp is None:
+        if "grasp_frame" not in doc:
+            raise InputError(f"{source}: no grasp_frame here nor in the robot config")
+        base_T_grasp = _pose_entry(doc, "grasp_frame", source)
+        grasp_source = source
+    return base_T_grasp, grasp_source
+
+
+def _object_tags(doc: dict, source: str) -> dict[str, ObjectTag]:
+    """The configured objects by name, each with its tag and the tag's pose on it."""
+    objects = {}
+    for name, entry in (doc.get("objects") or {}).items():
+        if not isinstance(entry, dict) or "tag_id" not in entry:
+            raise InputError(f"{source}: objects.{name} needs tag_id and tag_pose_in_object")
+        objects[str(name)] = ObjectTag(
+            object_name=str(name),
+            tag_id=int(entry["tag_id"]),
+            object_T_tag=_pose_entry(entry, "tag_pose_in_object", f"{source}: objects.{name}")
+            if "tag_pose_in_object" in entry
+            else np.eye(4),
+        )
+    return objects
 
 
 def locate_object(

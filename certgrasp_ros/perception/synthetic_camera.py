@@ -111,6 +111,33 @@ def project(camera: CameraModel, camera_T_points: np.ndarray, points: np.ndarray
     return px.reshape(-1, 2)
 
 
+def _pixel_box(camera: CameraModel, camera_T_tag: np.ndarray,
+               half: float) -> tuple[int, int, int, int] | None:
+    """The pixels [u0, u1) x [v0, v1) the printed square may cover, with a margin; None when
+    the tag is not visible (its back, behind the camera, or out of the image)."""
+    # Only the printed side, facing the camera, is visible.
+    if camera_T_tag[2, 3] <= 0 or float(np.dot(camera_T_tag[:3, 2], camera_T_tag[:3, 3])) >= 0:
+        return None
+    # Outline of the printed square, densely sampled so the distorted bbox is safe.
+    s = np.linspace(-half, half, 9)
+    outline = np.concatenate(
+        [np.c_[s, np.full(9, half)], np.c_[s, np.full(9, -half)],
+         np.c_[np.full(9, half), s], np.c_[np.full(9, -half), s]]
+    )
+    outline = np.c_[outline, np.zeros(len(outline))]
+    in_cam = outline @ camera_T_tag[:3, :3].T + camera_T_tag[:3, 3]
+    if np.any(in_cam[:, 2] <= 1e-3):
+        return None
+    px = project(camera, camera_T_tag, outline)
+    u0 = int(max(0, np.floor(px[:, 0].min()) - 2))
+    u1 = int(min(camera.width, np.ceil(px[:, 0].max()) + 3))
+    v0 = int(max(0, np.floor(px[:, 1].min()) - 2))
+    v1 = int(min(camera.height, np.ceil(px[:, 1].max()) + 3))
+    if u1 <= u0 or v1 <= v0:
+        return None
+    return u0, u1, v0, v1
+
+
 def _render_tag(
     coverage: np.ndarray,
     shade: np.ndarray,
@@ -124,27 +151,11 @@ def _render_tag(
     texture, edge_cells = tag_texture(tag.tag_id, tag.border_cells, settings.family)
     cell = tag.size / (edge_cells - 2 * tag.border_cells)
     half = cell * edge_cells / 2.0  # half edge of the printed square (with border)
-    # Only the printed side, facing the camera, is visible.
-    if camera_T_tag[2, 3] <= 0 or float(np.dot(camera_T_tag[:3, 2], camera_T_tag[:3, 3])) >= 0:
+    box = _pixel_box(camera, camera_T_tag, half)
+    if box is None:
         return
-    # Outline of the printed square, densely sampled so the distorted bbox is safe.
-    s = np.linspace(-half, half, 9)
-    outline = np.concatenate(
-        [np.c_[s, np.full(9, half)], np.c_[s, np.full(9, -half)],
-         np.c_[np.full(9, half), s], np.c_[np.full(9, -half), s]]
-    )
-    outline = np.c_[outline, np.zeros(len(outline))]
-    in_cam = outline @ camera_T_tag[:3, :3].T + camera_T_tag[:3, 3]
-    if np.any(in_cam[:, 2] <= 1e-3):
-        return
-    px = project(camera, camera_T_tag, outline)
+    u0, u1, v0, v1 = box
     ss = settings.supersample
-    u0 = int(max(0, np.floor(px[:, 0].min()) - 2))
-    u1 = int(min(camera.width, np.ceil(px[:, 0].max()) + 3))
-    v0 = int(max(0, np.floor(px[:, 1].min()) - 2))
-    v1 = int(min(camera.height, np.ceil(px[:, 1].max()) + 3))
-    if u1 <= u0 or v1 <= v0:
-        return
     # Sub-sample centres of pixels [u0, u1) x [v0, v1); pixel centres are at integers.
     offs = (np.arange(ss) + 0.5) / ss - 0.5
     us = (u0 + np.arange(u1 - u0)[:, None] + offs[None, :]).ravel()

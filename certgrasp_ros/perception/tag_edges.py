@@ -330,6 +330,8 @@ def refine_tag_corners(
     images); the following ones estimate the gamma from the border width and relocate
     the edges, until the corners move less than `tolerance_px`.
     """
+    # Over 60 lines: one fixed-point loop whose every exit returns its own reason, and the
+    # state it carries (gamma, its slope, the corners) would have to pass through each part.
     start = np.asarray(corners, dtype=float).reshape(4, 2)
     cells = white_cells.shape[0]
     half = cells / 2.0

@@ -45,6 +45,28 @@ def _tool_error(robot: RobotModel, arm: ArmKinematics, q: np.ndarray,
     return pin.log6(iMd).vector, iMd
 
 
+def _posture_pull(posture_gain: float, size: float, q_pref: np.ndarray, q_now: np.ndarray,
+                  lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The null-space motion of one IK step: towards the preferred posture, away from the
+    joint limits, capped. `size`: the squared task error."""
+    # Posture pull only while the task error is large: near the target its second-order
+    # effect on the task would otherwise leave a small steady-state error.
+    gain = posture_gain if size > _POSTURE_OFF_ERROR**2 else 0.0
+    posture = gain * (q_pref - q_now)
+    posture[-1] = 0.0  # the last joint sets the yaw; it has no preferred value
+    # Joint-limit avoidance (all joints, the last one too): inside a zone near a limit,
+    # push back in proportion to the depth. Without it a long motion can wind the wrist
+    # into its limit, and the only way on is a 2 pi branch switch.
+    depth_lo = np.maximum(0.0, (lo + _LIMIT_ZONE) - q_now)
+    depth_hi = np.maximum(0.0, q_now - (hi - _LIMIT_ZONE))
+    posture += _LIMIT_GAIN * (depth_lo - depth_hi)
+    # a gentle drift: the null-space motion per iteration is capped
+    biggest_pull = float(np.max(np.abs(posture)))
+    if biggest_pull > _POSTURE_MAX_STEP:
+        posture *= _POSTURE_MAX_STEP / biggest_pull
+    return posture
+
+
 def solve_arm_ik(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3, q_seed: np.ndarray,
                  *, settings: IKSettings | None = None,
                  preferred: np.ndarray | None = None) -> IKResult:
@@ -75,22 +97,7 @@ def solve_arm_ik(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3, q_see
         jac_err = -pin.Jlog6(iMd.inverse()) @ jac
         # Levenberg-style damping grows with the error: big steps far away, exact near the goal.
         damping = s.damping + float(err @ err)
-        # Posture pull only while the task error is large: near the target its second-order
-        # effect on the task would otherwise leave a small steady-state error.
-        gain = s.posture_gain if size > _POSTURE_OFF_ERROR**2 else 0.0
-        posture = gain * (q_pref - q[arm.q_idx])
-        posture[-1] = 0.0  # the last joint sets the yaw; it has no preferred value
-        # Joint-limit avoidance (all joints, the last one too): inside a zone near a limit,
-        # push back in proportion to the depth. Without it a long motion can wind the wrist
-        # into its limit, and the only way on is a 2 pi branch switch.
-        q_now = q[arm.q_idx]
-        depth_lo = np.maximum(0.0, (lo + _LIMIT_ZONE) - q_now)
-        depth_hi = np.maximum(0.0, q_now - (hi - _LIMIT_ZONE))
-        posture += _LIMIT_GAIN * (depth_lo - depth_hi)
-        # a gentle drift: the null-space motion per iteration is capped
-        biggest_pull = float(np.max(np.abs(posture)))
-        if biggest_pull > _POSTURE_MAX_STEP:
-            posture *= _POSTURE_MAX_STEP / biggest_pull
+        posture = _posture_pull(s.posture_gain, size, q_pref, q[arm.q_idx], lo, hi)
         # Active set: a joint at a limit whose step would push it further out is frozen and
         # the step recomputed without it (plain clipping would fight the task forever).
         free = np.ones(len(arm.q_idx), bool)

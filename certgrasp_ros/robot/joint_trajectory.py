@@ -195,22 +195,31 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
                     raise KinematicsError(
                         f"{sample.label}: joint interpolation moves finger {f} "
                         f"{err * 1e3:.2f} mm off its straight segment")
-    dt = np.diff(times)
-    if dt.size and np.min(dt) <= 0:
-        k = int(np.argmin(dt)) + 1
-        raise KinematicsError(f"{samples[k].label}: time_from_start not strictly increasing")
-    speed = np.abs(np.diff(qs, axis=0)) / dt[:, None] if dt.size else np.zeros((0, len(idx)))
-    ratio = speed / v_max if speed.size else np.zeros((0, len(idx)))
-    if ratio.size and np.max(ratio) > 1.0 + 1e-9:
-        k, j = np.unravel_index(np.argmax(ratio), ratio.shape)
-        raise KinematicsError(f"{samples[k + 1].label}: joint {names[j]} moves at "
-                              f"{speed[k, j]:.3f}, above its limit {v_max[j]:.3f}")
+    ratio = _velocity_ratios(samples, qs, times, v_max, names)
     summary = {"max_finger_error_m": worst_pos, "max_tilt_deg": float(np.rad2deg(worst_tilt)),
                "max_interpolation_error_m": worst_mid, "min_hand_gap_m": closest,
                "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0}
     if cfg.collision is not None:
         summary["min_link_distance_m"] = _check_collisions(robot, samples, qs, times)
     return summary
+
+
+def _velocity_ratios(samples: list[_Sample], qs: np.ndarray, times: np.ndarray,
+                     v_max: np.ndarray, names: list[str]) -> np.ndarray:
+    """Each joint's speed over its limit per interval between points; KinematicsError when
+    the times do not increase or a joint is too fast."""
+    dt = np.diff(times)
+    if dt.size and np.min(dt) <= 0:
+        k = int(np.argmin(dt)) + 1
+        raise KinematicsError(f"{samples[k].label}: time_from_start not strictly increasing")
+    n_joints = len(names)
+    speed = np.abs(np.diff(qs, axis=0)) / dt[:, None] if dt.size else np.zeros((0, n_joints))
+    ratio = speed / v_max if speed.size else np.zeros((0, n_joints))
+    if ratio.size and np.max(ratio) > 1.0 + 1e-9:
+        k, j = np.unravel_index(np.argmax(ratio), ratio.shape)
+        raise KinematicsError(f"{samples[k + 1].label}: joint {names[j]} moves at "
+                              f"{speed[k, j]:.3f}, above its limit {v_max[j]:.3f}")
+    return ratio
 
 
 def _check_collisions(robot: RobotModel, samples: list[_Sample], qs: np.ndarray,
