@@ -27,7 +27,7 @@ MAX_LOOPS_PER_GRASP = 2
 # stop at the floor before they finish and objects that only level 1 certifies go
 # uncertified; with much more, a slow pair holds back the pairs after it. A level-1/2 time-out
 # sends its pair to level 3 (ESCALATE_TO), so the floor only has to fit the MILPs that do
-# finish at the cheap levels (docs/planner.md, Benchmark).
+# finish at the cheap levels.
 MIN_ATTEMPT_TIME = 7.0
 # ...for 4 fingers; the MILP grows with the fingers, and so does the floor (x N/4): a
 # 6-finger level-1 MILP takes most of the 4-finger floor alone on a core, and longer while
