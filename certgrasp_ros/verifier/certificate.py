@@ -270,11 +270,13 @@ def _checked_input(pieces, finger_radius, waypoints) -> tuple[list[np.ndarray], 
                                                               np.ndarray]:
     """The plan-file checks on verify_plan's arguments: convex pieces made CCW (the
     half-plane geometry relies on it), finite waypoints of one finger count, radius >= 0."""
+    raw_pieces = [np.asarray(p, dtype=float).tolist() for p in pieces]
     if isinstance(finger_radius, np.generic):
         finger_radius = finger_radius.item()
-    pieces = check_pieces([np.asarray(p, dtype=float).tolist() for p in pieces], "verify_plan")
+    raw_waypoints = np.asarray(waypoints, dtype=float).tolist()
+    pieces = check_pieces(raw_pieces, "verify_plan")
     radius = check_finger_radius(finger_radius, "verify_plan")
-    wp = check_waypoints(np.asarray(waypoints, dtype=float).tolist(), "verify_plan")
+    wp = check_waypoints(raw_waypoints, "verify_plan")
     if wp.ndim != 3 or wp.shape[2] != 2:
         raise InputError("verify_plan: waypoints must have shape (time steps, fingers, 2)")
     return pieces, radius, wp
