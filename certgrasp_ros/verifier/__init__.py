@@ -13,9 +13,11 @@ conservative.
 from certgrasp_ros.verifier.certificate import (
     DEFAULTS,
     Certificate,
+    VerifierOptions,
     verify_plan,
     verify_plan_dict,
     verify_plan_file,
 )
 
-__all__ = ["DEFAULTS", "Certificate", "verify_plan", "verify_plan_dict", "verify_plan_file"]
+__all__ = ["DEFAULTS", "Certificate", "VerifierOptions", "verify_plan", "verify_plan_dict",
+           "verify_plan_file"]
