@@ -207,36 +207,13 @@ def load_perception_config(
     if "pose_in_base" not in camera_doc:
         raise InputError(f"{source}: camera.pose_in_base (camera extrinsics) is required")
     base_T_camera = _pose_entry(camera_doc, "pose_in_base", source)
-
-    skip_robot = robot_config is not None and str(robot_config).lower() in ("none", "")
-    robot_path = Path(robot_config) if robot_config is not None and not skip_robot else None
-    if robot_path is not None and not robot_path.is_file():
-        raise InputError(f"robot config not found: {robot_path}")
-    base_T_grasp = None if skip_robot else grasp_frame_from_robot_config(robot_path)
-    grasp_source = str(robot_path or config_path("yumi.yaml"))
-    if base_T_grasp is None:
-        if "grasp_frame" not in doc:
-            raise InputError(f"{source}: no grasp_frame here nor in the robot config")
-        base_T_grasp = _pose_entry(doc, "grasp_frame", source)
-        grasp_source = source
-
-    objects = {}
-    for name, entry in (doc.get("objects") or {}).items():
-        if not isinstance(entry, dict) or "tag_id" not in entry:
-            raise InputError(f"{source}: objects.{name} needs tag_id and tag_pose_in_object")
-        objects[str(name)] = ObjectTag(
-            object_name=str(name),
-            tag_id=int(entry["tag_id"]),
-            object_T_tag=_pose_entry(entry, "tag_pose_in_object", f"{source}: objects.{name}")
-            if "tag_pose_in_object" in entry
-            else np.eye(4),
-        )
+    base_T_grasp, grasp_source = _grasp_frame(doc, source, robot_config)
     return PerceptionConfig(
         detector=detector,
         tags=tags,
         base_T_camera=base_T_camera,
         base_T_grasp=base_T_grasp,
-        objects=objects,
+        objects=_object_tags(doc, source),
         base_frame=str(camera_doc.get("base_frame", "yumi_base_link")),
         camera_frame=str(camera_doc.get("frame", "camera_color_optical_frame")),
         camera_info_file=camera_doc.get("info"),
@@ -301,6 +278,40 @@ class ObjectLocation:
         return d
 
 
+def _grasp_frame(doc: dict, source: str,
+                 robot_config: str | Path | None) -> tuple[np.ndarray, str]:
+    """base_T_grasp and the file it comes from: the robot config's grasp frame, else this
+    file's (load_perception_config says when)."""
+    skip_robot = robot_config is not None and str(robot_config).lower() in ("none", "")
+    robot_path = Path(robot_config) if robot_config is not None and not skip_robot else None
+    if robot_path is not None and not robot_path.is_file():
+        raise InputError(f"robot config not found: {robot_path}")
+    base_T_grasp = None if skip_robot else grasp_frame_from_robot_config(robot_path)
+    grasp_source = str(robot_path or config_path("yumi.yaml"))
+    if base_T_grasp is None:
+        if "grasp_frame" not in doc:
+            raise InputError(f"{source}: no grasp_frame here nor in the robot config")
+        base_T_grasp = _pose_entry(doc, "grasp_frame", source)
+        grasp_source = source
+    return base_T_grasp, grasp_source
+
+
+def _object_tags(doc: dict, source: str) -> dict[str, ObjectTag]:
+    """The configured objects by name, each with its tag and the tag's pose on it."""
+    objects = {}
+    for name, entry in (doc.get("objects") or {}).items():
+        if not isinstance(entry, dict) or "tag_id" not in entry:
+            raise InputError(f"{source}: objects.{name} needs tag_id and tag_pose_in_object")
+        objects[str(name)] = ObjectTag(
+            object_name=str(name),
+            tag_id=int(entry["tag_id"]),
+            object_T_tag=_pose_entry(entry, "tag_pose_in_object", f"{source}: objects.{name}")
+            if "tag_pose_in_object" in entry
+            else np.eye(4),
+        )
+    return objects
+
+
 def locate_object(
     detections: list[TagDetection],
     config: PerceptionConfig,
@@ -316,32 +327,50 @@ def locate_object(
     detections = sorted([*detections, *rejected], key=lambda d: d.id)
     seen = tuple(d.id for d in detections)
     if object_name is None and len(config.objects) != 1:
-        by_tag = {o.tag_id: o for o in config.objects.values()}
-        in_view = sorted({by_tag[d.id].object_name for d in detections if d.id in by_tag})
-        if len(in_view) == 1:
-            object_name = in_view[0]
-        elif not detections:
-            return ObjectLocation(NO_TAG, "no tag seen", "", -1)
-        elif not in_view:
-            ids = ", ".join(str(i) for i in seen)
-            return ObjectLocation(
-                WRONG_TAG, f"tag(s) {ids} seen but none marks a configured object", "", -1,
-                seen_ids=seen,
-            )
-        else:
-            return ObjectLocation(
-                SEVERAL_TAGS,
-                f"tags of several objects seen ({', '.join(in_view)}): name the object",
-                "", -1, seen_ids=seen,
-            )
+        object_name = _object_in_view(detections, config, seen)
+        if isinstance(object_name, ObjectLocation):
+            return object_name
     spec = config.object_tag(object_name)
     frame = config.tags.frame_of(spec.tag_id)
+    mine = [d for d in detections if d.id == spec.tag_id]
+    problem = _tag_problem(detections, mine, spec, frame, seen)
+    if problem is not None:
+        return problem
+    return _located(mine[0], spec, frame, config, seen)
+
+
+def _object_in_view(detections: list, config: PerceptionConfig,
+                    seen: tuple[int, ...]) -> str | ObjectLocation:
+    """The one configured object whose tag is in view, or the no-pose answer saying why
+    there is none or more than one."""
+    by_tag = {o.tag_id: o for o in config.objects.values()}
+    in_view = sorted({by_tag[d.id].object_name for d in detections if d.id in by_tag})
+    if len(in_view) == 1:
+        return in_view[0]
+    if not detections:
+        return ObjectLocation(NO_TAG, "no tag seen", "", -1)
+    if not in_view:
+        ids = ", ".join(str(i) for i in seen)
+        return ObjectLocation(
+            WRONG_TAG, f"tag(s) {ids} seen but none marks a configured object", "", -1,
+            seen_ids=seen,
+        )
+    return ObjectLocation(
+        SEVERAL_TAGS,
+        f"tags of several objects seen ({', '.join(in_view)}): name the object",
+        "", -1, seen_ids=seen,
+    )
+
+
+def _tag_problem(detections: list, mine: list, spec, frame: str,
+                 seen: tuple[int, ...]) -> ObjectLocation | None:
+    """The no-pose answer when the object's tag is not seen exactly once and located; None
+    when it is."""
     if not detections:
         return ObjectLocation(
             NO_TAG, f"no tag seen (object {spec.object_name!r} is {frame})", spec.object_name,
             spec.tag_id,
         )
-    mine = [d for d in detections if d.id == spec.tag_id]
     if not mine:
         others = ", ".join(
             f"{d.id}{'' if d.configured else ' (not configured)'}" for d in detections
@@ -364,15 +393,20 @@ def locate_object(
             spec.tag_id,
             seen_ids=seen,
         )
-    tag = mine[0]
-    if isinstance(tag, RejectedTag):
+    if isinstance(mine[0], RejectedTag):
         return ObjectLocation(
             TAG_NOT_LOCATED,
-            f"{frame} seen but not located, no pose: {tag.reason}",
+            f"{frame} seen but not located, no pose: {mine[0].reason}",
             spec.object_name,
             spec.tag_id,
             seen_ids=seen,
         )
+    return None
+
+
+def _located(tag, spec, frame: str, config: PerceptionConfig,
+             seen: tuple[int, ...]) -> ObjectLocation:
+    """The object's pose from its one located tag."""
     base_T_object = config.base_T_camera @ tag.transform @ invert(spec.object_T_tag)
     grasp_T_object = invert(config.base_T_grasp) @ base_T_object
     tilt = math.acos(max(-1.0, min(1.0, float(grasp_T_object[2, 2]))))
