@@ -162,23 +162,7 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
         poses = [("inside", q) for q in placement.inside(args.placements, rng)] if \
             args.placements else []
         poses += [("outside", q) for q in placement.outside(args.outside)]
-        runs = []
-        from certgrasp_ros.bags.recorder import BagRecorder
-
-        recorder = BagRecorder(client.node, out / "bags" / "run_00", RUN_TOPICS)
-        try:
-            client.wait(lambda: recorder.matched(RUN_TOPICS[:5]), "the recorder to connect",
-                        timeout=30.0)
-            for i, (kind, q) in enumerate(poses):
-                if i:
-                    recorder.split(out / "bags" / f"run_{i:02d}")
-                run = _one_run(client, place_pub, placement, kind, q)
-                _drain(recorder, run.pop("commands_sent", 0))
-                run["bag"] = str(recorder.path)
-                runs.append(run)
-                _say(_run_line(i, len(poses), run))
-        finally:
-            recorder.close()
+        runs = _placements(client, place_pub, placement, poses, out / "bags")
         result = summary(args.object, theta, args.friction, runs)
         result["plan_file"] = str(plan_path)
         result["figure"] = str(out / "experiment.png")
@@ -192,6 +176,28 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
         return result
     finally:
         client.close()
+
+
+def _placements(client, place_pub, placement, poses: list, bags: Path) -> list[dict]:
+    """Every placement in turn, each recorded into a bag of its own."""
+    from certgrasp_ros.bags.recorder import BagRecorder
+
+    runs = []
+    recorder = BagRecorder(client.node, bags / "run_00", RUN_TOPICS)
+    try:
+        client.wait(lambda: recorder.matched(RUN_TOPICS[:5]), "the recorder to connect",
+                    timeout=30.0)
+        for i, (kind, q) in enumerate(poses):
+            if i:
+                recorder.split(bags / f"run_{i:02d}")
+            run = _one_run(client, place_pub, placement, kind, q)
+            _drain(recorder, run.pop("commands_sent", 0))
+            run["bag"] = str(recorder.path)
+            runs.append(run)
+            _say(_run_line(i, len(poses), run))
+    finally:
+        recorder.close()
+    return runs
 
 
 def _camera_box(client):
