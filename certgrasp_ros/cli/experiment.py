@@ -165,6 +165,10 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
         runs = _placements(client, place_pub, placement, poses, out / "bags")
         result = summary(args.object, theta, args.friction, runs)
         result["plan_file"] = str(plan_path)
+        from certgrasp_ros.cli.bench import machine
+
+        result["machine"] = machine()
+        result["command"] = "certgrasp experiment " + " ".join(sys.argv[2:])
         result["figure"] = str(out / "experiment.png")
         from certgrasp_ros.experiment.figure import write_experiment_figure
         from certgrasp_ros.robot.config import load_robot_config
