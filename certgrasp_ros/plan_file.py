@@ -1,4 +1,4 @@
-"""Read and write plan files (JSON, DESIGN §6), rejecting bad ones with one-line messages.
+"""Read and write plan files (JSON, PLAN_FORMAT), rejecting bad ones with one-line messages.
 
 A plan file is the hand-off between the planner, the verifier, the robot layer and the
 pictures, so the loader checks everything the verifier relies on (object pieces, finger

@@ -33,9 +33,9 @@ def test_bench_with_robot_certifies_the_square_on_yumi(capsys):
 
 @pytest.mark.slow
 def test_bench_with_robot_refuses_a_plan_without_trajectory(capsys, monkeypatch):
-    import certgrasp_ros.planning as planning
+    from certgrasp_ros import api
 
-    monkeypatch.setattr(planning, "add_joint_trajectory",
+    monkeypatch.setattr(api, "add_joint_trajectory",
                         lambda plan, name: "joint yumi_joint_2_r beyond its limit")
     row = _bench_json(capsys, "--robot", "yumi")["results"][0]
     assert not row["certified"] and row["time_to_certified_s"] is None

@@ -10,6 +10,7 @@ import json
 import numpy as np
 import pytest
 
+from certgrasp_ros.api import certify_joint_trajectory
 from certgrasp_ros.cli.main import main as cli_main
 from certgrasp_ros.execution import (
     JointTrajectory,
@@ -21,7 +22,6 @@ from certgrasp_ros.execution import (
 )
 from certgrasp_ros.execution.certified_trajectory import DIGEST_KEY, RATE_KEY, rate_divides
 from certgrasp_ros.execution.limits import JointLimit, JointLimits
-from certgrasp_ros.planning import certify_joint_trajectory
 from certgrasp_ros.ros_messages import (
     certificate_msg,
     joint_trajectory_msg,

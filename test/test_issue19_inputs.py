@@ -45,24 +45,22 @@ def one_line_error(err: str, *words: str) -> None:
 @pytest.fixture
 def no_planning(monkeypatch):
     """`plan` fails the test if it gets as far as planning."""
-    import certgrasp_ros.cli.plan as plan_cli
+    from certgrasp_ros import api
 
     def planned(*_a, **_k):
         raise AssertionError("planning started before the output was checked")
 
-    monkeypatch.setattr(plan_cli, "plan_request", planned)
+    monkeypatch.setattr(api, "plan", planned)
 
 
 @pytest.fixture(scope="module")
 def square_outcome():
     """One real planning outcome for the square at +-12.5 deg, shared by the tests of what
     `plan` does with its output after planning (planning itself is not what they test)."""
-    from certgrasp_ros.cli.plan import plan_request
-    from certgrasp_ros.geometry.objects import load_object
+    from certgrasp_ros import api
     from certgrasp_ros.planner import PlanOptions
 
-    outcome = plan_request(load_object("square"), PlanOptions(time_limit=20.0, workers=1),
-                           [12.5])
+    outcome = api.plan("square", PlanOptions(time_limit=20.0, workers=1), theta_deg=12.5)
     assert outcome.certified, outcome.reason
     return outcome
 
@@ -70,9 +68,9 @@ def square_outcome():
 @pytest.fixture
 def planned_square(monkeypatch, square_outcome):
     """`plan square` answers at once with the shared outcome."""
-    import certgrasp_ros.cli.plan as plan_cli
+    from certgrasp_ros import api
 
-    monkeypatch.setattr(plan_cli, "plan_request", lambda *a, **k: square_outcome)
+    monkeypatch.setattr(api, "plan", lambda *a, **k: square_outcome)
 
 
 # --- item 3: --out replaces special files and changes modes ----------------------------

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
+from certgrasp_ros.api import WIDEST_FIRST
 from certgrasp_ros.plan_file import load_plan
-from certgrasp_ros.plan_ranges import WIDEST_FIRST
 from certgrasp_ros.planner import trajectory_cost
 from certgrasp_ros.verifier import verify_plan
 

@@ -19,6 +19,7 @@ def test_readme_has_one_python_example():
 
 def test_readme_python_example_runs_and_certifies(capsys):
     (code,) = python_blocks(README.read_text())
+    assert "api.plan(" in code  # the example shows the one planning entry point
     exec(compile(code, str(README), "exec"), {"__name__": "readme_example"})
     out = capsys.readouterr().out
     assert out.startswith("True"), out

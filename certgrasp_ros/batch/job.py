@@ -16,13 +16,13 @@ from dataclasses import dataclass
 class JobSettings:
     """What every object of a batch is planned with (the batch's CLI options)."""
 
-    theta_deg: float | None  # None: the widest of plan_ranges.WIDEST_FIRST that certifies
+    theta_deg: float | None  # None: the widest of api.WIDEST_FIRST that certifies
     robot: str | None
     time_limit: float  # s per range tried, as `certgrasp plan --time-limit`
     planner_workers: int  # attempts at once inside one object's planning call
 
     def ranges(self) -> list[float]:
-        from certgrasp_ros.plan_ranges import ranges_to_try
+        from certgrasp_ros.api import ranges_to_try
 
         return ranges_to_try(self.theta_deg)
 
@@ -65,14 +65,12 @@ def failure(name: str, reason: str, total_time_s: float | None = None,
 
 
 def _plan(name: str, obj, settings: JobSettings, t0: float) -> dict:
+    from certgrasp_ros import api
     from certgrasp_ros.planner import PlanOptions
-    from certgrasp_ros.planning import plan_request, robot_gripper_constraints
 
-    gc = robot_gripper_constraints(settings.robot) if settings.robot else None
-    options = PlanOptions(time_limit=settings.time_limit, gripper_constraints=gc,
-                          workers=settings.planner_workers)
-    outcome = plan_request(obj, options, settings.ranges(), settings.robot)
-    result, plan = outcome.payload
+    options = PlanOptions(time_limit=settings.time_limit, workers=settings.planner_workers)
+    outcome = api.plan(obj, options, theta_deg=settings.theta_deg, robot=settings.robot)
+    result, plan = outcome.result, outcome.plan
     elapsed = time.perf_counter() - t0
     q0 = (result.certificate or {}).get("q0") or {}
     certified = outcome.certified

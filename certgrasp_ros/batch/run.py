@@ -131,7 +131,7 @@ def _settings(options: BatchOptions) -> tuple[JobSettings, str]:
     if not (options.time_limit > 0 and math.isfinite(options.time_limit)):
         raise InputError("--time-limit must be > 0 s")
     if options.robot:  # a bad robot name fails before any planning
-        from certgrasp_ros.planning import robot_gripper_constraints
+        from certgrasp_ros.api import robot_gripper_constraints
 
         robot_gripper_constraints(options.robot)
     if options.ray:

@@ -15,7 +15,7 @@ import argparse
 import json
 import sys
 
-from certgrasp_ros.plan_ranges import WIDEST_FIRST
+from certgrasp_ros.api import WIDEST_FIRST
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

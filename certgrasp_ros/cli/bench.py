@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 import statistics
@@ -19,7 +18,7 @@ import time
 
 from certgrasp_ros.errors import InputError
 
-SIM_TRIALS = 100  # initial poses per certified plan with --simulate (issue 7)
+SIM_TRIALS = 100  # initial poses per certified plan with --simulate
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -80,17 +79,17 @@ def run_object(name: str, theta_deg: float, time_limit: float,
                q0_box: tuple[float, ...] | None = None, fingers: int = 4) -> dict:
     """One benchmark row. With a robot the trajectory's IK and checks count in the times:
     a certified plan the arms cannot execute is no use on that robot."""
+    from certgrasp_ros import api
     from certgrasp_ros.geometry.objects import load_object
     from certgrasp_ros.planner import PlanOptions
-    from certgrasp_ros.planning import plan_range, robot_gripper_constraints
 
     obj = load_object(name)
-    gc = robot_gripper_constraints(robot) if robot else None
-    t0 = time.perf_counter()
-    outcome = plan_range(obj, PlanOptions(fingers=fingers, theta=math.radians(theta_deg),
-                                          time_limit=time_limit, q0_box=q0_box,
-                                          gripper_constraints=gc), robot)
-    res, plan = outcome.payload
+    gc = api.robot_gripper_constraints(robot) if robot else None
+    t0 = time.perf_counter()  # the object and the robot's constraints are not the planner's
+    outcome = api.plan(obj, PlanOptions(fingers=fingers, time_limit=time_limit, q0_box=q0_box,
+                                        gripper_constraints=gc),
+                       theta_deg=theta_deg, robot=robot)
+    res, plan = outcome.result, outcome.plan
     certified, reason = outcome.certified, outcome.reason
     total = time.perf_counter() - t0
     extra = total - res.total_time_s  # IK and trajectory checks (0 without a robot)
@@ -134,7 +133,7 @@ def main(args: argparse.Namespace) -> int:
     if not names:
         raise InputError("--objects: no object names given")
     if args.robot:  # a bad robot name fails before any planning
-        from certgrasp_ros.planning import robot_gripper_constraints
+        from certgrasp_ros.api import robot_gripper_constraints
 
         robot_gripper_constraints(args.robot)
     results = []

@@ -20,8 +20,8 @@ import os
 import sys
 import time
 
-from certgrasp_ros.plan_ranges import WIDEST_FIRST, ranges_to_try
-from certgrasp_ros.planning import plan_request, robot_gripper_constraints
+from certgrasp_ros import api
+from certgrasp_ros.api import WIDEST_FIRST
 
 # Seconds the planner lets running MIPs overrun --time-limit (planner/solve.py's
 # OVERRUN_GRACE; a copy, as the help must not import CasADi; a test keeps them equal).
@@ -66,12 +66,11 @@ def main(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     obj = load_object(args.object)
     q0 = parse_q0_box(args.q0, WIDEST_FIRST[0] if args.theta is None else args.theta)
-    gc = robot_gripper_constraints(args.robot) if args.robot else None
     options = PlanOptions(fingers=args.fingers, steps=args.steps,
                           finger_radius=args.finger_radius, solver=args.solver,
-                          time_limit=args.time_limit, q0_box=q0, gripper_constraints=gc)
-    outcome = plan_request(obj, options, ranges_to_try(args.theta, q0), args.robot)
-    result, plan = outcome.payload
+                          time_limit=args.time_limit, q0_box=q0)
+    outcome = api.plan(obj, options, theta_deg=args.theta, robot=args.robot)
+    result, plan = outcome.result, outcome.plan
     certified, reason, theta = outcome.certified, outcome.reason, outcome.theta_deg
     elapsed = time.perf_counter() - t0  # every range tried
     out, write_error = args.out, None

@@ -18,7 +18,7 @@ from certgrasp_ros.verifier.certificate import box_text, parse_q0_box
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("plan", help="plan JSON file (DESIGN §6)")
+    parser.add_argument("plan", help="plan JSON file (as `certgrasp plan --out` writes)")
     parser.add_argument("--json", action="store_true", help="print the certificate as JSON")
     parser.add_argument("--dtheta", type=float, default=DEFAULTS["dtheta_deg"], metavar="DEG",
                         help="orientation cell width in degrees (default %(default)s)")

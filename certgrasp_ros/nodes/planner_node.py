@@ -28,6 +28,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from visualization_msgs.msg import MarkerArray
 
+from certgrasp_ros.api import WIDEST_FIRST
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution import TrajectoryError, trajectory_from_plan
 from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare, run_node
@@ -37,7 +38,6 @@ from certgrasp_ros.nodes.planning_job import (
     planar_pose_in_grasp_frame,
     request_ranges,
 )
-from certgrasp_ros.plan_ranges import WIDEST_FIRST
 from certgrasp_ros.ros_messages import certificate_msg, joint_trajectory_msg, markers_msg
 
 SOLVERS = ("highs", "gurobi", "bonmin")  # certgrasp_ros.planner.program.SOLVERS

@@ -1,4 +1,5 @@
-"""One /plan_grasp request as plain Python, and the worker process that runs it.
+"""The planner node's worker process, and the /plan_grasp request it runs through
+`certgrasp_ros.api` (plain Python).
 
 The planner node never plans on its own threads: CasADi/HiGHS and the verifier hold the GIL
 for seconds, which would freeze the node (no "busy" answers, no parameter services). A
@@ -9,10 +10,10 @@ daemonic, so the planner may run two attempts at once in processes of its own, a
 does; it leads its own process group, and stopping it kills the whole group, so a killed
 call leaves no solver running.
 
-A job either plans (object + goal + YuMi constraints -> MILP/QP -> verifier -> joint
-trajectory) or loads a precomputed plan file, whose certificate is recomputed by the
-verifier: a plan is published only if `certgrasp_ros.verifier.verify_plan_dict` certifies
-it now, its joint trajectory included.
+A job either plans (`api.plan`: object + goal + YuMi constraints -> MILP/QP -> verifier ->
+joint trajectory) or loads a precomputed plan file, whose certificate is recomputed by the
+verifier (`api.load_and_verify`): a plan is published only if the verifier certifies it
+now, its joint trajectory included.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ class PlanRequest:
     object: str = "square"
     goal: tuple[float, float, float] = (0.0, 0.0, 0.0)  # x, y (m), yaw (rad) in the grasp frame
     steps: int = 5
-    theta_range_deg: float = 0.0  # deg; 0: the widest of plan_ranges.WIDEST_FIRST that works
+    theta_range_deg: float = 0.0  # deg; 0: the widest of api.WIDEST_FIRST that certifies
     q0_box: str = ""  # "x1,x2,y1,y2,th1,th2" (m, deg) around the goal, as `plan --q0`
     solver: str = "highs"
     time_limit_s: float = 60.0
@@ -86,24 +87,19 @@ def run_job(request: PlanRequest) -> dict:
 
 
 def _plan(request: PlanRequest) -> dict:
-    """The same pipeline as `certgrasp plan OBJECT --robot yumi` (certgrasp_ros.planning),
-    with the goal pose in the grasp frame handed to the robot constraints and trajectory;
-    theta_range_deg 0 plans the widest range that certifies, as `plan` without --theta."""
-    from certgrasp_ros.geometry.objects import load_object
+    """`api.plan` as `certgrasp plan OBJECT --robot yumi` runs it, with the goal pose in the
+    grasp frame handed to the robot constraints and trajectory; theta_range_deg 0 plans the
+    widest range that certifies, as `plan` without --theta."""
+    from certgrasp_ros import api
     from certgrasp_ros.planner import PlanOptions
-    from certgrasp_ros.planning import plan_request
-    from certgrasp_ros.robot.planning_constraints import gripper_constraints
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
-    obj = load_object(request.object)
-    q0 = parse_q0_box(request.q0_box or None)
-    gc = gripper_constraints(request.robot, goal=request.goal)
-    options = PlanOptions(steps=request.steps, q0_box=q0, solver=request.solver,
-                          time_limit=request.time_limit_s, gripper_constraints=gc)
-    outcome = plan_request(obj, options, request_ranges(request, q0), request.robot,
-                           request.goal)
-    _, plan = outcome.payload
+    options = PlanOptions(steps=request.steps, q0_box=parse_q0_box(request.q0_box or None),
+                          solver=request.solver, time_limit=request.time_limit_s)
+    outcome = api.plan(request.object, options, theta_deg=request.theta_range_deg or None,
+                       robot=request.robot, goal=request.goal)
+    plan = outcome.plan
     wider = "".join(f"; not certified at ±{f['theta_deg']:g}°: {f['reason']}"
                     for f in outcome.wider_failures)
     if not outcome.certified:
@@ -114,7 +110,7 @@ def _plan(request: PlanRequest) -> dict:
             "message": (wider + f"; not certified at ±{outcome.theta_deg:g}°: "
                         f"{outcome.reason}")[2:],
         }
-    path = _save(plan, request, obj.name)
+    path = _save(plan, request, plan["object"]["name"])
     return {
         "certified": True,
         "plan": plan,
@@ -127,27 +123,20 @@ def _plan(request: PlanRequest) -> dict:
 def request_ranges(request: PlanRequest, q0_box=None) -> list[float]:
     """The rotation ranges (deg) a request tries: its own, or with 0 the widest-first list
     (the node bounds a call by the time limit times their number)."""
-    from certgrasp_ros.plan_ranges import ranges_to_try
+    from certgrasp_ros.api import ranges_to_try
 
     return ranges_to_try(request.theta_range_deg or None, q0_box)
 
 
 def _load_and_verify(request: PlanRequest) -> dict:
-    """The plan file's certificate recomputed from the file alone: its waypoints and its joint
-    trajectory (forward kinematics at every stream sample), which the certificate then names
-    by its digest."""
-    from certgrasp_ros.plan_file import load_plan
-    from certgrasp_ros.verifier import verify_plan_dict
+    """The plan file's certificate recomputed from the file alone (`api.load_and_verify`);
+    the node executes its joint trajectory, so a plan without one is refused."""
+    from certgrasp_ros.api import load_and_verify
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
-    plan = load_plan(request.plan_file)
-    if "joint_trajectory" not in plan:
-        raise InputError(
-            f"plan file {request.plan_file} has no joint_trajectory (plan it with --robot yumi)"
-        )
-    cert = verify_plan_dict(plan, q0_box=parse_q0_box(request.q0_box or None))
-    plan["certificate"] = cert.to_dict()
+    plan, cert = load_and_verify(request.plan_file, q0_box=parse_q0_box(request.q0_box or None),
+                                 executable=True)
     if not cert.certified:
         return {
             "certified": False,

@@ -435,10 +435,10 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     `every_cover` one for both ends). Where both ends take the same cover the cover rows
     are linear in (finger positions, cap points) under the same active rows, so the
     interpolated cap covers the interpolated loop all along the segment; where they differ
-    the model proves the cap at the ends only, and the verifier decides in between. (Tying
-    the two ends' fans lost rpg03 at +-15 deg in the benchmark, 2026-12-17, so fans are
-    not tied.) Triangles shared by several covers share their point: the thin bar's
-    6-finger MILP at +-7.5 deg has 9.8 k rows instead of 20 k, and solves in 8 s, not 32 s.
+    the model proves the cap at the ends only, and the verifier decides in between. The
+    two ends' fans are not tied: tied, they cost the benchmark an object at +-15 deg
+    (docs/planner.md, Measured alternatives). Triangles shared by several covers share
+    their point, which halves the rows of a 6-finger MILP (docs/planner.md, Convergence).
     """
     prog, om, sch = model.program, model.om, model.schedule
     radius = om.box_radius + om.object_radius

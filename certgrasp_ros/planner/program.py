@@ -26,13 +26,12 @@ QP_REGULARISATION = 1e-6
 # cm: largest row/bound violation accepted from the first-order polish (ProxQP); 1e-9 m
 POLISH_FEASIBILITY_TOL = 1e-7
 # s (at least), times (rows / POLISH_HIGHS_ROWS)^2 for larger QPs: HiGHS polish attempt
-# before ProxQP takes over. Measured: HiGHS answers the benchmark's QPs (< 5 k rows) in
-# < 0.3 s or stalls (the square, 3.2 k rows); the T's junction-loop QP (9.6 k rows) takes
-# it 1.9 s idle and more than 3.9 s with the other core busy, and ProxQP then 56-65 s,
-# beyond any time limit (it has none of its own). Quadratic: active-set QP time grows
-# faster than the row count. With 3500 rows here the T's one-junction QP (9.6 k rows, the
-# other core busy) got 7.6 s, needed 7.7 s, and ProxQP then took 56 s (54 s with a 100x
-# looser eps_abs): 2500 gives it 14.8 s (2026-12-16).
+# before ProxQP takes over. HiGHS answers small QPs (< 5 k rows) at once or stalls (the
+# square), so their budget is short; ProxQP, which has no time limit of its own, needs
+# about a minute on the T's junction-loop QPs (9.6 k rows) that HiGHS solves in seconds,
+# so a large QP's budget must cover HiGHS even with the other core busy. Quadratic, as
+# active-set QP time grows faster than the row count: 9.6 k rows get about 15 s, above
+# what HiGHS needs there (docs/planner.md, Cost).
 POLISH_HIGHS_TIME = 1.0
 POLISH_HIGHS_ROWS = 2500
 

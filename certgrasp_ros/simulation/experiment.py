@@ -27,7 +27,7 @@ SUCCESS_ROTATION_DEG = 1.0
 
 @dataclass(frozen=True)
 class PlanForSimulation:
-    """The parts of a plan file (DESIGN §6) the simulator needs."""
+    """The parts of a plan file (certgrasp_ros/plan_file.py) the simulator needs."""
 
     name: str
     pieces: list

@@ -158,7 +158,8 @@ def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.n
     return float(np.min(-hull.equations[:, 3]))
 
 
-MAX_COMBINATIONS = 3_000_000  # 4-sets scored exhaustively (the T has 1 M: 1.0 s, 2026-12-17)
+# 4-sets scored exhaustively, vectorised: the T's ~1 M take about a second (docs/simulation.md)
+MAX_COMBINATIONS = 3_000_000
 
 
 def tetrahedron_quality(w: np.ndarray) -> np.ndarray:

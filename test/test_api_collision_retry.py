@@ -6,7 +6,7 @@ import math
 from types import SimpleNamespace
 
 import certgrasp_ros.planner as planner
-from certgrasp_ros import planning
+from certgrasp_ros import api
 from certgrasp_ros.planner import PlanOptions
 from certgrasp_ros.planner.gripper_constraints import GripperConstraints
 
@@ -22,8 +22,8 @@ def _fake_planner(monkeypatch, trajectory_failures):
 
     failures = iter(trajectory_failures)
     monkeypatch.setattr(planner, "plan_grasp", plan_grasp)
-    monkeypatch.setattr(planning, "add_joint_trajectory", lambda plan, name: next(failures))
-    monkeypatch.setattr(planning, "certify_joint_trajectory", lambda plan: None)
+    monkeypatch.setattr(api, "add_joint_trajectory", lambda plan, name: next(failures))
+    monkeypatch.setattr(api, "certify_joint_trajectory", lambda plan: None)
     return seen
 
 
@@ -33,22 +33,22 @@ def _options():
 
 
 def test_colliding_arms_are_planned_again_side_by_side(monkeypatch):
-    seen = _fake_planner(monkeypatch, [planning.Collision("link 5 and link 6 overlap"), None])
-    out = planning.plan_range("square", _options(), "yumi")
+    seen = _fake_planner(monkeypatch, [api.Collision("link 5 and link 6 overlap"), None])
+    out = api.plan_range("square", _options(), 15.0, "yumi")
     assert out.certified
     assert seen == [(math.pi / 4, math.pi / 2, 3 * math.pi / 4), (math.pi / 2,)]
 
 
 def test_other_trajectory_failures_are_not_retried(monkeypatch):
     seen = _fake_planner(monkeypatch, ["joint yumi_joint_2_r beyond its limit"])
-    out = planning.plan_range("square", _options(), "yumi")
+    out = api.plan_range("square", _options(), 15.0, "yumi")
     assert not out.certified and "beyond its limit" in out.reason
     assert len(seen) == 1
 
 
 def test_a_retry_that_fails_too_reports_the_first_reason(monkeypatch):
-    seen = _fake_planner(monkeypatch, [planning.Collision("link 5 and link 6 overlap"),
-                                       planning.Collision("link 4 and link 6 overlap")])
-    out = planning.plan_range("square", _options(), "yumi")
+    seen = _fake_planner(monkeypatch, [api.Collision("link 5 and link 6 overlap"),
+                                       api.Collision("link 4 and link 6 overlap")])
+    out = api.plan_range("square", _options(), 15.0, "yumi")
     assert not out.certified and "link 5 and link 6 overlap" in out.reason
     assert len(seen) == 2
