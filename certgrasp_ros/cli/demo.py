@@ -14,15 +14,20 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
-import subprocess
-import sys
-import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
+from certgrasp_ros.cli.demo_summary import print_summary
 from certgrasp_ros.errors import InputError, NotCertifiedError
+from certgrasp_ros.experiment.client import GraphClient
+from certgrasp_ros.graph_launcher import NodeGraph
 from certgrasp_ros.paths import config_path, share_dir
+
+# The docstring above is the verb's --help. The node processes are graph_launcher's, the ROS
+# side (subscriptions, service calls, waits) experiment.client's, the closing lines
+# demo_summary's; this module decides what to run and checks the recording and the object
+# against the plan.
 
 DEFAULT_BAG = "default_plan_joint_states"  # test/data/bags/<this>: mirror run of the default plan
 # The default plan: `certgrasp plan square --robot yumi --steps 4 --theta 10
@@ -56,6 +61,20 @@ RECORD_TOPICS = [
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    _plan_arguments(parser)
+    _hardware_arguments(parser)
+    parser.add_argument("--out", default="out", help="directory for the bag, plans and node logs")
+    parser.add_argument(
+        "--record-to", default=None, help="bag path (default: <out>/demo_bag_<UTC time>)"
+    )
+    parser.add_argument(
+        "--record-topics", nargs="+", default=RECORD_TOPICS, help="topics recorded to the bag"
+    )
+    parser.add_argument("--timeout", type=float, default=300.0, help="give up after S seconds")
+
+
+def _plan_arguments(parser: argparse.ArgumentParser) -> None:
+    """Which certified grasp the planner node serves."""
     parser.add_argument(
         "--plan",
         choices=("live", "squeeze"),
@@ -89,6 +108,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="box of initial poses the --plan live plan must certify (m, deg; '' for none; "
         f"default {DEMO_Q0_BOX})",
     )
+
+
+def _hardware_arguments(parser: argparse.ArgumentParser) -> None:
+    """What stands in for the robot and the camera."""
     parser.add_argument(
         "--hardware",
         choices=("auto", "playback", "mirror"),
@@ -116,14 +139,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         + ", ".join(f"{b} for {o}" for o, b in CAMERA_BAGS.items())
         + f", else {CAMERA_BAG})",
     )
-    parser.add_argument("--out", default="out", help="directory for the bag, plans and node logs")
-    parser.add_argument(
-        "--record-to", default=None, help="bag path (default: <out>/demo_bag_<UTC time>)"
-    )
-    parser.add_argument(
-        "--record-topics", nargs="+", default=RECORD_TOPICS, help="topics recorded to the bag"
-    )
-    parser.add_argument("--timeout", type=float, default=300.0, help="give up after S seconds")
 
 
 def squeeze_demo_plan(path: Path) -> Path:
@@ -211,56 +226,26 @@ def shipped_bag(name: str) -> Path:
     return root / "test" / "data" / "bags" / name
 
 
-class _Graph:
-    """The node processes of one demo run, with their logs."""
+@dataclass
+class _Setup:
+    """One demo run as resolved from its arguments, before any node starts."""
 
-    def __init__(self, log_dir: Path) -> None:
-        self.log_dir = log_dir
-        self.procs: dict[str, subprocess.Popen] = {}
-        self._logs: list = []
-
-    def start(self, name: str, params_file: Path | None, params: dict[str, str]) -> None:
-        args = [sys.executable, "-m", f"certgrasp_ros.nodes.{name}_node", "--ros-args"]
-        if params_file is not None:
-            args += ["--params-file", str(params_file)]
-        for key, value in params.items():
-            args += ["-p", f"{key}:={value}"]
-        log = open(self.log_dir / f"{name}.log", "a")  # noqa: SIM115 (closed in stop)
-        self._logs.append(log)
-        self.procs[name] = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)
-
-    def restart(self, name: str, params_file: Path | None, params: dict[str, str]) -> None:
-        proc = self.procs.pop(name)
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-        self.start(name, params_file, params)
-
-    def dead(self) -> str:
-        """Name and exit code of a node that stopped, '' while all run."""
-        for name, proc in self.procs.items():
-            if proc.poll() is not None:
-                return f"{name} exited with code {proc.returncode} (log: {self.log_dir / name}.log)"
-        return ""
-
-    def stop(self) -> None:
-        for proc in self.procs.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for proc in self.procs.values():
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
-        for log in self._logs:
-            log.close()
+    stamp: str  # UTC time of the run: names its bag, logs and squeeze plan
+    out: Path
+    bag_out: Path
+    live: bool  # the planner node plans (not a plan file, not the squeeze)
+    squeeze: bool  # the demo writes the squeeze plan and the planner node loads it
+    obj: str  # the object planned for ('' for a plan file): picks the camera recording
+    hardware: str  # mock hardware mode: playback or mirror
+    camera: str  # bag (apriltag_pose on a camera recording) or none
+    playback_bag: Path
+    camera_bag: Path
+    plan_file: str | None  # the plan the planner node loads (None: it plans)
 
 
-def main(args: argparse.Namespace) -> int:
+def _resolve(args: argparse.Namespace) -> _Setup:
+    """Check the arguments and resolve the 'auto' choices: bad input is one clear line
+    (InputError, exit 2) before any node starts."""
     from certgrasp_ros.bags.reading import bag_summary
 
     stamp = time.strftime("%Y%m%d_%H%M%S", time.gmtime())
@@ -295,31 +280,56 @@ def main(args: argparse.Namespace) -> int:
         bag_summary(playback_bag)  # a missing or broken recording is one clear line, now
     if camera == "bag":
         bag_summary(camera_bag)
-    log_dir = out / f"demo_logs_{stamp}"
+    return _Setup(
+        stamp=stamp,
+        out=out,
+        bag_out=bag_out,
+        live=live,
+        squeeze=squeeze,
+        obj=obj,
+        hardware=hardware,
+        camera=camera,
+        playback_bag=playback_bag,
+        camera_bag=camera_bag,
+        plan_file=args.plan_file,
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    setup = _resolve(args)
+    log_dir = setup.out / f"demo_logs_{setup.stamp}"
     log_dir.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    plan_file = args.plan_file
-    if squeeze:
-        plan_file = str(squeeze_demo_plan(out / "plans" / f"diamond_squeeze_{stamp}.json"))
-    if hardware == "playback" and plan_file:
-        mismatch = recording_mismatch(plan_file, playback_bag)
+    if setup.squeeze:
+        path = setup.out / "plans" / f"diamond_squeeze_{setup.stamp}.json"
+        setup.plan_file = str(squeeze_demo_plan(path))
+    if setup.hardware == "playback" and setup.plan_file:
+        mismatch = recording_mismatch(setup.plan_file, setup.playback_bag)
         if mismatch:  # the robot layer changed since the recording was made
             print(
                 f"certgrasp demo: note: {mismatch}; using mirror mode. Re-record with: "
-                f"certgrasp demo --hardware mirror --record-to {playback_bag} --record-topics "
-                + " ".join(SHIPPED_TOPICS),
+                f"certgrasp demo --hardware mirror --record-to {setup.playback_bag} "
+                "--record-topics " + " ".join(SHIPPED_TOPICS),
                 flush=True,
             )
-            hardware = "mirror"
+            setup.hardware = "mirror"
+    graph = NodeGraph(log_dir)
+    try:
+        _start_nodes(graph, args, setup)
+        return _run(args, graph, setup)
+    finally:
+        graph.stop()
 
-    graph = _Graph(log_dir)
-    mock = {"mode": hardware}
-    if hardware == "playback":
-        mock["bag"] = str(playback_bag)
-    planner = {"output_dir": str(out / "plans")}
-    if plan_file:
-        planner["plan_file"] = str(Path(plan_file).resolve())
-    if live:
+
+def _start_nodes(graph: NodeGraph, args: argparse.Namespace, setup: _Setup) -> None:
+    """Mock hardware, planner, executor and (with the camera step) apriltag_pose."""
+    mock = {"mode": setup.hardware}
+    if setup.hardware == "playback":
+        mock["bag"] = str(setup.playback_bag)
+    planner = {"output_dir": str(setup.out / "plans")}
+    if setup.plan_file:
+        planner["plan_file"] = str(Path(setup.plan_file).resolve())
+    if setup.live:
         planner.update(
             {
                 "object": args.object,
@@ -332,172 +342,152 @@ def main(args: argparse.Namespace) -> int:
     graph.start("mock_hardware", config_path("mock_hardware.params.yaml"), mock)
     graph.start("planner", config_path("planner.params.yaml"), planner)
     graph.start("executor", config_path("executor.params.yaml"), {})
-    if camera == "bag":
+    if setup.camera == "bag":
         tracker = {"image_qos": "reliable"}
-        if obj in CAMERA_BAGS:  # look for this object's tag only
-            tracker["object"] = obj
+        if setup.obj in CAMERA_BAGS:  # look for this object's tag only
+            tracker["object"] = setup.obj
         graph.start("apriltag_pose", None, tracker)
-    args.hardware, args.camera = hardware, camera
-    try:
-        return _run(args, graph, bag_out, playback_bag, camera_bag)
-    finally:
-        graph.stop()
 
 
-def _run(
-    args: argparse.Namespace, graph: _Graph, bag_out: Path, playback_bag: Path, camera_bag: Path
-) -> int:
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Bool
-    from std_srvs.srv import Trigger
-    from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
-
+def _run(args: argparse.Namespace, graph: NodeGraph, setup: _Setup) -> int:
+    """Plan, check, execute and record on the running graph; the exit code."""
     from certgrasp_ros.bags.recorder import BagRecorder
-    from certgrasp_ros.nodes.node_support import LATCHED_QOS, STREAM_QOS
-    from certgrasp_ros.ros_messages import status_values, to_seconds
+    from certgrasp_ros.experiment.client import GraphClient
 
-    deadline = time.monotonic() + args.timeout
-    rclpy.init(args=[])
-    node = rclpy.create_node("certgrasp_demo")
-    # single-threaded: half the CPU per message of rclpy's multi-threaded executor, which
-    # matters for the recorder's two 250 Hz streams on a small machine
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    latest: dict[str, dict] = {}
-    commands: list[tuple[int, float]] = []  # (seq, stamp s)
-
-    def keep(key: str):
-        def store(msg: DiagnosticArray) -> None:
-            values = status_values(msg)
-            values["message"] = msg.status[0].message if msg.status else ""
-            latest[key] = values
-
-        return store
-
-    node.create_subscription(DiagnosticArray, "/executor/status", keep("executor"), 10)
-    node.create_subscription(DiagnosticArray, "/mock_hardware/divergence", keep("divergence"), 10)
-    node.create_subscription(DiagnosticArray, "/object_placement", keep("placement"), 10)
-    node.create_subscription(
-        Bool, "/object_in_q0", lambda m: latest.__setitem__("in_q0", {"inside": m.data}), 10
+    client = GraphClient(
+        "certgrasp_demo",
+        time.monotonic() + args.timeout,
+        graph.dead,
+        timed_out=f"demo timed out after {args.timeout:g} s",
     )
-    trajectories: list = []
-    node.create_subscription(
-        JointTrajectoryMsg, "/certified_grasp/joint_trajectory", trajectories.append, LATCHED_QOS
-    )
-    commands_sub = node.create_subscription(
-        JointState,
-        "/yumi/joint_command",
-        lambda m: commands.append((int(m.header.frame_id or -1), to_seconds(m.header.stamp))),
-        QoSProfile(depth=10000, reliability=STREAM_QOS.reliability),
-    )
-    node.create_timer(0.05, lambda: None)  # keeps the executor waking for new clients
-    recorder = BagRecorder(node, bag_out, args.record_topics)
-    spinner.start()
-
-    def wait(predicate, what: str) -> None:
-        while not predicate():
-            if graph.dead():
-                raise NotCertifiedError(f"{graph.dead()} while waiting for {what}")
-            if time.monotonic() > deadline:
-                raise NotCertifiedError(
-                    f"demo timed out after {args.timeout:g} s waiting for {what}"
-                )
-            time.sleep(0.05)
-
-    def call(name: str) -> Trigger.Response:
-        client = node.create_client(Trigger, name)
-        wait(lambda: client.service_is_ready(), f"the service {name}")
-        future = client.call_async(Trigger.Request())
-        wait(future.done, f"the answer of {name}")
-        node.destroy_client(client)
-        return future.result()
-
+    recorder = None
     try:
-        hardware = args.hardware + (f" of {playback_bag}" if args.hardware == "playback" else "")
+        commands, commands_sub = _subscribe(client)
+        recorder = BagRecorder(client.node, setup.bag_out, args.record_topics)
+        hardware = setup.hardware
+        if hardware == "playback":
+            hardware += f" of {setup.playback_bag}"
         print(f"certgrasp demo: nodes up (mock hardware: {hardware})", flush=True)
-        planned = call("/plan_grasp")
+        planned = client.call("/plan_grasp")
         print(
             f"  /plan_grasp:    {'OK' if planned.success else 'FAILED'} - {planned.message}",
             flush=True,
         )
         if not planned.success:
             raise NotCertifiedError(planned.message.removeprefix("not certified: "))
-        if args.hardware == "playback":
-            _check_recording(graph, trajectories, playback_bag, latest, wait)
-        if args.camera == "bag":
-            _check_object_in_q0(node, camera_bag, latest, wait)
-        wait(
-            lambda: (
-                latest.get("executor", {}).get("trajectory_loaded") == "true"
-                and int(latest["executor"].get("joint_state_messages", "0")) > 0
-            ),
-            "the executor to hold the trajectory and joint states",
-        )
-        streams = [t for t in ("/yumi/joint_command", "/joint_states") if t in args.record_topics]
-        # DDS matches both ends separately: wait until the executor's publisher itself sees
-        # the mock hardware, this node and the recorder, or the first references are lost
-        wanted = 2 + ("/yumi/joint_command" in args.record_topics)
-        wait(
-            lambda: (
-                recorder.matched(streams)
-                and commands_sub.get_publisher_count() > 0
-                and int(latest["executor"].get("command_subscribers", 0)) >= wanted
-            ),
-            "the recorder to connect to the command stream",
-        )
-        executed = call("/execute_grasp")
-        print(
-            f"  /execute_grasp: {'OK' if executed.success else 'REFUSED'} - {executed.message}",
-            flush=True,
-        )
-        if not executed.success:
-            raise NotCertifiedError(f"execution refused: {executed.message}")
-        wait(
-            lambda: (
-                latest.get("executor", {}).get("state") in ("succeeded", "aborted", "cancelled")
-            ),
-            "the end of the stream",
-        )
-        time.sleep(0.6)  # let the last states and a divergence report reach the bag
-        status = latest["executor"]
-        if "/yumi/joint_command" in args.record_topics:
-            # a loaded machine delays this process's callbacks: drain before closing the bag
-            sent = int(status["seq"])
-            drain = time.monotonic() + 10.0
-            while recorder.counts["/yumi/joint_command"] < sent and time.monotonic() < drain:
-                time.sleep(0.05)
+        if setup.hardware == "playback":
+            _check_recording(client, graph, setup.playback_bag)
+        if setup.camera == "bag":
+            _check_object_in_q0(client, setup.camera_bag)
+        _connect_streams(client, recorder, commands_sub, args.record_topics)
+        status = _execute(client, recorder, args.record_topics)
         counts = recorder.close()
-        _summary(
+        print_summary(
             planned.message,
             status,
-            latest.get("divergence"),
+            client.status("/mock_hardware/divergence"),
             commands,
-            bag_out,
+            setup.bag_out,
             counts,
-            latest.get("placement") if args.camera == "bag" else None,
+            client.status("/object_placement") if setup.camera == "bag" else None,
         )
         return 0 if status["state"] == "succeeded" else 1
     finally:
-        recorder.close()
-        executor.shutdown(timeout_sec=5.0)
-        spinner.join(timeout=5.0)  # destroy only after spinning really stopped
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        if recorder is not None:
+            recorder.close()
+        client.close()
 
 
-def _check_recording(graph: _Graph, trajectories: list, bag: Path, latest: dict, wait) -> None:
+def _subscribe(client: GraphClient) -> tuple[list[tuple[int, float]], object]:
+    """Keep the statuses, the latched trajectory and the placement verdict; collect every
+    command as (seq, stamp s). The list and the command subscription (its publisher count
+    says whether the executor's stream reaches this client)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+    from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
+
+    from certgrasp_ros.nodes.node_support import LATCHED_QOS, STREAM_QOS
+    from certgrasp_ros.ros_messages import to_seconds
+
+    for topic in ("/executor/status", "/mock_hardware/divergence", "/object_placement"):
+        client.keep(DiagnosticArray, topic)
+    client.keep(Bool, "/object_in_q0")
+    client.keep(JointTrajectoryMsg, "/certified_grasp/joint_trajectory", LATCHED_QOS)
+    commands: list[tuple[int, float]] = []
+    subscription = client.node.create_subscription(
+        JointState,
+        "/yumi/joint_command",
+        lambda m: commands.append((int(m.header.frame_id or -1), to_seconds(m.header.stamp))),
+        QoSProfile(depth=10000, reliability=STREAM_QOS.reliability),
+    )
+    return commands, subscription
+
+
+def _connect_streams(
+    client: GraphClient, recorder, commands_sub, record_topics: list[str]
+) -> None:
+    """Wait until the executor holds the trajectory and joint states, and its command
+    stream reaches this client and the recorder."""
+
+    def ready() -> bool:
+        status = client.status("/executor/status")
+        return (
+            status.get("trajectory_loaded") == "true"
+            and int(status.get("joint_state_messages", "0")) > 0
+        )
+
+    client.wait(ready, "the executor to hold the trajectory and joint states")
+    streams = [t for t in ("/yumi/joint_command", "/joint_states") if t in record_topics]
+    # DDS matches both ends separately: wait until the executor's publisher itself sees
+    # the mock hardware, this node and the recorder, or the first references are lost
+    wanted = 2 + ("/yumi/joint_command" in record_topics)
+    client.wait(
+        lambda: (
+            recorder.matched(streams)
+            and commands_sub.get_publisher_count() > 0
+            and int(client.status("/executor/status").get("command_subscribers", 0)) >= wanted
+        ),
+        "the recorder to connect to the command stream",
+    )
+
+
+def _execute(client: GraphClient, recorder, record_topics: list[str]) -> dict:
+    """Call /execute_grasp and wait for the end of the stream; the executor's last status."""
+    executed = client.call("/execute_grasp")
+    print(
+        f"  /execute_grasp: {'OK' if executed.success else 'REFUSED'} - {executed.message}",
+        flush=True,
+    )
+    if not executed.success:
+        raise NotCertifiedError(f"execution refused: {executed.message}")
+    client.wait(
+        lambda: (
+            client.status("/executor/status").get("state") in ("succeeded", "aborted", "cancelled")
+        ),
+        "the end of the stream",
+    )
+    time.sleep(0.6)  # let the last states and a divergence report reach the bag
+    status = client.status("/executor/status")
+    if "/yumi/joint_command" in record_topics:
+        # a loaded machine delays this process's callbacks: drain before closing the bag
+        sent = int(status["seq"])
+        drain = time.monotonic() + 10.0
+        while recorder.counts["/yumi/joint_command"] < sent and time.monotonic() < drain:
+            time.sleep(0.05)
+    return status
+
+
+def _check_recording(client: GraphClient, graph: NodeGraph, bag: Path) -> None:
     """Playback serves only the plan it was recorded from: if the plan just made starts
     elsewhere, say so and swap the mock hardware for a mirroring one."""
     from certgrasp_ros.ros_messages import trajectory_from_msg
 
-    wait(lambda: trajectories, "the latched trajectory")
-    mismatch = recording_mismatch(trajectory_from_msg(trajectories[-1]), bag)
+    trajectory, _ = client.wait(
+        lambda: client.latest.get("/certified_grasp/joint_trajectory"), "the latched trajectory"
+    )
+    mismatch = recording_mismatch(trajectory_from_msg(trajectory), bag)
     if not mismatch:
         return
     print(
@@ -508,84 +498,34 @@ def _check_recording(graph: _Graph, trajectories: list, bag: Path, latest: dict,
         flush=True,
     )
     graph.restart("mock_hardware", config_path("mock_hardware.params.yaml"), {"mode": "mirror"})
-    seen = int(latest.get("executor", {}).get("joint_state_messages", "0"))
+
+    def joint_states() -> int:
+        return int(client.status("/executor/status").get("joint_state_messages", "0"))
+
+    seen = joint_states()
     time.sleep(1.2)  # the recorded states go stale before the mirror's arrive
-    wait(
-        lambda: int(latest.get("executor", {}).get("joint_state_messages", "0")) > seen + 100,
-        "joint states from the mirroring mock hardware",
+    client.wait(
+        lambda: joint_states() > seen + 100, "joint states from the mirroring mock hardware"
     )
 
 
-def _check_object_in_q0(node, camera_bag: Path, latest: dict, wait) -> None:
+def _check_object_in_q0(client: GraphClient, camera_bag: Path) -> None:
     """Feed apriltag_pose the camera frame (looped, like a live camera) until it says whether
     the object lies in the certified Q0: a certified grasp is executed only from inside Q0."""
     from certgrasp_ros.bags.player import BagPlayer
 
-    latest.pop("in_q0", None)
-    player = BagPlayer(node, camera_bag)
+    client.latest.pop("/object_in_q0", None)
+    player = BagPlayer(client.node, camera_bag)
     player.start(window_s=CAMERA_WINDOW_S, loop=True)
     try:
-        wait(
-            lambda: "in_q0" in latest and "placement" in latest,
+        client.wait(
+            lambda: "/object_in_q0" in client.latest and "/object_placement" in client.latest,
             "apriltag_pose to place the object against Q0",
         )
     finally:
         player.stop()
-    message = latest["placement"].get("message", "")
-    inside = latest["in_q0"]["inside"]
+    message = client.status("/object_placement").get("message", "")
+    inside = client.latest["/object_in_q0"][0].data
     print(f"  apriltag_pose:  {'IN Q0' if inside else 'NOT IN Q0'} - {message}", flush=True)
     if not inside:
         raise NotCertifiedError(f"the object is not in the certified Q0: {message}")
-
-
-def _summary(
-    plan_message: str,
-    status: dict,
-    divergence: dict | None,
-    commands: list[tuple[int, float]],
-    bag: Path,
-    counts: dict[str, int],
-    placement: dict | None = None,
-) -> None:
-    import numpy as np
-
-    total, streamed = int(status["points_total"]), int(status["points_streamed"])
-    stream = [(s, t) for s, t in commands if 0 <= s < total]
-    seqs = np.array([s for s, _ in stream])
-    stamps = np.array([t for _, t in stream])
-    gaps = int(np.sum(np.diff(seqs) != 1)) if len(seqs) > 1 else 0
-    missing = total - len(set(seqs.tolist()))
-    if len(stamps) > 1:
-        periods = np.diff(stamps) * 1e3
-        rate = (
-            f"{1e3 / periods.mean():.1f} Hz (mean period {periods.mean():.3f} ms, p99 "
-            f"|period - 4 ms| {np.percentile(np.abs(periods - 4.0), 99):.2f} ms)"
-        )
-    else:
-        rate = "n/a"
-    print(f"  certified:      yes - {plan_message}")
-    if placement and "x" in placement:
-        print(
-            f"  object:         {placement.get('object', '?')} at x {float(placement['x']):+.4f}"
-            f" m, y {float(placement['y']):+.4f} m, theta {float(placement['theta_deg']):+.1f}"
-            " deg (grasp frame): inside Q0"
-        )
-    print(
-        f"  execution:      {status['state']}"
-        + (f" ({status['reason']})" if status.get("reason") else "")
-    )
-    print(
-        f"  streamed:       {streamed}/{total} points at {rate}; received here: {len(seqs)} "
-        f"({missing} missing, {gaps} sequence gaps)"
-    )
-    print(
-        f"  tracking error: max {float(status['max_tracking_error_rad']):.4f} rad "
-        "(|/joint_states - latest reference|)"
-    )
-    if divergence:
-        print(
-            f"  divergence:     max {float(divergence['max_divergence_rad']):.4f} rad, rms "
-            f"{float(divergence['rms_divergence_rad']):.4f} rad between the commands and the "
-            "recording"
-        )
-    print(f"  bag:            {bag} ({sum(counts.values())} messages)")

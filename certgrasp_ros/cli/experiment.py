@@ -93,7 +93,7 @@ def _check(args: argparse.Namespace) -> Path:
 
 
 def main(args: argparse.Namespace) -> int:
-    from certgrasp_ros.cli.demo import _Graph
+    from certgrasp_ros.graph_launcher import NodeGraph
     from certgrasp_ros.paths import config_path
 
     out = _check(args)
@@ -108,7 +108,7 @@ def main(args: argparse.Namespace) -> int:
         planner["q0_box"] = args.q0
     if args.plan_file:
         planner["plan_file"] = str(Path(args.plan_file).resolve())
-    graph = _Graph(out / "logs")
+    graph = NodeGraph(out / "logs")
     graph.start("mock_hardware", config_path("mock_hardware.params.yaml"),
                 {"mode": "twin", "object": args.object, "friction": repr(float(args.friction)),
                  "robot_config": args.robot})

@@ -1,7 +1,8 @@
 """A ROS client of a running certgrasp graph: latest messages, service calls, waits.
 
 Waits end with NotCertifiedError when the time is up or a node of the graph died, so that a
-command-line run says in one line what it was waiting for.
+command-line run says in one line what it was waiting for. Used by `certgrasp experiment`
+and `certgrasp demo`; the node processes themselves are certgrasp_ros.graph_launcher's.
 """
 
 from __future__ import annotations
@@ -16,14 +17,26 @@ from certgrasp_ros.errors import NotCertifiedError
 class GraphClient:
     """One rclpy node spinning in a thread; `latest[topic]` is (message, arrival monotonic)."""
 
-    def __init__(self, name: str, deadline: float, dead: Callable[[], str] = lambda: "") -> None:
+    def __init__(
+        self,
+        name: str,
+        deadline: float,
+        dead: Callable[[], str] = lambda: "",
+        timed_out: str = "timed out",
+    ) -> None:
+        """`deadline`: time.monotonic() at which every wait gives up; `dead`: why the graph
+        cannot answer any more ('' while it can); `timed_out`: how a wait past the deadline
+        begins its message (followed by "waiting for <what>")."""
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
         self.deadline = deadline
         self.dead = dead
+        self.timed_out = timed_out
         rclpy.init(args=[])
         self.node = rclpy.create_node(name)
+        # single-threaded: half the CPU per message of rclpy's multi-threaded executor, which
+        # matters for a recorder's two 250 Hz streams on a small machine
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.latest: dict[str, tuple[object, float]] = {}
@@ -39,6 +52,18 @@ class GraphClient:
 
         self.node.create_subscription(msg_type, topic, store, qos)
 
+    def status(self, topic: str) -> dict[str, str]:
+        """Key/values of the first status of the latest DiagnosticArray kept from `topic`,
+        with its text under "message"; {} before one arrived."""
+        from certgrasp_ros.ros_messages import status_values
+
+        msg, _ = self.latest.get(topic, (None, 0.0))
+        if msg is None:
+            return {}
+        values = status_values(msg)
+        values["message"] = msg.status[0].message if msg.status else ""
+        return values
+
     def wait(self, predicate: Callable[[], object], what: str, timeout: float | None = None):
         """Poll until predicate() is truthy; its value."""
         end = self.deadline if timeout is None else min(self.deadline, time.monotonic() + timeout)
@@ -51,7 +76,7 @@ class GraphClient:
             if not self._spinner.is_alive():
                 raise NotCertifiedError(f"this client stopped spinning while waiting for {what}")
             if time.monotonic() > end:
-                raise NotCertifiedError(f"timed out waiting for {what}")
+                raise NotCertifiedError(f"{self.timed_out} waiting for {what}")
             time.sleep(0.02)
 
     def call(self, name: str, srv_type=None):
