@@ -352,7 +352,6 @@ def _start_nodes(graph: NodeGraph, args: argparse.Namespace, setup: _Setup) -> N
 def _run(args: argparse.Namespace, graph: NodeGraph, setup: _Setup) -> int:
     """Plan, check, execute and record on the running graph; the exit code."""
     from certgrasp_ros.bags.recorder import BagRecorder
-    from certgrasp_ros.experiment.client import GraphClient
 
     client = GraphClient(
         "certgrasp_demo",
