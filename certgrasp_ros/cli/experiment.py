@@ -222,14 +222,11 @@ def _newest(directory: Path) -> Path:
 
 
 def _status(client, topic: str) -> tuple[dict, float]:
-    from certgrasp_ros.ros_messages import status_values, to_seconds
+    """The latest status on `topic` (GraphClient.status) and its header stamp (s)."""
+    from certgrasp_ros.ros_messages import to_seconds
 
     msg, _ = client.latest.get(topic, (None, 0.0))
-    if msg is None:
-        return {}, 0.0
-    values = status_values(msg)
-    values["message"] = msg.status[0].message if msg.status else ""
-    return values, to_seconds(msg.header.stamp)
+    return client.status(topic), (to_seconds(msg.header.stamp) if msg is not None else 0.0)
 
 
 def _object_pose(client) -> tuple[list[float], float] | None:
