@@ -1,7 +1,7 @@
 # Parameters of the mock hardware node (ros2 run certgrasp_ros mock_hardware --ros-args --params-file <this>).
 certgrasp_mock_hardware:
   ros__parameters:
-    mode: mirror                         # mirror | playback
+    mode: mirror                         # mirror | twin | playback
     publish_rate_hz: 250.0
     # joint_names: [...]                 # unset: adopt the trajectory's / first command's names
     # initial_positions: [...]           # per joint_names entry (rad)

@@ -15,14 +15,9 @@ _spec = importlib.util.spec_from_file_location("long_functions",
 long_functions = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(long_functions)
 
-# Being split on other branches of the same rework (the nodes declaring their parameters
-# from one table, cli/demo.py in launcher, client and summary): remove each name here once
-# its function is short.
+# Being split on other branches of the same rework (cli/demo.py in launcher, client and
+# summary): remove each name here once its function is short.
 ELSEWHERE = {
-    "certgrasp_ros/nodes/executor_node.py:ExecutorNode.__init__",
-    "certgrasp_ros/nodes/mock_hardware_node.py:MockHardwareNode.__init__",
-    "certgrasp_ros/nodes/apriltag_pose_node.py:AprilTagPoseNode.__init__",
-    "certgrasp_ros/nodes/planner_node.py:PlannerNode.__init__",
     "certgrasp_ros/cli/demo.py:_run",
     "certgrasp_ros/cli/demo.py:main",
     "certgrasp_ros/cli/demo.py:add_arguments",

@@ -11,6 +11,9 @@ Publishes `/object_pose` (geometry_msgs/PoseStamped in the base frame), `/object
 (diagnostic_msgs/DiagnosticArray: status, planar pose, advice sentence, the image's gamma)
 and, with `publish_debug_image`, `/apriltag/debug_image`. All perception lives in
 certgrasp_ros.perception; this file only converts messages.
+
+Parameters: the tables `parameters.APRILTAG_POSE_SOURCES` and `APRILTAG_POSE_DETECTION`
+(defaults partly from the perception config), documented in docs/perception.md.
 """
 
 from __future__ import annotations
@@ -32,16 +35,20 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Bool
 
 from certgrasp_ros.errors import InputError, NotCertifiedError
-from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare, run_node
+from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare_all, run_node
+from certgrasp_ros.nodes.parameters import (
+    APRILTAG_POSE_DETECTION,
+    APRILTAG_POSE_SOURCES,
+    perception_defaults,
+)
 from certgrasp_ros.perception.camera_info import CameraModel
 from certgrasp_ros.perception.detection import (
-    REFINE_METHODS,
     DetectorSettings,
     TagTable,
     quaternion_from_matrix,
 )
 from certgrasp_ros.perception.pipeline import ObjectPerception, PerceptionResult
-from certgrasp_ros.perception.pose import load_perception_config, transform
+from certgrasp_ros.perception.pose import PerceptionConfig, load_perception_config, transform
 from certgrasp_ros.perception.q0_guidance import Q0Box, q0_of_plan_file
 from certgrasp_ros.ros_messages import CERTIFICATE_STATUS_NAME, status_msg, status_values
 
@@ -79,81 +86,24 @@ def _stamp_key(header) -> int:
 class AprilTagPoseNode(Node):
     def __init__(self) -> None:
         super().__init__("apriltag_pose")
-        config_file = declare(self, "config_file", "",
-                              "perception YAML (empty: the package's config/apriltag.yaml)")
-        robot_config = declare(self, "robot_config", "",
-                               "robot config whose grasp_frame is the grasp plane (empty: "
-                               "config/yumi.yaml; 'none': the perception config's grasp_frame)")
-        config = load_perception_config(config_file or None, robot_config=robot_config or None)
-        # apriltag_ros parameter names; defaults come from the config file.
-        family = declare(self, "family", config.detector.family, "tag family, e.g. 36h11")
-        size = declare(self, "size", config.tags.default_size,
-                       "default tag edge (m): the OUTER BLACK square", low=1e-3, high=2.0)
-        ids = sorted(config.tags.sizes)
-        tag_ids = declare(self, "tag.ids", ids or [0], "configured tag ids")
-        tag_frames = declare(self, "tag.frames", [config.tags.frame_of(i) for i in ids] or [""],
-                             "frame name per tag id (parallel to tag.ids)")
-        tag_sizes = declare(self, "tag.sizes", [config.tags.size_of(i) for i in ids] or [size],
-                            "edge (m) per tag id (parallel to tag.ids)")
-        max_hamming = declare(self, "max_hamming", config.detector.max_hamming,
-                              "bit errors corrected when decoding", low=0, high=5)
-        refine = declare(self, "refine", config.detector.refine,
-                         "corner refinement", constraints=" | ".join(REFINE_METHODS))
-        decimate = declare(self, "decimate", config.detector.decimate,
-                           "quad detection decimation (OpenCV apriltag refinement)", low=1.0,
-                           high=8.0)
-        blur = declare(self, "blur", config.detector.blur,
-                       "Gaussian sigma (px) before quad detection", low=0.0, high=10.0)
-        gamma = declare(self, "gamma", float(config.detector.gamma or 0.0),
-                        "image intensity encoding the edge refinement decodes to linear "
-                        "light: 0 = estimated per tag from its black border (published as "
-                        "'gamma' on /object_placement); a number (2.2 sRGB-like, 1.0 "
-                        "linear) overrides it", low=0.0, high=5.0)
-        object_name = declare(self, "object", "",
-                              "object to locate (empty: whichever configured tag is in view)")
-        self.rectified = declare(self, "rectified", config.rectified,
-                                 "images are rectified: use the projection matrix P")
-        base_frame = declare(self, "base_frame", config.base_frame, "frame of /object_pose")
-        camera_xyz = declare(self, "camera.xyz", [float(v) for v in config.base_T_camera[:3, 3]],
-                             "camera optical frame position in the base frame (m)")
-        camera_rpy = declare(self, "camera.rpy", _rpy(config.base_T_camera),
-                             "camera optical frame roll-pitch-yaw in the base frame (rad)")
-        plan_file = declare(self, "plan_file", "",
-                            "plan JSON whose Q0 to use until a certificate is published")
-        self.sync_timeout = declare(self, "sync_timeout", 2.0,
-                                    "s without an image/camera_info pair before reporting",
-                                    low=0.1, high=60.0)
-        image_qos = declare(self, "image_qos", "sensor_data",
-                            "subscription QoS of image and camera_info: sensor_data (best "
-                            "effort, matches any publisher) or reliable (large frames between "
-                            "processes survive lost UDP fragments)",
-                            constraints="sensor_data | reliable")
-        if image_qos not in ("sensor_data", "reliable"):
-            raise InputError(f"image_qos must be sensor_data or reliable, got {image_qos!r}")
-        self.debug_image = declare(self, "publish_debug_image", False,
-                                   "publish an annotated image on /apriltag/debug_image")
-
-        config.detector = DetectorSettings(family=family, max_hamming=max_hamming, refine=refine,
-                                           decimate=decimate, blur=blur,
-                                           gamma=gamma if gamma > 0.0 else None)
-        config.tags = TagTable.from_lists(
-            default_size=size, ids=list(tag_ids),
-            frames=[f for f in tag_frames if f] if any(tag_frames) else [],
-            sizes=list(tag_sizes), family=family,
-        )
-        if len(camera_xyz) != 3 or len(camera_rpy) != 3:
-            raise InputError("camera.xyz and camera.rpy need 3 values each")
-        config.base_T_camera = transform(camera_xyz, camera_rpy)
-        config.base_frame = base_frame
-        self.config = config
-        self.object_name = object_name or None
+        sources = declare_all(self, APRILTAG_POSE_SOURCES)
+        config = load_perception_config(sources["config_file"] or None,
+                                        robot_config=sources["robot_config"] or None)
+        p = declare_all(self, APRILTAG_POSE_DETECTION, perception_defaults(config))
+        if p["image_qos"] not in ("sensor_data", "reliable"):
+            raise InputError(f"image_qos must be sensor_data or reliable, got {p['image_qos']!r}")
+        self.rectified, self.sync_timeout = p["rectified"], p["sync_timeout"]
+        self.debug_image = p["publish_debug_image"]
+        size = p["size"]
+        self.config = config = _with_parameters(config, p)
+        self.object_name = p["object"] or None
         self._perception: ObjectPerception | None = None
         self._camera_key: tuple | None = None
         self.q0: Q0Box | None = None
         self.goal = (0.0, 0.0, 0.0)
         self.q0_note = "no certified plan yet (waiting for /certified_grasp/certificate)"
-        if plan_file:
-            self._load_plan(plan_file)
+        if p["plan_file"]:
+            self._load_plan(p["plan_file"])
         if self.object_name is not None:
             self.config.object_tag(self.object_name)  # unknown object: a startup error
 
@@ -167,7 +117,7 @@ class AprilTagPoseNode(Node):
 
         work = MutuallyExclusiveCallbackGroup()  # detection: one frame at a time
         misc = MutuallyExclusiveCallbackGroup()
-        qos = qos_profile_sensor_data if image_qos == "sensor_data" else RELIABLE_QOS
+        qos = qos_profile_sensor_data if p["image_qos"] == "sensor_data" else RELIABLE_QOS
         self.create_subscription(Image, "/camera/camera/color/image_raw", self._on_image,
                                  qos, callback_group=work)
         self.create_subscription(CameraInfo, "/camera/camera/color/camera_info", self._on_info,
@@ -366,10 +316,24 @@ class AprilTagPoseNode(Node):
         )
 
 
-def _rpy(T: np.ndarray) -> list[float]:
-    from certgrasp_ros.perception.pose import rpy_from_rotation
-
-    return [float(v) for v in rpy_from_rotation(T[:3, :3])]
+def _with_parameters(config: PerceptionConfig, p: dict) -> PerceptionConfig:
+    """The loaded perception config with the declared parameters (which default to it)
+    in place of its detector, tag table, camera pose and base frame."""
+    family, size, gamma = p["family"], p["size"], p["gamma"]
+    camera_xyz, camera_rpy, tag_frames = p["camera.xyz"], p["camera.rpy"], p["tag.frames"]
+    config.detector = DetectorSettings(family=family, max_hamming=p["max_hamming"],
+                                       refine=p["refine"], decimate=p["decimate"],
+                                       blur=p["blur"], gamma=gamma if gamma > 0.0 else None)
+    config.tags = TagTable.from_lists(
+        default_size=size, ids=list(p["tag.ids"]),
+        frames=[f for f in tag_frames if f] if any(tag_frames) else [],
+        sizes=list(p["tag.sizes"]), family=family,
+    )
+    if len(camera_xyz) != 3 or len(camera_rpy) != 3:
+        raise InputError("camera.xyz and camera.rpy need 3 values each")
+    config.base_T_camera = transform(camera_xyz, camera_rpy)
+    config.base_frame = p["base_frame"]
+    return config
 
 
 def _fmt_stamp(key: int | None) -> str:

@@ -9,6 +9,8 @@ holds the last reference. State, progress and tracking error go to `/executor/st
 
 The stream runs in its own thread on absolute monotonic deadlines (a ROS timer drifts and
 jitters with the executor's load); all rules live in certgrasp_ros.execution.
+
+Parameters: the table `parameters.EXECUTOR`, documented in docs/ros.md.
 """
 
 from __future__ import annotations
@@ -42,10 +44,11 @@ from certgrasp_ros.execution.object_check import ObjectVerdict, object_problem
 from certgrasp_ros.nodes.node_support import (
     LATCHED_QOS,
     STREAM_QOS,
-    declare,
+    declare_all,
     make_realtime,
     run_node,
 )
+from certgrasp_ros.nodes.parameters import EXECUTOR, settable
 from certgrasp_ros.paths import urdf_path
 from certgrasp_ros.ros_messages import (
     CERTIFICATE_STATUS_NAME,
@@ -64,164 +67,23 @@ _LEVEL = {
     StreamState.CANCELLED: DiagnosticStatus.WARN,
     StreamState.ABORTED: DiagnosticStatus.ERROR,
 }
+_SETTABLE = settable(EXECUTOR)
 
 
 class ExecutorNode(Node):
     def __init__(self) -> None:
         super().__init__("certgrasp_executor")
-        self.rate_hz = declare(
-            self,
-            "stream_rate_hz",
-            250.0,
-            "Joint reference stream rate (Hz); EGM uses 250",
-            low=1.0,
-            high=1000.0,
-        )
-        self.state_timeout = declare(
-            self,
-            "joint_state_timeout_s",
-            1.0,
-            "Refuse to start without a full joint state this recent (s), as MoveIt",
-            low=0.01,
-            high=10.0,
-        )
-        self.watchdog_cycles = declare(
-            self,
-            "state_timeout_cycles",
-            5,
-            "While streaming, abort when no new joint state came for this many stream "
-            "periods (EGM ends a session after a few lost messages)",
-            low=1,
-            high=1000,
-        )
-        self.stalled_cycles = declare(
-            self,
-            "stalled_state_cycles",
-            25,
-            "Abort when the joint state has not changed for this many stream periods while "
-            "the reference moved more than stalled_motion; 0 disables",
-            low=0,
-            high=10000,
-        )
-        self.stalled_motion = declare(
-            self,
-            "stalled_motion",
-            0.002,
-            "Reference motion (rad, m) over stalled_state_cycles that a frozen state must "
-            "not miss",
-            low=0.0,
-            high=1.0,
-        )
-        self.goal_tolerance = declare(
-            self,
-            "goal_tolerance",
-            0.01,
-            "Succeed only with every joint this close to the end point (rad, m); 0: not "
-            "checked (joint_trajectory_controller's constraints.<joint>.goal)",
-            low=0.0,
-            high=1.0,
-        )
-        self.stopped_velocity = declare(
-            self,
-            "stopped_velocity_tolerance",
-            0.01,
-            "Succeed only with every joint slower than this (rad/s, m/s); 0: not checked",
-            low=0.0,
-            high=10.0,
-        )
-        self.goal_time = declare(
-            self,
-            "goal_time",
-            0.5,
-            "Abort when the goal is not reached this long after the last point (s); 0: no "
-            "limit but duration monitoring (joint_trajectory_controller's constraints.goal_time)",
-            low=0.0,
-            high=60.0,
-        )
-        self.start_tolerance = declare(
-            self,
-            "allowed_start_tolerance",
-            0.01,
-            "Max |start point - current state| per joint (rad); 0 disables",
-            low=0.0,
-            high=1.0,
-        )
-        self.duration_factor = declare(
-            self,
-            "duration_factor",
-            1.1,
-            "Abort if execution exceeds duration x factor + margin",
-            low=1.0,
-            high=10.0,
-        )
-        self.duration_margin = declare(
-            self,
-            "duration_margin_s",
-            0.5,
-            "Abort margin added to the scaled duration (s)",
-            low=0.0,
-            high=60.0,
-        )
-        self.require_certificate = declare(
-            self,
-            "require_certificate",
-            True,
-            "Execute only a trajectory whose certificate (same stamp) is certified and names "
-            "it by its digest",
-        )
-        self.require_object = declare(
-            self,
-            "require_object_in_q0",
-            True,
-            "While a node publishes /object_in_q0 (apriltag_pose), start only on its latest "
-            "verdict 'inside', given after the current certificate",
-        )
-        self.verdict_max_age = declare(
-            self,
-            "object_verdict_max_age_s",
-            10.0,
-            "require_object_in_q0: refuse a verdict older than this (s); 0: any age",
-            low=0.0,
-            high=3600.0,
-        )
-        self.hold_stream = declare(
-            self,
-            "hold_stream",
-            True,
-            "Keep streaming the held reference after the end/abort/cancel "
-            "(EGM needs a continuous reference)",
-        )
-        self.priority = declare(
-            self,
-            "realtime_priority",
-            50,
-            "SCHED_FIFO priority of the stream thread (1-99; 0 = normal scheduling); like "
-            "ros2_control's controller manager it is tried and a warning logged if not permitted",
-            low=0,
-            high=99,
-            read_only=True,
-        )
+        values = declare_all(self, EXECUTOR)
+        # The stream and the checks read the parameters as attributes of the same names; a
+        # change at run time (`_on_parameters`) sets the attribute.
+        for name in _SETTABLE:
+            setattr(self, name, values[name])
+        self.realtime_priority = values["realtime_priority"]
         # A thread waking from its deadline sleep must get the GIL quickly: with Python's
         # default 5 ms switch interval, a busy callback thread can delay a tick by 5 ms.
         sys.setswitchinterval(0.0002)
-        self.spin_s = declare(
-            self,
-            "busy_wait_s",
-            0.0002,
-            "Busy-wait this long before each deadline (s) to cut jitter",
-            low=0.0,
-            high=0.004,
-        )
-        status_rate = declare(
-            self, "status_rate_hz", 10.0, "Status publish rate (Hz)", low=0.1, high=100.0
-        )
-        description = declare(
-            self,
-            "robot_description",
-            "",
-            "URDF file with joint limits ('' = the shipped urdf/yumi.urdf)",
-            read_only=True,
-        )
+        status_rate = values["status_rate_hz"]
+        description = values["robot_description"]
         self.limits = limits_from_urdf(description or urdf_path("yumi.urdf"))
         self.add_on_set_parameters_callback(self._on_parameters)
 
@@ -259,7 +121,8 @@ class ExecutorNode(Node):
         self.create_service(Trigger, "/cancel_grasp", self._on_cancel)
         self.create_timer(1.0 / status_rate, self.publish_status)
         self.get_logger().info(
-            f"ready: {len(self.limits.names())} joints with limits, stream at {self.rate_hz:g} Hz"
+            f"ready: {len(self.limits.names())} joints with limits, "
+            f"stream at {self.stream_rate_hz:g} Hz"
         )
 
     # --- parameters -------------------------------------------------------------------
@@ -272,26 +135,8 @@ class ExecutorNode(Node):
                     successful=False, reason=f"cannot change {p.name} while streaming"
                 )
         for p in params:
-            attr = {
-                "stream_rate_hz": "rate_hz",
-                "joint_state_timeout_s": "state_timeout",
-                "state_timeout_cycles": "watchdog_cycles",
-                "stalled_state_cycles": "stalled_cycles",
-                "stalled_motion": "stalled_motion",
-                "goal_tolerance": "goal_tolerance",
-                "stopped_velocity_tolerance": "stopped_velocity",
-                "goal_time": "goal_time",
-                "allowed_start_tolerance": "start_tolerance",
-                "duration_factor": "duration_factor",
-                "duration_margin_s": "duration_margin",
-                "require_certificate": "require_certificate",
-                "require_object_in_q0": "require_object",
-                "object_verdict_max_age_s": "verdict_max_age",
-                "hold_stream": "hold_stream",
-                "busy_wait_s": "spin_s",
-            }.get(p.name)
-            if attr:
-                setattr(self, attr, p.value)
+            if p.name in _SETTABLE:
+                setattr(self, p.name, p.value)
         return SetParametersResult(successful=True)
 
     # --- inputs -----------------------------------------------------------------------
@@ -347,42 +192,42 @@ class ExecutorNode(Node):
             if not self.certificate_ok:
                 return "the latest trajectory is not certified"
             problem = certification_problem(
-                self.trajectory, self.certificate_values, self.rate_hz
+                self.trajectory, self.certificate_values, self.stream_rate_hz
             )
             if problem:
                 return problem
         now = time.monotonic()
         problem = object_problem(
-            self.require_object,
+            self.require_object_in_q0,
             self.count_publishers("/object_in_q0"),
             self.object_verdict,
             self.certificate_received,
             now,
-            self.verdict_max_age,
+            self.object_verdict_max_age_s,
         )
         if problem:
             return problem
         names = self.trajectory.joint_names
         age = self.monitor.age(names, now)
-        if age > self.state_timeout:
+        if age > self.joint_state_timeout_s:
             missing = self.monitor.missing(names)
             detail = (
                 f"joint '{missing[0]}' never received"
                 if missing
                 else f"last full state {age:.2f} s ago"
             )
-            return (
-                f"no full joint state within {self.state_timeout:g} s on /joint_states ({detail})"
-            )
-        watchdog = self.watchdog_cycles / self.rate_hz
+            limit = self.joint_state_timeout_s
+            return f"no full joint state within {limit:g} s on /joint_states ({detail})"
+        watchdog = self.state_timeout_cycles / self.stream_rate_hz
         if age > watchdog:  # the stream's watchdog would abort at its first tick
             return (
                 f"no full joint state within {1e3 * watchdog:g} ms on /joint_states (last "
-                f"{1e3 * age:.0f} ms ago; the watchdog allows {self.watchdog_cycles} cycles "
-                f"at {self.rate_hz:g} Hz): the hardware is not streaming its state"
+                f"{1e3 * age:.0f} ms ago; the watchdog allows {self.state_timeout_cycles} cycles "
+                f"at {self.stream_rate_hz:g} Hz): the hardware is not streaming its state"
             )
+        positions = self.monitor.positions(names)
         problem = start_state_problem(
-            names, self.trajectory.start, self.monitor.positions(names), self.start_tolerance
+            names, self.trajectory.start, positions, self.allowed_start_tolerance
         )
         return problem or ""
 
@@ -394,15 +239,15 @@ class ExecutorNode(Node):
                 self.get_logger().warning(f"execute refused: {refusal}")
                 return response
             settings = StreamSettings(
-                rate_hz=self.rate_hz,
-                state_timeout_cycles=self.watchdog_cycles,
-                stalled_cycles=self.stalled_cycles,
+                rate_hz=self.stream_rate_hz,
+                state_timeout_cycles=self.state_timeout_cycles,
+                stalled_cycles=self.stalled_state_cycles,
                 stalled_motion=self.stalled_motion,
                 goal_tolerance=self.goal_tolerance,
-                stopped_velocity_tolerance=self.stopped_velocity,
+                stopped_velocity_tolerance=self.stopped_velocity_tolerance,
                 goal_time_s=self.goal_time,
                 duration_factor=self.duration_factor,
-                duration_margin_s=self.duration_margin,
+                duration_margin_s=self.duration_margin_s,
             )
             streamer = TrajectoryStreamer(self.trajectory, self.limits, settings)
         self._stop_thread()
@@ -444,9 +289,9 @@ class ExecutorNode(Node):
     # --- the stream -------------------------------------------------------------------
     def _stream(self, streamer: TrajectoryStreamer) -> None:
         names = list(streamer.trajectory.joint_names)
-        if self.priority > 0:
-            make_realtime(self.priority, self.get_logger())
-        ticker = DeadlineTicker(1.0 / streamer.settings.rate_hz, spin_s=self.spin_s)
+        if self.realtime_priority > 0:
+            make_realtime(self.realtime_priority, self.get_logger())
+        ticker = DeadlineTicker(1.0 / streamer.settings.rate_hz, spin_s=self.busy_wait_s)
         clock = self.get_clock()
         state = streamer.state
         while not self._stop.is_set():
@@ -500,7 +345,7 @@ class ExecutorNode(Node):
                 "points_streamed": s.streamed if s else 0,
                 "points_total": s.total if s else 0,
                 "seq": s.seq if s else 0,
-                "stream_rate_hz": float(s.settings.rate_hz if s else self.rate_hz),
+                "stream_rate_hz": float(s.settings.rate_hz if s else self.stream_rate_hz),
                 "tracking_error_rad": self.tracking_error,
                 "max_tracking_error_rad": self.max_tracking_error,
                 "late_ticks": self.late_ticks,

@@ -10,6 +10,9 @@ certified trajectory). Mode `playback`: recorded fake joint states from an MCAP 
 (`bag`) replayed from the first command on; `/mock_hardware/divergence`
 (diagnostic_msgs/DiagnosticArray) says how far the live commands are from the recording.
 States are published at `publish_rate_hz` from a thread on absolute deadlines.
+
+Parameters: the tables `parameters.MOCK_HARDWARE` and (twin mode) `MOCK_HARDWARE_TWIN`,
+documented in docs/ros.md.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
@@ -32,10 +34,11 @@ from certgrasp_ros.nodes.mock_hardware_twin import TwinPart
 from certgrasp_ros.nodes.node_support import (
     LATCHED_QOS,
     STREAM_QOS,
-    declare,
+    declare_all,
     make_realtime,
     run_node,
 )
+from certgrasp_ros.nodes.parameters import MOCK_HARDWARE
 from certgrasp_ros.ros_messages import status_msg
 
 DIVERGENCE_NAME = "certgrasp/mock_hardware/divergence"
@@ -44,116 +47,15 @@ DIVERGENCE_NAME = "certgrasp/mock_hardware/divergence"
 class MockHardwareNode(Node):
     def __init__(self) -> None:
         super().__init__("certgrasp_mock_hardware")
-        self.mode = declare(
-            self,
-            "mode",
-            "mirror",
-            "mirror (state = command), twin (mirror + the object's physics and a camera) or "
-            "playback (bag)",
-            read_only=True,
-            constraints="one of: mirror, twin, playback",
-        )
-        rate = declare(
-            self,
-            "publish_rate_hz",
-            250.0,
-            "Joint state publish rate (Hz)",
-            low=1.0,
-            high=1000.0,
-            read_only=True,
-        )
-        names = (
-            declare(
-                self,
-                "joint_names",
-                Parameter.Type.STRING_ARRAY,
-                "Joints of the mirrored robot (unset: adopt the names of the trajectory "
-                "or of the first command)",
-                read_only=True,
-            )
-            or []
-        )
-        initial = (
-            declare(
-                self,
-                "initial_positions",
-                Parameter.Type.DOUBLE_ARRAY,
-                "Initial position per joint_names entry (rad)",
-                read_only=True,
-            )
-            or []
-        )
-        self.from_trajectory = declare(
-            self,
-            "initial_from_trajectory",
-            True,
-            "Seed unknown joints from the latched trajectory's first point",
-        )
-        offset = declare(
-            self,
-            "position_state_following_offset",
-            0.0,
-            "Added to each mirrored command (rad)",
-            low=-1.0,
-            high=1.0,
-        )
-        self.disable_commands = declare(
-            self, "disable_commands", False, "Stop following commands (emulates a lost connection)"
-        )
-        bag = declare(
-            self,
-            "bag",
-            "",
-            "Playback: rosbag2 (MCAP) directory with recorded joint states",
-            read_only=True,
-        )
-        state_topic = declare(
-            self,
-            "bag_state_topic",
-            "/joint_states",
-            "Playback: topic of the recorded joint states",
-            read_only=True,
-        )
-        command_topic = declare(
-            self,
-            "bag_command_topic",
-            "/yumi/joint_command",
-            "Playback: recorded command topic used for alignment",
-            read_only=True,
-        )
-        div_rate = declare(
-            self,
-            "divergence_rate_hz",
-            2.0,
-            "Divergence report rate (Hz)",
-            low=0.1,
-            high=50.0,
-            read_only=True,
-        )
-
+        values = declare_all(self, MOCK_HARDWARE)
+        self.mode = values["mode"]
+        self.from_trajectory = values["initial_from_trajectory"]
+        self.disable_commands = values["disable_commands"]
+        self.priority = values["realtime_priority"]
         self.mirror: MirrorHardware | None = None
         self.playback: PlaybackHardware | None = None
         self.twin: TwinPart | None = None
-        if self.mode in ("mirror", "twin"):
-            if initial and len(initial) != len(names):
-                raise InputError(
-                    f"initial_positions has {len(initial)} values for {len(names)} joint_names"
-                )
-            seed = dict(zip(names, initial, strict=True)) if initial else {}
-            self.mirror = MirrorHardware(names, seed, offset, self.disable_commands)
-            if self.mode == "twin":
-                self.twin = TwinPart(self, self.mirror)
-        elif self.mode == "playback":
-            if not bag:
-                raise InputError("mode playback needs the parameter bag (a rosbag2 directory)")
-            self.playback = PlaybackHardware(Recording.from_bag(bag, state_topic, command_topic))
-            rec = self.playback.recording
-            self.get_logger().info(
-                f"playback of {bag}: {len(rec.times)} states, "
-                f"{rec.duration:.2f} s after the {rec.aligned_to}"
-            )
-        else:
-            raise InputError(f"mode must be mirror, twin or playback, got '{self.mode}'")
+        self._make_hardware(values)
         self.add_on_set_parameters_callback(self._on_parameters)
 
         self.state_pub = self.create_publisher(JointState, "/joint_states", STREAM_QOS)
@@ -169,28 +71,51 @@ class MockHardwareNode(Node):
             self.divergence_pub = self.create_publisher(
                 DiagnosticArray, "/mock_hardware/divergence", 10
             )
-            self.create_timer(1.0 / div_rate, self.publish_divergence)
-        self.priority = declare(
-            self,
-            "realtime_priority",
-            40,
-            "SCHED_FIFO priority of the publishing thread (0 = normal); a real controller's "
-            "state stream is hard real-time, so the mock tries to be too; below the "
-            "executor's 50 so that on one machine the command stream wins",
-            low=0,
-            high=99,
-            read_only=True,
-        )
+            self.create_timer(1.0 / values["divergence_rate_hz"], self.publish_divergence)
         # The state thread must get the GIL back quickly after its deadline sleep: with
         # Python's default 5 ms switch interval a service callback (a parameter change) can
         # hold it for several periods, which the executor's watchdog reads as lost states.
         sys.setswitchinterval(0.0002)
         self._stop = threading.Event()
         self._thread = threading.Thread(
-            target=self._publish_loop, args=(1.0 / rate,), daemon=True, name="joint_state_stream"
+            target=self._publish_loop,
+            args=(1.0 / values["publish_rate_hz"],),
+            daemon=True,
+            name="joint_state_stream",
         )
         self._thread.start()
-        self.get_logger().info(f"mock hardware in {self.mode} mode at {rate:g} Hz")
+        self.get_logger().info(
+            f"mock hardware in {self.mode} mode at {values['publish_rate_hz']:g} Hz"
+        )
+
+    def _make_hardware(self, values: dict) -> None:
+        """The mirror (and twin) or the playback of the mode; InputError on a bad setup."""
+        names = values["joint_names"] or []
+        initial = values["initial_positions"] or []
+        offset, bag = values["position_state_following_offset"], values["bag"]
+        if self.mode in ("mirror", "twin"):
+            if initial and len(initial) != len(names):
+                raise InputError(
+                    f"initial_positions has {len(initial)} values for {len(names)} joint_names"
+                )
+            seed = dict(zip(names, initial, strict=True)) if initial else {}
+            self.mirror = MirrorHardware(names, seed, offset, self.disable_commands)
+            if self.mode == "twin":
+                self.twin = TwinPart(self, self.mirror)
+        elif self.mode == "playback":
+            if not bag:
+                raise InputError("mode playback needs the parameter bag (a rosbag2 directory)")
+            recording = Recording.from_bag(
+                bag, values["bag_state_topic"], values["bag_command_topic"]
+            )
+            self.playback = PlaybackHardware(recording)
+            rec = self.playback.recording
+            self.get_logger().info(
+                f"playback of {bag}: {len(rec.times)} states, "
+                f"{rec.duration:.2f} s after the {rec.aligned_to}"
+            )
+        else:
+            raise InputError(f"mode must be mirror, twin or playback, got '{self.mode}'")
 
     def _on_parameters(self, params) -> SetParametersResult:
         for p in params:

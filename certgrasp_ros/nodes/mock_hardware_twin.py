@@ -28,7 +28,8 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.mock_hardware import MirrorHardware, TwinHardware, TwinSettings
-from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare
+from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare_all
+from certgrasp_ros.nodes.parameters import MOCK_HARDWARE_TWIN
 from certgrasp_ros.ros_messages import CERTIFICATE_STATUS_NAME, status_msg, status_values
 
 GRASP_FRAME = "certgrasp_grasp"
@@ -55,21 +56,10 @@ class TwinPart:
     def __init__(self, node, mirror: MirrorHardware) -> None:
         self.node = node
         self.mirror = mirror
-        self.robot_config = declare(node, "robot_config", "yumi",
-                                    "twin: robot whose URDF and fingers move the object "
-                                    "(config/<name>.yaml)", read_only=True)
-        self.object_param = declare(node, "object", "",
-                                    "twin: object on the table ('' = the certificate's)",
-                                    read_only=True)
-        self.friction = declare(node, "friction", 0.0,
-                                "twin: finger-object friction coefficient (0 = the paper's "
-                                "frictionless model)", low=0.0, high=2.0, read_only=True)
-        start = declare(node, "object_pose", [0.0, 0.0, 0.0],
-                        "twin: the object's first pose [x m, y m, theta rad], grasp frame",
-                        read_only=True)
-        self.camera_rate = declare(node, "camera_rate_hz", 2.0,
-                                   "twin: camera frames per second while the joints rest "
-                                   "(0 = no camera)", low=0.0, high=30.0, read_only=True)
+        values = declare_all(node, MOCK_HARDWARE_TWIN)
+        self.robot_config, self.object_param = values["robot_config"], values["object"]
+        self.friction, self.camera_rate = values["friction"], values["camera_rate_hz"]
+        start = values["object_pose"]
         if len(start) != 3 or not all(math.isfinite(v) for v in start):
             raise InputError(f"object_pose must be three finite numbers, got {list(start)}")
         from certgrasp_ros.robot.model import RobotModel

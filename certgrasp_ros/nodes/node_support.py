@@ -1,5 +1,8 @@
 """What every certgrasp node shares: parameter declaration, QoS profiles and `main()`.
 
+The parameters themselves are tables in nodes/parameters.py (plain, for the tests and the
+docs); `declare_all` turns a table into declared parameters.
+
 `run_node` follows the Jazzy rclpy idiom (init + try/except/finally; the `with rclpy.init()`
 form is reported to fail on Jazzy) and turns a user mistake at start-up (bad parameter,
 missing file) into one line and exit code 2 instead of a traceback.
@@ -10,16 +13,18 @@ from __future__ import annotations
 import os
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from certgrasp_ros.errors import InputError
+from certgrasp_ros.nodes.parameters import FromConfig, ParamSpec, Unset
 
 #: Latched outputs (the plan): late subscribers still get the last message.
 LATCHED_QOS = QoSProfile(
@@ -64,6 +69,37 @@ def declare(
                 FloatingPointRange(from_value=float(low), to_value=float(high))
             ]
     return node.declare_parameter(name, default, desc).value
+
+
+def declare_all(
+    node: Node, specs: Sequence[ParamSpec], defaults: Mapping[str, object] | None = None
+) -> dict[str, object]:
+    """Declare a node's parameter table in order; name -> value (given or default).
+
+    `defaults` supplies the FromConfig defaults, read at start-up; a callable there is called
+    with the values declared so far (a default that depends on an earlier parameter). An
+    Unset default declares the parameter by type only: its value is None unless given.
+    """
+    values: dict[str, object] = {}
+    for spec in specs:
+        default = spec.default
+        if isinstance(default, FromConfig):
+            default = (defaults or {})[spec.name]
+            if callable(default):
+                default = default(values)
+        elif isinstance(default, Unset):
+            default = Parameter.Type[default.type.upper()]
+        values[spec.name] = declare(
+            node,
+            spec.name,
+            default,
+            spec.description,
+            low=spec.low,
+            high=spec.high,
+            read_only=spec.read_only,
+            constraints=spec.constraints,
+        )
+    return values
 
 
 def make_realtime(priority: int, logger) -> bool:

@@ -10,11 +10,12 @@ Planning runs in a worker process (planning_job.PlanWorker), so this node keeps 
 a request during planning is refused with "busy" at once, parameters stay settable, and a
 call that overruns `time_limit_s` (times the ranges tried, see `theta_range_deg`) +
 `time_limit_grace_s` is ended by killing the worker.
+
+Parameters: the table `parameters.PLANNER`, documented in docs/ros.md.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from pathlib import Path
@@ -30,89 +31,22 @@ from visualization_msgs.msg import MarkerArray
 
 from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution import TrajectoryError, trajectory_from_plan
-from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare, run_node
+from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare_all, run_node
+from certgrasp_ros.nodes.parameters import PLANNER, SOLVERS
 from certgrasp_ros.nodes.planning_job import (
     PlanRequest,
     PlanWorker,
     planar_pose_in_grasp_frame,
     request_ranges,
 )
-from certgrasp_ros.plan_ranges import WIDEST_FIRST
 from certgrasp_ros.ros_messages import certificate_msg, joint_trajectory_msg, markers_msg
-
-SOLVERS = ("highs", "gurobi", "bonmin")  # certgrasp_ros.planner.program.SOLVERS
 
 
 class PlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("certgrasp_planner")
-        declare(self, "object", "square", "Object to grasp: a benchmark name, a file, or file#name")
-        declare(
-            self, "goal_x", 0.0, "Goal x of the object in the grasp frame (m)", low=-1.0, high=1.0
-        )
-        declare(
-            self, "goal_y", 0.0, "Goal y of the object in the grasp frame (m)", low=-1.0, high=1.0
-        )
-        declare(
-            self,
-            "goal_yaw",
-            0.0,
-            "Goal yaw of the object in the grasp frame (rad)",
-            low=-math.pi,
-            high=math.pi,
-        )
-        declare(
-            self,
-            "use_detected_pose",
-            False,
-            "Take the goal from the latest /object_pose instead of goal_x/y/yaw",
-        )
-        declare(
-            self,
-            "detected_pose_timeout_s",
-            5.0,
-            "A detected pose older than this is refused (s)",
-            low=0.1,
-            high=3600.0,
-        )
-        declare(self, "steps", 5, "Time steps N_T of the finger trajectory", low=3, high=20)
-        declare(
-            self,
-            "theta_range_deg",
-            0.0,
-            "Requested rotational range +-theta of Q0 (deg); 0: the widest of "
-            + ", ".join(f"{t:g}" for t in WIDEST_FIRST)
-            + " that certifies, each with time_limit_s",
-            low=0.0,
-            high=59.0,
-        )
-        declare(
-            self,
-            "q0_box",
-            "",
-            "Initial poses the plan must certify, 'x1,x2,y1,y2,th1,th2' (m, deg) around the "
-            "goal; '' for none",
-        )
-        declare(self, "solver", "highs", "MILP solver", constraints="one of: " + ", ".join(SOLVERS))
-        declare(self, "time_limit_s", 60.0, "Planner time limit per call (s)", low=1.0, high=3600.0)
-        declare(
-            self,
-            "time_limit_grace_s",
-            30.0,
-            "Extra time for verification and IK before a call is ended (s)",
-            low=1.0,
-            high=600.0,
-        )
-        declare(self, "output_dir", "out/plans", "Directory for plan files")
-        declare(
-            self,
-            "plan_file",
-            "",
-            "Precomputed plan to load instead of planning "
-            "(published only if the verifier certifies it again)",
-        )
-        declare(self, "robot", "yumi", "Robot configuration (config/<robot>.yaml)", read_only=True)
-        problem = self._check({p: self.get_parameter(p).value for p in self._checked})
+        values = declare_all(self, PLANNER)
+        problem = self._check({p: values[p] for p in self._checked})
         if problem:
             raise InputError(problem)
         self.add_on_set_parameters_callback(self._on_parameters)

@@ -21,7 +21,8 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 
-from certgrasp_ros.nodes.node_support import declare, run_node
+from certgrasp_ros.nodes.node_support import declare_all, run_node
+from certgrasp_ros.nodes.parameters import TWIN_CAMERA
 from certgrasp_ros.ros_messages import status_values
 
 # the RealSense wrapper's image QoS: reliable, keep last 5 (with best effort, one lost
@@ -62,10 +63,8 @@ def camera_msgs(rgb: np.ndarray, camera, stamp, frame_id: str) -> tuple[Image, C
 class TwinCameraNode(Node):
     def __init__(self) -> None:
         super().__init__("certgrasp_twin_camera")
-        robot_config = declare(self, "robot_config", "yumi",
-                               "robot whose grasp frame places the table", read_only=True)
-        rate = declare(self, "rate_hz", 2.0, "frames per second while the arms rest",
-                       low=0.1, high=30.0, read_only=True)
+        values = declare_all(self, TWIN_CAMERA)
+        robot_config, rate = values["robot_config"], values["rate_hz"]
         self.perception, self.camera = camera_setup(robot_config)
         self.object_name = ""
         self.streaming = False
