@@ -129,7 +129,7 @@ def test_missing_or_corrupted_bag_is_one_clear_line(tmp_path):
     no_bag = run_node("mock_hardware_node", "mode:=playback")
     assert no_bag.returncode == 2 and "needs the parameter bag" in no_bag.stderr
     bad_mode = run_node("mock_hardware_node", "mode:=simulate")
-    assert bad_mode.returncode == 2 and "mode must be mirror or playback" in bad_mode.stderr
+    assert bad_mode.returncode == 2 and "mode must be mirror, twin or playback" in bad_mode.stderr
 
     demo = subprocess.run(
         [
