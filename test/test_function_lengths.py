@@ -15,14 +15,9 @@ _spec = importlib.util.spec_from_file_location("long_functions",
 long_functions = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(long_functions)
 
-# Being split on other branches of the same rework (the nodes declaring their parameters
-# from one table): remove each name here once its function is short.
-ELSEWHERE = {
-    "certgrasp_ros/nodes/executor_node.py:ExecutorNode.__init__",
-    "certgrasp_ros/nodes/mock_hardware_node.py:MockHardwareNode.__init__",
-    "certgrasp_ros/nodes/apriltag_pose_node.py:AprilTagPoseNode.__init__",
-    "certgrasp_ros/nodes/planner_node.py:PlannerNode.__init__",
-}
+# Functions exempted by name while another change splits them (none now); a stale name
+# fails the test.
+ELSEWHERE: set[str] = set()
 
 
 def test_lengths_are_counted_from_def_to_last_line_for_nested_functions_and_methods(tmp_path):
