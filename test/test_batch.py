@@ -73,6 +73,7 @@ def local_batch(tmp_path_factory):
     return catalogue, out, code, stdout.getvalue(), stderr.getvalue()
 
 
+@pytest.mark.slow
 def test_malformed_objects_get_a_row_each_and_exit_1(local_batch):
     _, out, code, stdout, stderr = local_batch
     assert code == 1
@@ -132,6 +133,7 @@ def ray_session(markers):
     ray.shutdown()
 
 
+@pytest.mark.slow
 def test_ray_gives_the_local_rows_and_plans(local_batch, ray_session, tmp_path, capsys):
     """Five of the local batch's rectangles and its malformed objects as Ray tasks. Not
     rect11x11: its model is the smallest, so its QP polish has the smallest HiGHS time
@@ -173,6 +175,7 @@ def dies_once(name: str, obj, settings):
 
 
 @pytest.mark.parametrize("runner", ["local", "ray"])
+@pytest.mark.slow
 def test_a_worker_that_dies_reruns_its_object_once(runner, request, markers, tmp_path):
     if runner == "ray":
         request.getfixturevalue("ray_session")
@@ -241,6 +244,7 @@ def test_a_directory_catalogue_names_objects_by_file(tmp_path):
         load_catalogue(str(tmp_path / "empty"))
 
 
+@pytest.mark.slow
 def test_bad_input_or_no_ray_cluster_is_one_line_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["batch", str(tmp_path / "missing"), "-o", str(out)]) == 2

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from test_batch import SIZES, write_catalogue
 
 from certgrasp_ros.cli.main import main
@@ -51,6 +52,7 @@ def workers_of(pid: int) -> list[int]:
     return found
 
 
+@pytest.mark.slow
 def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsys):
     catalogue = write_catalogue(tmp_path / "catalogue.yaml", sizes=OBJECTS, malformed={})
     out = tmp_path / "out"

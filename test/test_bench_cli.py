@@ -48,6 +48,7 @@ def test_bench_rejects_an_unknown_robot_before_planning(capsys):
     assert "r2d2" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_bench_with_a_q0_box_plans_for_it(capsys):
     out = _bench_json(capsys, "--q0=-0.002,0.002,-0.002,0.002,-10,10", theta="10")
     row = out["results"][0]

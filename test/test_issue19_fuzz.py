@@ -18,6 +18,7 @@ import random
 import warnings
 from pathlib import Path
 
+import pytest
 import yaml
 
 from certgrasp_ros.cli.main import main
@@ -280,6 +281,7 @@ def _run(argv: list[str]) -> tuple[object, str, str]:
     return code, out.getvalue(), text
 
 
+@pytest.mark.slow
 def test_issue19_fuzz_malformed_files_give_exit_2_and_one_line(tmp_path):
     rng = random.Random(SEED)
     makers = {"object": _object_case, "plan": _plan_case, "camera": _camera_case}

@@ -300,6 +300,7 @@ def _wait_for_line(proc: subprocess.Popen, prefix: str, timeout: float = 60.0) -
     pytest.fail(f"no line {prefix!r} from {proc.args}: {proc.communicate()}")
 
 
+@pytest.mark.slow
 def test_issue19_item6_bag_record_with_a_duration_exits_0(tmp_path):
     recorded = tmp_path / "recorded"
     record = _certgrasp("bag", "record", recorded, "--topics", "/joint_states",
@@ -310,6 +311,7 @@ def test_issue19_item6_bag_record_with_a_duration_exits_0(tmp_path):
     assert "recorded /joint_states: 0" in out and (recorded / "metadata.yaml").is_file()
 
 
+@pytest.mark.slow
 def test_issue19_item6_bag_play_and_ctrl_c_on_record_exit_0(tmp_path):
     recorded = tmp_path / "recorded"
     record = _certgrasp("bag", "record", recorded, "--topics", "/joint_states")
@@ -458,6 +460,7 @@ def test_issue19_item9_fingers_and_finger_radius_agree(capsys, tmp_path):
     one_line_error(file_err, "[0, 0.1] m")
 
 
+@pytest.mark.slow
 def test_issue19_item9_time_limit_help_says_what_it_bounds(capsys):
     from certgrasp_ros.cli import plan as plan_cli
     from certgrasp_ros.planner import solve

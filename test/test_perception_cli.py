@@ -81,6 +81,7 @@ def test_tag_size_flag_scales_distance(capsys):
     assert z_half == pytest.approx(z / 2, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_plan_gives_q0_advice(capsys, tmp_path):
     from certgrasp_ros.verifier import verify_plan
 

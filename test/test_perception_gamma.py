@@ -128,6 +128,7 @@ def test_partly_covered_side_gives_no_pose_and_a_reason(config, camera):
     assert perception.process(frame.image, q0=BOX).location.found
 
 
+@pytest.mark.slow
 def test_gamma_benchmark_runs_and_reports_the_three_detectors(tmp_path, monkeypatch, capsys):
     """One frame at one gamma: the benchmark's plumbing (references included) works."""
     import json

@@ -51,6 +51,7 @@ def test_a_rejected_polish_falls_back_to_the_milp_answer_if_the_verifier_takes_i
     assert cert.certified and res.certificate["certified"]
 
 
+@pytest.mark.slow
 def test_nothing_is_certified_when_the_verifier_rejects_both_answers(monkeypatch):
     reject_polished(monkeypatch, also_raw=True)
     res = plan_grasp(load_object("rpg01"), PlanOptions(**{**OPTIONS, "time_limit": 5.0}))

@@ -27,6 +27,7 @@ def square_plan(tmp_path_factory):
     return proc, out
 
 
+@pytest.mark.slow
 def test_square_is_certified_and_the_file_follows_the_contract(square_plan):
     proc, out = square_plan
     assert proc.returncode == 0, proc.stderr

@@ -57,6 +57,7 @@ def candidates_for(name: str, gc):
 
 
 @pytest.mark.parametrize("name", ["square", "T"])
+@pytest.mark.slow
 def test_candidates_are_holdable_form_closure_grasps(name, yumi):
     gc, data = yumi
     om, free, cands = candidates_for(name, gc)
@@ -122,6 +123,7 @@ def test_square_robot_plan_is_certified_and_runs_on_yumi(tmp_path):
     assert plan["kinematics"]["max_finger_error_m"] < 1e-3
 
 
+@pytest.mark.slow
 def test_no_holdable_final_grasp_is_said_so():
     """rpg04's form-closure grasps all spread the fingers beyond what two YuMi hands can
     hold: the planner says that it is the grippers, not the object's facets."""

@@ -63,6 +63,7 @@ def test_example_plan_needs_junction_loops(example):
     assert _invariance_status(example, junctions=True, segment=1) == "Optimal"
 
 
+@pytest.mark.slow
 def test_example_plan_needs_a_junction_at_one_finger_only(example):
     """The one-junction level's models: the plan's first two segments need a junction at
     finger 3 (in the candidate's finger order) and at no other; the later ones none."""

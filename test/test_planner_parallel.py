@@ -26,6 +26,7 @@ def _attempted(workers: int):
     return res, sorted((a.candidate, a.loop, a.status) for a in res.attempts)
 
 
+@pytest.mark.slow
 def test_parallel_attempts_cover_the_same_search_as_sequential():
     """The thin bar's MIPs are all infeasible (fast), so every attempt runs either way."""
     seq, seq_attempts = _attempted(1)
@@ -130,6 +131,7 @@ def _sleep_then_echo(seconds: float):
     return seconds
 
 
+@pytest.mark.slow
 def test_attempts_still_running_past_the_deadline_are_stopped():
     """An attempt can outlive its share (the polish's ProxQP has no time limit): past the
     deadline the call stops waiting, reports it as stopped and ends its worker."""

@@ -94,6 +94,7 @@ def test_bad_bags_give_one_clear_line(tmp_path, probe):
         read_messages(good, ["/camera/image_raw"])
 
 
+@pytest.mark.slow
 def test_bag_cli_info_and_errors(tmp_path):
     missing = subprocess.run(
         [sys.executable, "-m", "certgrasp_ros.cli.main", "bag", "play", str(tmp_path / "nope")],

@@ -132,6 +132,7 @@ def test_searched_grasp_is_form_closure_in_contact_and_deterministic():
         search_form_closure_grasp(SQUARE, R, 3)
 
 
+@pytest.mark.slow
 def test_searched_grasp_beats_every_sampled_contact_set_and_the_closed_form_is_the_hull():
     from certgrasp_ros.simulation.force_closure_baseline import (
         boundary_samples,

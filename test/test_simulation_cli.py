@@ -67,6 +67,7 @@ def test_simulate_text_summary_names_success_rate(plan_file, capsys):
     assert "within 2 mm / 1 deg" in out and "L1 error (mm + deg) median" in out
 
 
+@pytest.mark.slow
 def test_compare_json_has_both_strategies_from_the_same_poses(plan_file, tmp_path, capsys):
     fig = tmp_path / "compare.png"
     code = main(["compare", "--plan", str(plan_file), "--trials", "2", "--speed", "20",

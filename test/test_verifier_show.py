@@ -3,11 +3,14 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from certgrasp_ros.cli.main import main as cli
 
 PLANS = Path(__file__).parent / "data" / "plans"
 
 
+@pytest.mark.slow
 def test_show_writes_png_for_certified_and_failed_plans(tmp_path, capsys):
     for name in ("square_pinwheel_radius.json", "square_pinwheel_far.json"):
         out = tmp_path / (name + ".png")
