@@ -132,7 +132,7 @@ def test_a_recording_of_another_plan_is_detected(tmp_path):
 
 def test_detected_pose_goes_into_the_grasp_frame():
     from certgrasp_ros.errors import InputError
-    from certgrasp_ros.nodes.planning_job import planar_pose_in_grasp_frame
+    from certgrasp_ros.plan_request import planar_pose_in_grasp_frame
 
     yaw = 0.3
     q = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from certgrasp_ros.nodes.planning_job import PlanRequest, PlanWorker
+from certgrasp_ros.nodes.planning_job import PlanWorker
+from certgrasp_ros.plan_request import PlanRequest
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2,
                                 reason="reads /proc; two attempts at a time need two cores")

@@ -33,9 +33,9 @@ from certgrasp_ros.errors import InputError
 from certgrasp_ros.execution import TrajectoryError, trajectory_from_plan
 from certgrasp_ros.nodes.node_support import LATCHED_QOS, declare_all, run_node
 from certgrasp_ros.nodes.parameters import PLANNER, SOLVERS
-from certgrasp_ros.nodes.planning_job import (
+from certgrasp_ros.nodes.planning_job import PlanWorker
+from certgrasp_ros.plan_request import (
     PlanRequest,
-    PlanWorker,
     planar_pose_in_grasp_frame,
     request_ranges,
 )
