@@ -133,7 +133,8 @@ EXECUTOR = (
               "permitted", 0, 99, read_only=True),
     ParamSpec("busy_wait_s", 0.0002, "Busy-wait this long before each deadline (s) to cut jitter",
               0.0, 0.004),
-    ParamSpec("status_rate_hz", 10.0, "Status publish rate (Hz)", 0.1, 100.0),
+    # read-only: the status timer is made once, at start-up
+    ParamSpec("status_rate_hz", 10.0, "Status publish rate (Hz)", 0.1, 100.0, read_only=True),
     ParamSpec("robot_description", "",
               "URDF file with joint limits ('' = the shipped urdf/yumi.urdf)", read_only=True),
 )
