@@ -154,6 +154,8 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
         plan_path = Path(args.plan_file) if args.plan_file else _newest(out / "plans")
         plan = load_plan(plan_path)
         placement = PlacementPlan.from_plan(plan, _camera_box(client))
+        client.wait(lambda: client.status("/executor/status").get("certificate_matched") == "true",
+                    "the executor to hold the certified trajectory", timeout=30.0)
         match = re.search(r"±([0-9.]+)°", planned.message)
         theta = float(match.group(1)) if match else (args.theta or None)  # None: a loaded plan
         import numpy as np
@@ -245,9 +247,7 @@ def _one_run(client, place_pub, placement, kind: str, q) -> dict:
     from certgrasp_ros.experiment.placements import compose, score
     from certgrasp_ros.nodes.mock_hardware_twin import planar_pose_msg
 
-    reset = client.call("/mock_hardware/reset")
-    if not reset.success:
-        raise NotCertifiedError(f"/mock_hardware/reset refused: {reset.message}")
+    _reset(client)
     start = compose(placement.goal, q)
     requested = client.now_s()
     place_pub.publish(planar_pose_msg(start, client.node.get_clock().now().to_msg()))
@@ -295,6 +295,19 @@ def _one_run(client, place_pub, placement, kind: str, q) -> dict:
     else:
         run.update({"error_l1": None, "success": kind == "outside"})
     return run
+
+
+def _reset(client, timeout: float = 30.0) -> None:
+    """Joints back to the trajectory's start. The latched trajectory reaches the mock and
+    the planner's answer reaches this client in either order: wait for the mock to have it."""
+    end = time.monotonic() + timeout
+    while True:
+        reset = client.call("/mock_hardware/reset")
+        if reset.success:
+            return
+        if "no trajectory received" not in reset.message or time.monotonic() > end:
+            raise NotCertifiedError(f"/mock_hardware/reset refused: {reset.message}")
+        time.sleep(0.1)
 
 
 def _drain(recorder, sent: int, timeout: float = 10.0) -> None:
