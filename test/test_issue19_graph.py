@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
-from certgrasp_ros.execution import trajectory_digest
+from certgrasp_ros.execution import trajectory_digest, trajectory_from_plan
 from certgrasp_ros.nodes.node_support import LATCHED_QOS
 from certgrasp_ros.ros_messages import status_values, trajectory_from_msg
 
@@ -38,10 +38,16 @@ def status(probe) -> dict:
     return status_values(msg) if msg else {}
 
 
-def wait_ready(probe, what: str, seen: int = 0) -> None:
+def wait_ready(probe, what: str, seen: int = 0, holding: dict | None = None) -> None:
+    """Until the executor has states, subscribers and a matched plan: `holding` (a fixture
+    trajectory) when given, else whatever the latest one is."""
+    digest = None
+    if holding is not None:
+        digest = trajectory_digest(trajectory_from_plan({"joint_trajectory": holding}))
     wait_for(
         lambda: (
             status(probe).get("certificate_matched") == "true"
+            and (digest is None or status(probe).get("trajectory_sha256") == digest)
             and int(status(probe).get("joint_state_messages", 0)) > seen
             and int(status(probe).get("command_subscribers", 0)) >= 2
         ),
@@ -104,7 +110,7 @@ def test_issue19_item1_forged_plans_are_refused_by_planner_and_executor(
     genuine, other = fixture_trajectory(duration=1.0), fixture_trajectory(duration=1.0)
     other["points"][5]["positions"][0] += 0.3
     pubs = publish_plan(probe, other, named=genuine)
-    wait_ready(probe, "executor ready")
+    wait_ready(probe, "executor ready", holding=other)
     answer = probe.call(Trigger, "/execute_grasp")
     assert not answer.success
     assert answer.message.startswith("the trajectory is not the one certified: its sha256 ")
@@ -112,7 +118,7 @@ def test_issue19_item1_forged_plans_are_refused_by_planner_and_executor(
     assert commands(probe) == 0 and status(probe)["state"] == "idle"
     # the genuine pair streams to the end and succeeds at the goal
     pubs = publish_plan(probe, genuine)
-    wait_ready(probe, "the genuine plan")
+    wait_ready(probe, "the genuine plan", holding=genuine)
     answer = probe.call(Trigger, "/execute_grasp")
     assert answer.success, answer.message
     final = wait_for(

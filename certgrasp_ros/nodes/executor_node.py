@@ -39,6 +39,7 @@ from certgrasp_ros.execution import (
     certification_problem,
     limits_from_urdf,
     start_state_problem,
+    trajectory_digest,
 )
 from certgrasp_ros.execution.object_check import ObjectVerdict, object_problem
 from certgrasp_ros.nodes.node_support import (
@@ -91,6 +92,7 @@ class ExecutorNode(Node):
         self.monitor = JointStateMonitor()
         self.trajectory: JointTrajectory | None = None
         self.trajectory_stamp: tuple[int, int] | None = None
+        self.trajectory_sha256 = ""
         self.trajectory_error = ""
         self.certificate_stamp: tuple[int, int] | None = None
         self.certificate_ok = False
@@ -148,8 +150,10 @@ class ExecutorNode(Node):
         except TrajectoryError as exc:
             traj, error = None, str(exc)
             self.get_logger().error(f"trajectory rejected: {exc}")
+        digest = trajectory_digest(traj) if traj is not None else ""
         with self._lock:
             self.trajectory, self.trajectory_stamp, self.trajectory_error = traj, stamp, error
+            self.trajectory_sha256 = digest
         if traj is not None:
             self.get_logger().info(
                 f"trajectory received: {len(traj.times)} points, "
@@ -353,6 +357,8 @@ class ExecutorNode(Node):
                 "max_state_age_ms": 1e3 * s.max_state_age_s if s else 0.0,
                 "reason": s.reason if s else "",
                 "trajectory_loaded": self.trajectory is not None,
+                # which trajectory is held: a client waits for the one it published
+                "trajectory_sha256": self.trajectory_sha256,
                 # the two latched topics arrive in either order: execute once both are here
                 "certificate_matched": self.trajectory is not None
                 and self.certificate_stamp == self.trajectory_stamp,
