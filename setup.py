@@ -1,4 +1,5 @@
 """ament_python package: `colcon build` with a full ROS, or `pip install .` into a venv."""
+
 from glob import glob
 from pathlib import Path
 

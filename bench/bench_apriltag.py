@@ -46,8 +46,9 @@ def random_view(
     base_T_tag = config.base_T_grasp @ planar_transform(*planar) @ spec.object_T_tag
     distance = rng.uniform(0.5, 0.8)
     tilt, azimuth = math.radians(rng.uniform(*tilt_deg)), rng.uniform(-math.pi, math.pi)
-    direction = np.array([math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth),
-                          math.cos(tilt)])
+    direction = np.array(
+        [math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth), math.cos(tilt)]
+    )
     target = base_T_tag[:3, 3] + rng.normal(0.0, 0.05, 3) * [1, 1, 0]  # tag not always centred
     eye = base_T_tag[:3, 3] + distance * direction
     return look_at(eye, target, up=(1.0, 0.0, 0.0)), planar
@@ -61,8 +62,13 @@ def _angle_about(axis: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 
 
 def run(
-    frames: int, refine: str, seed: int = 7, blur: float = 0.7, noise: float = 2.0,
-    gamma: float = 2.2, detector_gamma: float | None = None,
+    frames: int,
+    refine: str,
+    seed: int = 7,
+    blur: float = 0.7,
+    noise: float = 2.0,
+    gamma: float = 2.2,
+    detector_gamma: float | None = None,
 ) -> dict:
     camera = load_camera_info(config_path("camera_d415.yaml"))
     config = load_perception_config()
@@ -129,39 +135,61 @@ def run(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=200)
-    parser.add_argument("--refine", nargs="+", default=["edge"],
-                        help="refinement methods to compare (edge apriltag subpix contour none)")
+    parser.add_argument(
+        "--refine",
+        nargs="+",
+        default=["edge"],
+        help="refinement methods to compare (edge apriltag subpix contour none)",
+    )
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--blur", type=float, default=0.7, help="optical blur sigma (px)")
     parser.add_argument("--noise", type=float, default=2.0, help="sensor noise sigma (grey levels)")
-    parser.add_argument("--gamma", type=float, default=2.2,
-                        help="camera output encoding (2.2 sRGB-like, 1 linear)")
-    parser.add_argument("--detector-gamma", type=float,
-                        help="gamma the detector assumes (default: the true one)")
+    parser.add_argument(
+        "--gamma", type=float, default=2.2, help="camera output encoding (2.2 sRGB-like, 1 linear)"
+    )
+    parser.add_argument(
+        "--detector-gamma", type=float, help="gamma the detector assumes (default: the true one)"
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    results = [run(args.frames, refine, args.seed, args.blur, args.noise, args.gamma,
-                   args.detector_gamma) for refine in args.refine]
+    results = [
+        run(args.frames, refine, args.seed, args.blur, args.noise, args.gamma, args.detector_gamma)
+        for refine in args.refine
+    ]
     if args.json:
         print(json.dumps(results, indent=2))
         return
-    targets = {"tag_position_error_mm": 2.0, "tag_in_plane_axis_error_deg": 0.5,
-               "object_position_error_mm": 2.0, "object_yaw_error_deg": 0.5,
-               "time_per_frame_ms": 30.0}
+    targets = {
+        "tag_position_error_mm": 2.0,
+        "tag_in_plane_axis_error_deg": 0.5,
+        "object_position_error_mm": 2.0,
+        "object_yaw_error_deg": 0.5,
+        "time_per_frame_ms": 30.0,
+    }
     for r in results:
-        print(f"refine={r['refine']} (blur {r['blur_sigma_px']} px, noise {r['noise_sigma']}, "
-              f"gamma {r['gamma']}, detector gamma {r['detector_gamma']}): "
-              f"{r['frames']} frames, tag at "
-              f"{r['distance_m'][0]:.2f}-{r['distance_m'][1]:.2f} m, "
-              f"detection rate {100 * r['detection_rate']:.1f}% (target >= 99%), "
-              f"load average {r['load_average_1min']:.1f}")
-        for key in ("tag_position_error_mm", "tag_in_plane_axis_error_deg", "tag_normal_error_deg",
-                    "object_position_error_mm", "object_yaw_error_deg", "time_per_frame_ms",
-                    "cpu_time_per_frame_ms"):
+        print(
+            f"refine={r['refine']} (blur {r['blur_sigma_px']} px, noise {r['noise_sigma']}, "
+            f"gamma {r['gamma']}, detector gamma {r['detector_gamma']}): "
+            f"{r['frames']} frames, tag at "
+            f"{r['distance_m'][0]:.2f}-{r['distance_m'][1]:.2f} m, "
+            f"detection rate {100 * r['detection_rate']:.1f}% (target >= 99%), "
+            f"load average {r['load_average_1min']:.1f}"
+        )
+        for key in (
+            "tag_position_error_mm",
+            "tag_in_plane_axis_error_deg",
+            "tag_normal_error_deg",
+            "object_position_error_mm",
+            "object_yaw_error_deg",
+            "time_per_frame_ms",
+            "cpu_time_per_frame_ms",
+        ):
             s = r[key]
             goal = f"  (target median <= {targets[key]})" if key in targets else ""
-            print(f"  {key:30s} median {s.get('median', float('nan')):7.3f}   "
-                  f"p95 {s.get('p95', float('nan')):7.3f}{goal}")
+            print(
+                f"  {key:30s} median {s.get('median', float('nan')):7.3f}   "
+                f"p95 {s.get('p95', float('nan')):7.3f}{goal}"
+            )
 
 
 if __name__ == "__main__":

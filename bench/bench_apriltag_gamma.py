@@ -58,12 +58,14 @@ TILT_DEG = (15.0, 50.0)
 DETECTORS = ("certgrasp", "certgrasp_gamma2.2", "pupil_apriltags", "opencv_apriltag")
 
 
-def render_frames(count: int, gamma: float, seed: int, blur: float, noise: float, camera,
-                  config) -> list:
+def render_frames(
+    count: int, gamma: float, seed: int, blur: float, noise: float, camera, config
+) -> list:
     """`count` frames with the tag fully inside the image; the same views for any gamma."""
     rng = np.random.default_rng(seed)
-    settings = RenderSettings(blur_sigma_px=blur, noise_sigma=noise, gamma=gamma,
-                              noise_space="linear")
+    settings = RenderSettings(
+        blur_sigma_px=blur, noise_sigma=noise, gamma=gamma, noise_space="linear"
+    )
     spec = config.objects["T"]
     frames = []
     while len(frames) < count:
@@ -71,8 +73,11 @@ def render_frames(count: int, gamma: float, seed: int, blur: float, noise: float
         tag = object_tag(0, TAG_SIZE, config.base_T_grasp, planar, spec.object_T_tag)
         frame = render_tags(camera, base_T_camera, [tag], settings=settings, rng=rng)
         c = frame.corners_px[0]
-        if c.min() > 10 and c[:, 0].max() < camera.width - 10 and \
-                c[:, 1].max() < camera.height - 10:
+        if (
+            c.min() > 10
+            and c[:, 0].max() < camera.width - 10
+            and c[:, 1].max() < camera.height - 10
+        ):
             frames.append((frame, planar))
     return frames
 
@@ -90,8 +95,14 @@ class PupilDetector:
     def __init__(self) -> None:
         from pupil_apriltags import Detector
 
-        self.detector = Detector(families="tag36h11", nthreads=1, quad_decimate=1.0,
-                                 quad_sigma=0.0, refine_edges=1, decode_sharpening=0.25)
+        self.detector = Detector(
+            families="tag36h11",
+            nthreads=1,
+            quad_decimate=1.0,
+            quad_sigma=0.0,
+            refine_edges=1,
+            decode_sharpening=0.25,
+        )
 
     def corners(self, gray: np.ndarray, reference: np.ndarray) -> np.ndarray | None:
         found = [d for d in self.detector.detect(gray) if d.tag_id == 0]
@@ -116,15 +127,25 @@ class PupilDetector:
 
 def _pose(corners: np.ndarray, camera, config, gamma=None, estimated=False) -> TagDetection:
     R, t, err = estimate_tag_pose(corners, TAG_SIZE, camera)
-    return TagDetection(0, corners, TAG_SIZE, R, t, err, frame=config.tags.frame_of(0),
-                        gamma=gamma, gamma_estimated=estimated)
+    return TagDetection(
+        0,
+        corners,
+        TAG_SIZE,
+        R,
+        t,
+        err,
+        frame=config.tags.frame_of(0),
+        gamma=gamma,
+        gamma_estimated=estimated,
+    )
 
 
 def detect_one(name: str, gray: np.ndarray, frame, camera, config, tools: dict):
     """Tag 0's detection by one detector (None if it does not find exactly one)."""
     if name.startswith("certgrasp"):
-        tags = [t for t in scan_tags(gray, camera, config.tags, detector=tools[name])[0]
-                if t.id == 0]
+        tags = [
+            t for t in scan_tags(gray, camera, config.tags, detector=tools[name])[0] if t.id == 0
+        ]
         return tags[0] if len(tags) == 1 else None
     if name == "pupil_apriltags":
         c = tools[name].corners(gray, frame.corners_px[0])
@@ -148,8 +169,10 @@ def best_times(frames: list, camera, config, tools: dict, repeats: int) -> dict:
                 runs[name].append(time.perf_counter() - t0)
         for name in DETECTORS:
             best[name].append(min(runs[name]))
-    return {name: {"median_ms": float(np.median(v) * 1e3), "max_ms": float(np.max(v) * 1e3)}
-            for name, v in best.items()}
+    return {
+        name: {"median_ms": float(np.median(v) * 1e3), "max_ms": float(np.max(v) * 1e3)}
+        for name, v in best.items()
+    }
 
 
 def run_detector(name: str, frames: list, camera, config, tools: dict) -> dict:
@@ -177,8 +200,11 @@ def run_detector(name: str, frames: list, camera, config, tools: dict) -> dict:
         v = np.asarray(values, dtype=float) * scale
         if not len(v):
             return {}
-        return {"median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
-                "max": float(v.max())}
+        return {
+            "median": float(np.median(v)),
+            "p95": float(np.percentile(v, 95)),
+            "max": float(v.max()),
+        }
 
     result = {
         "frames": len(frames),
@@ -204,39 +230,56 @@ def machine() -> dict:
     except OSError:
         pass
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, check=True, cwd=Path(__file__).parent).stdout.strip()
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=Path(__file__).parent,
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         commit = ""
     from importlib.metadata import version
 
     return {
         "utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "cpu": model, "cores": os.cpu_count(), "platform": platform.platform(),
-        "python": platform.python_version(), "numpy": np.__version__,
-        "opencv": cv2.__version__, "opencv_threads": cv2.getNumThreads(),
-        "pupil_apriltags": version("pupil-apriltags"), "git_commit": commit,
+        "cpu": model,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "opencv": cv2.__version__,
+        "opencv_threads": cv2.getNumThreads(),
+        "pupil_apriltags": version("pupil-apriltags"),
+        "git_commit": commit,
     }
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=40, help="frames per gamma")
-    parser.add_argument("--opencv-frames", type=int, default=20,
-                        help="of those, how many OpenCV's CORNER_REFINE_APRILTAG gets "
-                        "(it takes ~0.4 s a frame)")
+    parser.add_argument(
+        "--opencv-frames",
+        type=int,
+        default=20,
+        help="of those, how many OpenCV's CORNER_REFINE_APRILTAG gets (it takes ~0.4 s a frame)",
+    )
     parser.add_argument("--gammas", type=float, nargs="+", default=list(GAMMAS))
     parser.add_argument("--seed", type=int, default=11)
     parser.add_argument("--blur", type=float, default=0.8, help="optical blur sigma (px)")
-    parser.add_argument("--noise", type=float, default=2.0,
-                        help="sensor noise sigma at white (linear grey levels)")
-    parser.add_argument("--timing-frames", type=int, default=10,
-                        help="frames (of the last gamma) timed best-of-3, detectors in turn")
+    parser.add_argument(
+        "--noise", type=float, default=2.0, help="sensor noise sigma at white (linear grey levels)"
+    )
+    parser.add_argument(
+        "--timing-frames",
+        type=int,
+        default=10,
+        help="frames (of the last gamma) timed best-of-3, detectors in turn",
+    )
     parser.add_argument("--json", metavar="OUT.json", help="also write the results here")
     args = parser.parse_args()
     if args.frames < 1 or args.opencv_frames < 0:
-        print("bench_apriltag_gamma: --frames must be >= 1, --opencv-frames >= 0",
-              file=sys.stderr)
+        print("bench_apriltag_gamma: --frames must be >= 1, --opencv-frames >= 0", file=sys.stderr)
         return 2
     camera = load_camera_info(config_path("camera_d415.yaml"))
     config = load_perception_config()
@@ -250,8 +293,9 @@ def main() -> int:
     results, timing = [], {}
     try:
         for gamma in args.gammas:
-            frames = render_frames(args.frames, gamma, args.seed, args.blur, args.noise,
-                                   camera, config)
+            frames = render_frames(
+                args.frames, gamma, args.seed, args.blur, args.noise, camera, config
+            )
             row = {"gamma": gamma}
             for name in DETECTORS:
                 use = frames[: args.opencv_frames] if name == "opencv_apriltag" else frames
@@ -261,35 +305,51 @@ def main() -> int:
             _print_row(row)
         if args.timing_frames > 0:
             timing = best_times(frames[: args.timing_frames], camera, config, tools, 3)
-            timing = {"frames": min(args.timing_frames, len(frames)), "gamma": gamma,
-                      "repeats": 3, **timing}
-            print("time per frame, fastest of 3, median over "
-                  f"{timing['frames']} frames (gamma {gamma}): " + ", ".join(
-                      f"{n} {timing[n]['median_ms']:.1f} ms" for n in DETECTORS))
+            timing = {
+                "frames": min(args.timing_frames, len(frames)),
+                "gamma": gamma,
+                "repeats": 3,
+                **timing,
+            }
+            print(
+                "time per frame, fastest of 3, median over "
+                f"{timing['frames']} frames (gamma {gamma}): "
+                + ", ".join(f"{n} {timing[n]['median_ms']:.1f} ms" for n in DETECTORS)
+            )
     finally:
         tools["pupil_apriltags"].close()
     report = {
         "benchmark": "bench/bench_apriltag_gamma.py",
         "conditions": {
-            "tag": "tag36h11, 0.04 m", "distance_m": [0.5, 0.8], "tilt_deg": list(TILT_DEG),
-            "image": f"{camera.width}x{camera.height}", "fx_px": float(camera.K[0, 0]),
-            "blur_sigma_px": args.blur, "noise_sigma_at_white": args.noise,
+            "tag": "tag36h11, 0.04 m",
+            "distance_m": [0.5, 0.8],
+            "tilt_deg": list(TILT_DEG),
+            "image": f"{camera.width}x{camera.height}",
+            "fx_px": float(camera.K[0, 0]),
+            "blur_sigma_px": args.blur,
+            "noise_sigma_at_white": args.noise,
             "noise": "linear light, shot noise over a read-noise floor, before the encoding",
-            "frames_per_gamma": args.frames, "opencv_frames_per_gamma": args.opencv_frames,
+            "frames_per_gamma": args.frames,
+            "opencv_frames_per_gamma": args.opencv_frames,
             "seed": args.seed,
             "pupil_apriltags_settings": "nthreads 1, quad_decimate 1, quad_sigma 0, "
-                                        "refine_edges 1, decode_sharpening 0.25 (the "
-                                        "binding passes it as an integer, i.e. 0)",
+            "refine_edges 1, decode_sharpening 0.25 (the "
+            "binding passes it as an integer, i.e. 0)",
         },
-        "machine": {**machine(), "load_average_1min_before": load_before[0],
-                    "load_average_1min_after": os.getloadavg()[0]},
+        "machine": {
+            **machine(),
+            "load_average_1min_before": load_before[0],
+            "load_average_1min_after": os.getloadavg()[0],
+        },
         "results": results,
         "time_per_frame_best_of_3": timing,
     }
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
-    print(f"load average (1 min) {load_before[0]:.1f} before, {os.getloadavg()[0]:.1f} after; "
-          "the machine may be shared, so times are indicative")
+    print(
+        f"load average (1 min) {load_before[0]:.1f} before, {os.getloadavg()[0]:.1f} after; "
+        "the machine may be shared, so times are indicative"
+    )
     return 0
 
 
@@ -299,20 +359,24 @@ def _med_max(stats: dict, fmt: str) -> str:
 
 def _print_row(row: dict) -> None:
     print(f"gamma {row['gamma']}:")
-    print(f"  {'detector':20s} {'det.':>5s} {'tag pos mm med/max':>19s} "
-          f"{'planar mm med/max':>18s} {'yaw deg med/max':>16s} {'ms wall/cpu':>12s}  gamma")
+    print(
+        f"  {'detector':20s} {'det.':>5s} {'tag pos mm med/max':>19s} "
+        f"{'planar mm med/max':>18s} {'yaw deg med/max':>16s} {'ms wall/cpu':>12s}  gamma"
+    )
     for name in DETECTORS:
         r = row.get(name)
         if r is None:
             continue
         g = r.get("gamma_found")
         found = f"{g['median']:.2f} [max {g['max']:.2f}]" if g else ""
-        print(f"  {name:20s} {100 * r['detection_rate']:4.0f}% "
-              f"{_med_max(r['tag_position_error_mm'], '.2f'):>19s} "
-              f"{_med_max(r['object_position_error_mm'], '.2f'):>18s} "
-              f"{_med_max(r['object_yaw_error_deg'], '.3f'):>16s} "
-              f"{r['time_per_frame_ms']['median']:5.1f}/"
-              f"{r['cpu_time_per_frame_ms']['median']:5.1f}  {found}")
+        print(
+            f"  {name:20s} {100 * r['detection_rate']:4.0f}% "
+            f"{_med_max(r['tag_position_error_mm'], '.2f'):>19s} "
+            f"{_med_max(r['object_position_error_mm'], '.2f'):>18s} "
+            f"{_med_max(r['object_yaw_error_deg'], '.3f'):>16s} "
+            f"{r['time_per_frame_ms']['median']:5.1f}/"
+            f"{r['cpu_time_per_frame_ms']['median']:5.1f}  {found}"
+        )
 
 
 if __name__ == "__main__":

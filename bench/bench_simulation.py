@@ -50,8 +50,15 @@ def plan_files(replan: bool) -> list[tuple[str, Path]]:
     for name, theta in PLANNED:
         path = PLANS / f"{name}_{theta:g}.json"
         if replan or not path.exists():
-            cmd = [str(Path(sys.executable).with_name("certgrasp")), "plan", name, "--theta",
-                   f"{theta:g}", "--out", str(path)]
+            cmd = [
+                str(Path(sys.executable).with_name("certgrasp")),
+                "plan",
+                name,
+                "--theta",
+                f"{theta:g}",
+                "--out",
+                str(path),
+            ]
             subprocess.run(cmd, check=False, capture_output=True)
         if path.exists():
             out.append((f"{name} (planner, ±{theta:g}°)", path))
@@ -60,8 +67,17 @@ def plan_files(replan: bool) -> list[tuple[str, Path]]:
 
 def row(outcome, seconds: float | None = None) -> dict:
     s = outcome.summary()
-    keep = ("trials", "success_rate", "median_error_l1", "max_error_l1", "friction",
-            "jammed", "immobilised", "success_and_immobilised", "max_penetration_mm")
+    keep = (
+        "trials",
+        "success_rate",
+        "median_error_l1",
+        "max_error_l1",
+        "friction",
+        "jammed",
+        "immobilised",
+        "success_and_immobilised",
+        "max_penetration_mm",
+    )
     out = {k: s[k] for k in keep}
     if seconds is not None:
         out["time_s"] = round(seconds, 2)
@@ -73,12 +89,19 @@ def machine() -> dict:
 
     cpu = platform.processor()
     try:
-        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo")
-                   if line.startswith("model name"))
+        cpu = next(
+            line.split(":", 1)[1].strip()
+            for line in open("/proc/cpuinfo")
+            if line.startswith("model name")
+        )
     except (OSError, StopIteration):
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "mujoco": mujoco.__version__}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+    }
 
 
 def main() -> None:
@@ -86,13 +109,16 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--seeds", type=int, default=5, help="baseline seeds on the T")
     parser.add_argument("--replan", action="store_true")
-    parser.add_argument("--out",
-                        default=str(ROOT / "bench" / "results" / "latest" / "simulation.json"))
+    parser.add_argument(
+        "--out", default=str(ROOT / "bench" / "results" / "latest" / "simulation.json")
+    )
     args = parser.parse_args()
     results = {"machine": machine(), "trials": args.trials, "objects": [], "t_baseline": []}
     panels = []
-    print("plan | certified trials: success, median / max L1 (mm+deg), immobilised, jammed, "
-          "time | mu=0.2 | mu=0.5")
+    print(
+        "plan | certified trials: success, median / max L1 (mm+deg), immobilised, jammed, "
+        "time | mu=0.2 | mu=0.5"
+    )
     plans = plan_files(args.replan)
     for label, path in plans:
         plan = load_plan(path)
@@ -109,8 +135,12 @@ def main() -> None:
             continue
         outcome = run_strategy("certified", plan, plan.waypoints, poses)
         seconds = time.perf_counter() - t0
-        entry = {"plan": label, "file": str(path.relative_to(ROOT)), "certified": True,
-                 "frictionless": row(outcome, seconds)}
+        entry = {
+            "plan": label,
+            "file": str(path.relative_to(ROOT)),
+            "certified": True,
+            "frictionless": row(outcome, seconds),
+        }
         if not label.startswith("T (planner"):
             panels.append((label.split()[0], plan.pieces, plan.finger_radius, poses, outcome))
         texts = []
@@ -119,18 +149,26 @@ def main() -> None:
             entry[f"friction_{mu:g}"] = r = row(rough)
             bad = [i for i, t in enumerate(rough.trials) if t.jammed or not rough.success[i]]
             entry[f"friction_{mu:g}"]["failed_or_jammed_poses"] = [
-                [round(float(v), 5) for v in poses[i]] for i in bad[:10]]
+                [round(float(v), 5) for v in poses[i]] for i in bad[:10]
+            ]
             r["wedged"] = r["immobilised"] - r["success_and_immobilised"]  # held off goal
-            texts.append(f"{r['success_rate'] * 100:.0f}%, jammed {r['jammed']}, "
-                         f"immobilised {r['immobilised']}, wedged {r['wedged']}, "
-                         f"max L1 {r['max_error_l1']:.3g}")
+            texts.append(
+                f"{r['success_rate'] * 100:.0f}%, jammed {r['jammed']}, "
+                f"immobilised {r['immobilised']}, wedged {r['wedged']}, "
+                f"max L1 {r['max_error_l1']:.3g}"
+            )
         results["objects"].append(entry)
         f = entry["frictionless"]
-        print(f"{label} | {f['success_rate'] * 100:.0f}% of {f['trials']}, "
-              f"{f['median_error_l1']:.2g} / {f['max_error_l1']:.2g}, {f['immobilised']}, "
-              f"{f['jammed']}, {seconds:.1f} s | " + " | ".join(texts), flush=True)
-    print("\nT: certified vs force-closure baseline (searched grasp), seed: certified "
-          "median L1 | baseline success, median, p90, max | median ratio")
+        print(
+            f"{label} | {f['success_rate'] * 100:.0f}% of {f['trials']}, "
+            f"{f['median_error_l1']:.2g} / {f['max_error_l1']:.2g}, {f['immobilised']}, "
+            f"{f['jammed']}, {seconds:.1f} s | " + " | ".join(texts),
+            flush=True,
+        )
+    print(
+        "\nT: certified vs force-closure baseline (searched grasp), seed: certified "
+        "median L1 | baseline success, median, p90, max | median ratio"
+    )
     for label, path in [(label, path) for label, path in plans if label.startswith("T ")]:
         plan = load_plan(path)
         for seed in range(args.seeds):
@@ -142,30 +180,48 @@ def main() -> None:
             b["mean_error_l1"] = float(np.mean(base.errors["l1"]))
             c["mean_error_l1"] = float(np.mean(cert.errors["l1"]))
             ratio = b["median_error_l1"] / c["median_error_l1"]
-            results["t_baseline"].append({"plan": label, "seed": seed, "certified": c,
-                                          "baseline": b, "median_ratio": ratio,
-                                          "time_s": round(seconds, 1)})
-            print(f"{label} seed {seed}: {c['median_error_l1']:.2g} | "
-                  f"{b['success_rate'] * 100:.0f}%, {b['median_error_l1']:.2g}, "
-                  f"{b['p90_error_l1']:.3g}, {b['max_error_l1']:.3g} | {ratio:.1f}x "
-                  f"({seconds:.1f} s)", flush=True)
+            results["t_baseline"].append(
+                {
+                    "plan": label,
+                    "seed": seed,
+                    "certified": c,
+                    "baseline": b,
+                    "median_ratio": ratio,
+                    "time_s": round(seconds, 1),
+                }
+            )
+            print(
+                f"{label} seed {seed}: {c['median_error_l1']:.2g} | "
+                f"{b['success_rate'] * 100:.0f}%, {b['median_error_l1']:.2g}, "
+                f"{b['p90_error_l1']:.3g}, {b['max_error_l1']:.3g} | {ratio:.1f}x "
+                f"({seconds:.1f} s)",
+                flush=True,
+            )
             if label.startswith("T (example") and seed == 0:
-                write_comparison_figure(ROOT / "docs" / "simulation.png", plan.pieces,
-                                        plan.finger_radius, poses, [cert, base],
-                                        title=f"T (config/example_plan.json): {args.trials} "
-                                              "initial poses in Q0, MuJoCo, frictionless")
-    print("\nquasi-static check, T example plan, 50 poses (seed 0): finger speed -> success "
-          "certified / baseline, baseline median L1")
+                write_comparison_figure(
+                    ROOT / "docs" / "simulation.png",
+                    plan.pieces,
+                    plan.finger_radius,
+                    poses,
+                    [cert, base],
+                    title=f"T (config/example_plan.json): {args.trials} "
+                    "initial poses in Q0, MuJoCo, frictionless",
+                )
+    print(
+        "\nquasi-static check, T example plan, 50 poses (seed 0): finger speed -> success "
+        "certified / baseline, baseline median L1"
+    )
     results["speed_check"] = []
     plan = load_plan(plans[0][1])
     for speed in (0.005, 0.01, 0.02, 0.04):
-        _, (cert, base) = compare_strategies(plan, 50, 0,
-                                             trial_options=TrialOptions(speed=speed))
+        _, (cert, base) = compare_strategies(plan, 50, 0, trial_options=TrialOptions(speed=speed))
         c, b = row(cert), row(base)
-        results["speed_check"].append({"speed_mm_s": speed * 1e3, "certified": c,
-                                       "baseline": b})
-        print(f"{speed * 1e3:g} mm/s: {c['success_rate'] * 100:.0f}% / "
-              f"{b['success_rate'] * 100:.0f}%, {b['median_error_l1']:.2g}", flush=True)
+        results["speed_check"].append({"speed_mm_s": speed * 1e3, "certified": c, "baseline": b})
+        print(
+            f"{speed * 1e3:g} mm/s: {c['success_rate'] * 100:.0f}% / "
+            f"{b['success_rate'] * 100:.0f}%, {b['median_error_l1']:.2g}",
+            flush=True,
+        )
     if panels:
         write_benchmark_figure(ROOT / "docs" / "simulation_benchmark.png", panels)
     write_friction_figure(results["objects"], ROOT / "docs" / "simulation_friction.png")
@@ -183,16 +239,16 @@ def write_friction_figure(entries: list[dict], path: Path) -> None:
     entries = [e for e in entries if e.get("certified")]
     if not entries:
         return
-    names = [e["plan"].split(" (")[0] + (" ex." if "example" in e["plan"] else "")
-             for e in entries]
+    names = [e["plan"].split(" (")[0] + (" ex." if "example" in e["plan"] else "") for e in entries]
     keys = ["frictionless"] + [f"friction_{mu:g}" for mu in FRICTIONS]
     x = np.arange(len(entries))
     fig, axes = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
     for k, key in enumerate(keys):
         mu = entries[0][key]["friction"]
         shift = x + (k - 1) * 0.27
-        axes[0].bar(shift, [100 * e[key]["success_rate"] for e in entries], 0.27,
-                    label=f"μ = {mu:g}")
+        axes[0].bar(
+            shift, [100 * e[key]["success_rate"] for e in entries], 0.27, label=f"μ = {mu:g}"
+        )
         axes[1].bar(shift, [e[key]["trials"] - e[key]["immobilised"] for e in entries], 0.27)
         axes[2].bar(shift, [e[key]["jammed"] for e in entries], 0.27)
     axes[0].set_ylabel("success [%]\n(2 mm / 1°)")
@@ -200,8 +256,9 @@ def write_friction_figure(entries: list[dict], path: Path) -> None:
     axes[1].set_ylabel("not immobilised\n(trials)")
     axes[2].set_ylabel("jammed\n(trials)")
     axes[2].set_xticks(x, names, rotation=45)
-    fig.suptitle("certified plans with finger-object friction (MuJoCo, same initial poses)",
-                 fontsize=10)
+    fig.suptitle(
+        "certified plans with finger-object friction (MuJoCo, same initial poses)", fontsize=10
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -14,7 +14,8 @@ from certgrasp_ros.verifier import verify_plan_file
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANS = sorted((ROOT / "test" / "data" / "plans").glob("*.json")) + [
-    ROOT / "config" / "example_plan.json"]
+    ROOT / "config" / "example_plan.json"
+]
 TARGET_S = 30.0
 
 
@@ -30,14 +31,17 @@ def main() -> int:
         best = float("inf")
         for _ in range(args.repeat):
             t0 = time.perf_counter()
-            cert = verify_plan_file(path, dtheta_deg=args.dtheta,
-                                    max_finger_step=args.max_finger_step)
+            cert = verify_plan_file(
+                path, dtheta_deg=args.dtheta, max_finger_step=args.max_finger_step
+            )
             best = min(best, time.perf_counter() - t0)
         worst = max(worst, best)
         verdict = "certified" if cert.certified else "not certified"
         why = "" if cert.certified else f" ({cert.reasons[0]})"
-        print(f"{path.name:32s} {best:6.2f} s  cells {cert.stats['cells']:5d}  "
-              f"time cells {cert.stats['time_intervals']:3d}  {verdict}{why}")
+        print(
+            f"{path.name:32s} {best:6.2f} s  cells {cert.stats['cells']:5d}  "
+            f"time cells {cert.stats['time_intervals']:3d}  {verdict}{why}"
+        )
     status = "OK" if worst < TARGET_S else "SLOW"
     print(f"worst {worst:.2f} s (target < {TARGET_S:.0f} s): {status}")
     return 0 if worst < TARGET_S else 1

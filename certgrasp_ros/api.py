@@ -48,8 +48,14 @@ class PlanOutcome:
     wider_failures: list[dict] = field(default_factory=list)  # [{"theta_deg", "reason"}]
 
 
-def plan(obj, options=None, *, theta_deg: float | None = None, robot: str | None = None,
-         goal: tuple[float, float, float] | None = None) -> PlanOutcome:
+def plan(
+    obj,
+    options=None,
+    *,
+    theta_deg: float | None = None,
+    robot: str | None = None,
+    goal: tuple[float, float, float] | None = None,
+) -> PlanOutcome:
     """Plan and verify `obj` with `options` (a `PlanOptions`; its theta is set per range).
 
     `theta_deg` asks for that range only; None tries `ranges_to_try` in turn and keeps the
@@ -76,16 +82,17 @@ def plan(obj, options=None, *, theta_deg: float | None = None, robot: str | None
     raise ValueError("no range to try")
 
 
-def ranges_to_try(theta_deg: float | None, q0_box: tuple[float, ...] | None = None
-                  ) -> list[float]:
+def ranges_to_try(theta_deg: float | None, q0_box: tuple[float, ...] | None = None) -> list[float]:
     """[theta_deg] when a range is named; else WIDEST_FIRST without the ranges narrower than
     the box's θ extent, which could not hold the box (InputError if none is left)."""
     if theta_deg is not None:
         return [theta_deg]
     ranges = [t for t in WIDEST_FIRST if q0_box is None or (-t <= q0_box[4] and q0_box[5] <= t)]
     if not ranges:
-        raise InputError(f"the Q0 box's θ range [{q0_box[4]:g}, {q0_box[5]:g}]° is wider than "
-                         f"±{WIDEST_FIRST[0]:g}°, the widest range tried; name a range")
+        raise InputError(
+            f"the Q0 box's θ range [{q0_box[4]:g}, {q0_box[5]:g}]° is wider than "
+            f"±{WIDEST_FIRST[0]:g}°, the widest range tried; name a range"
+        )
     return ranges
 
 
@@ -99,8 +106,7 @@ def robot_gripper_constraints(name: str, goal: tuple[float, float, float] | None
     return gripper_constraints(name) if goal is None else gripper_constraints(name, goal=goal)
 
 
-def load_and_verify(path, *, q0_box: tuple[float, ...] | None = None,
-                    executable: bool = False):
+def load_and_verify(path, *, q0_box: tuple[float, ...] | None = None, executable: bool = False):
     """(plan, certificate): the plan file with its certificate recomputed by the verifier
     from the file alone, its joint trajectory included (forward kinematics at every stream
     sample, named in the certificate by its digest). `executable` refuses a plan without a
@@ -116,8 +122,13 @@ def load_and_verify(path, *, q0_box: tuple[float, ...] | None = None,
     return plan, cert
 
 
-def plan_range(obj, options, theta_deg: float, robot: str | None = None,
-               goal: tuple[float, float, float] | None = None) -> PlanOutcome:
+def plan_range(
+    obj,
+    options,
+    theta_deg: float,
+    robot: str | None = None,
+    goal: tuple[float, float, float] | None = None,
+) -> PlanOutcome:
     """One range: plan and verify and, for a robot, add the joint trajectory (a certified
     plan without one is not usable). When the arms of a certified plan collide, the range
     is planned once more with the hands separated only along the middle one of the robot's
@@ -127,8 +138,9 @@ def plan_range(obj, options, theta_deg: float, robot: str | None = None,
     gc = options.gripper_constraints
     if collided and gc is not None and len(gc.directions) > 1:
         middle = len(gc.directions) // 2
-        strict = replace(options, gripper_constraints=replace(
-            gc, directions=gc.directions[middle:middle + 1]))
+        strict = replace(
+            options, gripper_constraints=replace(gc, directions=gc.directions[middle : middle + 1])
+        )
         retry, _ = _plan_range_once(obj, strict, theta_deg, robot, goal)
         if retry.certified:
             return retry

@@ -39,8 +39,7 @@ class OutputWriteError(InputError):
     directory, quota): callers holding a result worth keeping catch this one."""
 
 
-def read_text(path: str | os.PathLike, what: str = "file",
-              max_bytes: int = MAX_INPUT_BYTES) -> str:
+def read_text(path: str | os.PathLike, what: str = "file", max_bytes: int = MAX_INPUT_BYTES) -> str:
     """The UTF-8 text of a regular file of at most `max_bytes`; InputError otherwise."""
     path = Path(path)
     try:
@@ -52,8 +51,10 @@ def read_text(path: str | os.PathLike, what: str = "file",
     if not stat.S_ISREG(info.st_mode):
         raise InputError(f"{what} {path} is {_kind(info.st_mode)}, not a regular file")
     if info.st_size > max_bytes:
-        raise InputError(f"{what} {path} is {info.st_size / 1e6:.1f} MB, larger than the "
-                         f"{max_bytes / 1e6:.1f} MB accepted")
+        raise InputError(
+            f"{what} {path} is {info.st_size / 1e6:.1f} MB, larger than the "
+            f"{max_bytes / 1e6:.1f} MB accepted"
+        )
     try:
         with open(path, "rb") as handle:
             data = handle.read(max_bytes + 1)
@@ -67,8 +68,9 @@ def read_text(path: str | os.PathLike, what: str = "file",
         raise InputError(f"{what} {path} is not UTF-8 text (byte {exc.start})") from None
 
 
-def check_output_file(path: str | os.PathLike, what: str = "output",
-                      suffixes: tuple[str, ...] | None = None) -> Path:
+def check_output_file(
+    path: str | os.PathLike, what: str = "output", suffixes: tuple[str, ...] | None = None
+) -> Path:
     """The file `atomic_output(path)` will write (symlinks followed), after checking that it
     is a regular file or absent and that its directory (or the nearest existing ancestor,
     which the write creates the rest of) accepts a new file."""
@@ -86,8 +88,10 @@ def check_output_file(path: str | os.PathLike, what: str = "output",
     except OSError as exc:  # a symlink loop, a path through a file
         raise InputError(f"cannot write {what} {given}: {exc.strerror or exc}") from None
     if info is not None and not stat.S_ISREG(info.st_mode):
-        raise InputError(f"{what} {target}{via} is {_kind(info.st_mode)}; refusing to replace "
-                         "it (give a regular file name)")
+        raise InputError(
+            f"{what} {target}{via} is {_kind(info.st_mode)}; refusing to replace "
+            "it (give a regular file name)"
+        )
     _probe_directory(target.parent, what)
     return target
 
@@ -119,8 +123,9 @@ def atomic_output(path: str | os.PathLike, what: str = "output") -> Iterator[Pat
         mode = 0o666 & ~_umask()
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
-                                        dir=target.parent)
+        fd, tmp_name = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent
+        )
         os.close(fd)
     except OSError as exc:
         raise OutputWriteError(f"cannot write {what} {path}: {exc.strerror or exc}") from None
@@ -146,8 +151,9 @@ def write_text(path: str | os.PathLike, text: str, what: str = "output") -> Path
     return Path(os.path.realpath(path))
 
 
-def write_with(path: str | os.PathLike, writer: Callable[..., object], *args,
-               what: str = "output", **kwargs) -> Path:
+def write_with(
+    path: str | os.PathLike, writer: Callable[..., object], *args, what: str = "output", **kwargs
+) -> Path:
     """Run `writer(temporary_path, *args, **kwargs)` (a figure's savefig, say) through
     `atomic_output`; returns the file written."""
     with atomic_output(path, what) as tmp:

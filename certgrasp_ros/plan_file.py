@@ -80,9 +80,14 @@ def validate_plan(plan: Any, source: str = "plan") -> dict:
 def plan_goal(plan: dict, source: str = "plan") -> tuple[float, float, float]:
     """The goal pose (x, y in m, theta in rad, grasp frame); (0, 0, 0) when absent."""
     goal = plan.get("goal", [0.0, 0.0, 0.0])
-    if not (isinstance(goal, list) and len(goal) == 3 and all(
+    if not (
+        isinstance(goal, list)
+        and len(goal) == 3
+        and all(
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-            for v in goal)):
+            for v in goal
+        )
+    ):
         raise InputError(f"{source}: 'goal' must be [x, y, theta], three finite numbers")
     if max(abs(goal[0]), abs(goal[1])) > MAX_COORD:
         raise InputError(f"{source}: 'goal' is more than {MAX_COORD} m from the grasp frame")
@@ -141,8 +146,10 @@ def check_waypoints(raw: Any, source: str = "plan") -> np.ndarray:
     if not isinstance(raw, list) or not raw:
         raise InputError(f"{source}: 'waypoints' must be a non-empty list of time steps")
     if len(raw) > MAX_STEPS:
-        raise InputError(f"{source}: {len(raw)} time steps in 'waypoints', more than the "
-                         f"{MAX_STEPS} accepted (the verifier's time grows with each)")
+        raise InputError(
+            f"{source}: {len(raw)} time steps in 'waypoints', more than the "
+            f"{MAX_STEPS} accepted (the verifier's time grows with each)"
+        )
     n_fingers = None
     for t, step in enumerate(raw):
         if not isinstance(step, list) or not step:
@@ -191,7 +198,7 @@ def requested_box(certificate: Any) -> tuple[float, ...] | None:
 
 
 def q0_theta_text(q0: dict) -> str:
-    """"Q0 theta in [a, b] deg", plus the range at the goal position when it is narrower:
+    """ "Q0 theta in [a, b] deg", plus the range at the goal position when it is narrower:
     the two differ when Q0's outer slices hold only poses shifted off the goal, and a user
     placing the object at the goal with an orientation error needs the second."""
     lo, hi = (q0.get("theta_range_deg") or [float("nan"), float("nan")])[:2]

@@ -81,20 +81,31 @@ def _plan(request: PlanRequest) -> dict:
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
-    options = PlanOptions(steps=request.steps, q0_box=parse_q0_box(request.q0_box or None),
-                          solver=request.solver, time_limit=request.time_limit_s)
-    outcome = api.plan(request.object, options, theta_deg=request.theta_range_deg or None,
-                       robot=request.robot, goal=request.goal)
+    options = PlanOptions(
+        steps=request.steps,
+        q0_box=parse_q0_box(request.q0_box or None),
+        solver=request.solver,
+        time_limit=request.time_limit_s,
+    )
+    outcome = api.plan(
+        request.object,
+        options,
+        theta_deg=request.theta_range_deg or None,
+        robot=request.robot,
+        goal=request.goal,
+    )
     plan = outcome.plan
-    wider = "".join(f"; not certified at ±{f['theta_deg']:g}°: {f['reason']}"
-                    for f in outcome.wider_failures)
+    wider = "".join(
+        f"; not certified at ±{f['theta_deg']:g}°: {f['reason']}" for f in outcome.wider_failures
+    )
     if not outcome.certified:
         return {
             "certified": False,
             "plan": plan,
             "plan_path": "",
-            "message": (wider + f"; not certified at ±{outcome.theta_deg:g}°: "
-                        f"{outcome.reason}")[2:],
+            "message": (wider + f"; not certified at ±{outcome.theta_deg:g}°: {outcome.reason}")[
+                2:
+            ],
         }
     path = _save(plan, request, plan["object"]["name"])
     return {
@@ -121,8 +132,9 @@ def _load_and_verify(request: PlanRequest) -> dict:
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
-    plan, cert = load_and_verify(request.plan_file, q0_box=parse_q0_box(request.q0_box or None),
-                                 executable=True)
+    plan, cert = load_and_verify(
+        request.plan_file, q0_box=parse_q0_box(request.q0_box or None), executable=True
+    )
     if not cert.certified:
         return {
             "certified": False,

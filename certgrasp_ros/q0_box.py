@@ -20,18 +20,21 @@ def check_q0_box(q0_box, theta: float | None = None) -> tuple[float, ...] | None
     try:
         box = tuple(float(v) for v in q0_box)
     except (TypeError, ValueError):
-        raise InputError(f"q0_box must be six numbers x1,x2,y1,y2,th1,th2, got {q0_box!r}") \
-            from None
+        raise InputError(
+            f"q0_box must be six numbers x1,x2,y1,y2,th1,th2, got {q0_box!r}"
+        ) from None
     if len(box) != 6 or not all(math.isfinite(v) for v in box):
-        raise InputError(f"q0_box must be six finite numbers x1,x2,y1,y2,th1,th2, got "
-                         f"{q0_box!r}")
+        raise InputError(f"q0_box must be six finite numbers x1,x2,y1,y2,th1,th2, got {q0_box!r}")
     x1, x2, y1, y2, t1, t2 = box
     if not (x1 <= 0 <= x2 and y1 <= 0 <= y2 and t1 <= 0 <= t2):
-        raise InputError("the Q0 box must contain the goal (x1 <= 0 <= x2, y1 <= 0 <= y2, "
-                         "th1 <= 0 <= th2)")
+        raise InputError(
+            "the Q0 box must contain the goal (x1 <= 0 <= x2, y1 <= 0 <= y2, th1 <= 0 <= th2)"
+        )
     if theta is not None and (t1 < -theta - 1e-9 or t2 > theta + 1e-9):
-        raise InputError(f"--q0 θ range [{t1:g}, {t2:g}]° must lie within the certified "
-                         f"range ±{theta:g}° (--theta)")
+        raise InputError(
+            f"--q0 θ range [{t1:g}, {t2:g}]° must lie within the certified "
+            f"range ±{theta:g}° (--theta)"
+        )
     return box
 
 
@@ -53,5 +56,6 @@ def parse_q0_box(text: str | None, theta: float | None = None) -> tuple[float, .
 def box_text(box: tuple[float, ...]) -> str:
     """x [a, b] mm, y [c, d] mm, θ [e, f]° for a box in m, m, m, m, deg, deg."""
     x1, x2, y1, y2, t1, t2 = box
-    return (f"x [{x1 * 1e3:g}, {x2 * 1e3:g}] mm, y [{y1 * 1e3:g}, {y2 * 1e3:g}] mm, "
-            f"θ [{t1:g}, {t2:g}]°")
+    return (
+        f"x [{x1 * 1e3:g}, {x2 * 1e3:g}] mm, y [{y1 * 1e3:g}, {y2 * 1e3:g}] mm, θ [{t1:g}, {t2:g}]°"
+    )

@@ -17,8 +17,9 @@ def _fake_planner(monkeypatch, trajectory_failures):
 
     def plan_grasp(obj, options):
         seen.append(options.gripper_constraints.directions)
-        return SimpleNamespace(certified=True, reason="", attempts=[1],
-                               plan_dict=lambda obj: {"waypoints": []})
+        return SimpleNamespace(
+            certified=True, reason="", attempts=[1], plan_dict=lambda obj: {"waypoints": []}
+        )
 
     failures = iter(trajectory_failures)
     monkeypatch.setattr(planner, "plan_grasp", plan_grasp)
@@ -47,8 +48,10 @@ def test_other_trajectory_failures_are_not_retried(monkeypatch):
 
 
 def test_a_retry_that_fails_too_reports_the_first_reason(monkeypatch):
-    seen = _fake_planner(monkeypatch, [api.Collision("link 5 and link 6 overlap"),
-                                       api.Collision("link 4 and link 6 overlap")])
+    seen = _fake_planner(
+        monkeypatch,
+        [api.Collision("link 5 and link 6 overlap"), api.Collision("link 4 and link 6 overlap")],
+    )
     out = api.plan_range("square", _options(), 15.0, "yumi")
     assert not out.certified and "link 5 and link 6 overlap" in out.reason
     assert len(seen) == 2

@@ -33,8 +33,14 @@ def fake_planner(monkeypatch, certifies_at: float | None = None, mip_posed: bool
     def plan_range(obj, options, theta_deg, robot=None, goal=None) -> PlanOutcome:
         asked.append(theta_deg)
         ok = certifies_at is not None and theta_deg <= certifies_at
-        return PlanOutcome(ok, "" if ok else f"infeasible at {theta_deg:g}", theta_deg,
-                           mip_posed, result=None, plan={"theta": theta_deg})
+        return PlanOutcome(
+            ok,
+            "" if ok else f"infeasible at {theta_deg:g}",
+            theta_deg,
+            mip_posed,
+            result=None,
+            plan={"theta": theta_deg},
+        )
 
     monkeypatch.setattr(api, "plan_range", plan_range)
     return asked
@@ -45,8 +51,10 @@ def test_the_widest_certified_range_is_kept_and_the_wider_failures_are_named(mon
     out = api.plan("square")
     assert out.certified and out.theta_deg == 12.5 and out.plan == {"theta": 12.5}
     assert asked == [22.5, 17.5, 12.5]  # nothing narrower once one certifies
-    assert out.wider_failures == [{"theta_deg": 22.5, "reason": "infeasible at 22.5"},
-                                  {"theta_deg": 17.5, "reason": "infeasible at 17.5"}]
+    assert out.wider_failures == [
+        {"theta_deg": 22.5, "reason": "infeasible at 22.5"},
+        {"theta_deg": 17.5, "reason": "infeasible at 17.5"},
+    ]
 
 
 def test_when_nothing_certifies_the_narrowest_answer_is_returned_with_the_others(monkeypatch):

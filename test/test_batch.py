@@ -29,8 +29,7 @@ from certgrasp_ros.errors import InputError
 SIZES = [(10, 10), (11, 11), (12, 12), (12, 10), (11, 9), (12, 8), (11, 8)]  # cm
 MALFORMED = {
     "bowtie": ({"polygon": [[0, 0], [0.1, 0.1], [0.1, 0], [0, 0.1]]}, "self-intersecting"),
-    "millimetres": ({"polygon": [[0, 0], [100, 0], [100, 100], [0, 100]]},
-                    "units are metres"),
+    "millimetres": ({"polygon": [[0, 0], [100, 0], [100, 100], [0, 100]]}, "units are metres"),
     "no_geometry": ({"finger_radius": 0.004}, "exactly one of 'polygon' or 'pieces'"),
 }
 ARGS = ["--theta", "10", "--time-limit", "30"]  # slack: a timed-out attempt changes the row
@@ -54,8 +53,11 @@ def read_rows(out: Path) -> list[dict]:
 
 
 def plans(out: Path, rows: list[dict]) -> dict[str, dict]:
-    return {r["object"]: plan_content(json.loads((out / r["plan_file"]).read_text()))
-            for r in rows if r["plan_file"]}
+    return {
+        r["object"]: plan_content(json.loads((out / r["plan_file"]).read_text()))
+        for r in rows
+        if r["plan_file"]
+    }
 
 
 @pytest.fixture(scope="module")
@@ -107,8 +109,22 @@ def test_existing_results_need_resume(local_batch, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--resume" in err[0]
     # resumed with another range: refused, not mixed into one results file
-    assert main(["batch", str(catalogue), "-o", str(out), "--resume", "--theta", "15",
-                 "--time-limit", "10"]) == 2
+    assert (
+        main(
+            [
+                "batch",
+                str(catalogue),
+                "-o",
+                str(out),
+                "--resume",
+                "--theta",
+                "15",
+                "--time-limit",
+                "10",
+            ]
+        )
+        == 2
+    )
     assert "other settings" in capsys.readouterr().err
 
 
@@ -152,15 +168,20 @@ def test_ray_gives_the_local_rows_and_plans(local_batch, ray_session, tmp_path, 
     timing = ("time_to_certified_s", "total_time_s")
 
     def same(rows, source):  # a reason may name the catalogue file
-        return sorted(tuple(r[c].replace(str(source), "CATALOGUE") for c in COLUMNS
-                            if c not in timing) for r in rows)
+        return sorted(
+            tuple(r[c].replace(str(source), "CATALOGUE") for c in COLUMNS if c not in timing)
+            for r in rows
+        )
 
     # the certified set, the reasons, Q0 and the plan files
     assert same(ray_rows, catalogue) == same(local_rows, local_catalogue)
     ray_plans, local_plans = plans(out, ray_rows), plans(local_out, local_rows)
     assert len(ray_plans) == 5
-    differ = {name: (ray_plans[name]["solver"], local_plans[name]["solver"])
-              for name in ray_plans if ray_plans[name] != local_plans.get(name)}
+    differ = {
+        name: (ray_plans[name]["solver"], local_plans[name]["solver"])
+        for name in ray_plans
+        if ray_plans[name] != local_plans.get(name)
+    }
     assert not differ
 
 
@@ -182,10 +203,18 @@ def test_a_worker_that_dies_reruns_its_object_once(runner, request, markers, tmp
     once, always = f"rect12_{runner}_once", f"rect11_{runner}_always"
     catalogue = tmp_path / "c.yaml"
     catalogue.write_text(yaml.safe_dump({once: rectangle(12, 12), always: rectangle(11, 11)}))
-    summary = run_batch(BatchOptions(str(catalogue), tmp_path / "out", theta_deg=10,
-                                     time_limit=10, workers=2 if runner == "local" else None,
-                                     ray="auto" if runner == "ray" else None, progress=False),
-                        job_fn=dies_once)
+    summary = run_batch(
+        BatchOptions(
+            str(catalogue),
+            tmp_path / "out",
+            theta_deg=10,
+            time_limit=10,
+            workers=2 if runner == "local" else None,
+            ray="auto" if runner == "ray" else None,
+            progress=False,
+        ),
+        job_fn=dies_once,
+    )
     rows = {r["object"]: r for r in read_rows(tmp_path / "out")}
     assert (markers / once).exists()  # its first worker was killed
     assert rows[once]["certified"] == "true", rows[once]["reason"]
@@ -221,8 +250,9 @@ def test_random_catalogue_is_reproducible_and_checked():
         assert [p.tolist() for p in a.obj.pieces] == [p.tolist() for p in b.obj.pieces]
         assert 0.08 <= a.obj.diameter <= 0.13
     assert [len(e.obj.polygon.exterior.coords) - 1 for e in first] == [4, 5, 6, 4]
-    assert first[0].obj.pieces[0].tolist() != random_catalogue("random:1:8")[0].obj.pieces[
-        0].tolist()
+    assert (
+        first[0].obj.pieces[0].tolist() != random_catalogue("random:1:8")[0].obj.pieces[0].tolist()
+    )
     for bad in ("random:0:1", "random:x:1", "random:3", "random:3:-1"):
         with pytest.raises(InputError, match="random:N:SEED|N must be"):
             load_catalogue(bad)

@@ -56,8 +56,21 @@ def workers_of(pid: int) -> list[int]:
 def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsys):
     catalogue = write_catalogue(tmp_path / "catalogue.yaml", sizes=OBJECTS, malformed={})
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "certgrasp_ros.cli.main", "batch", str(catalogue), "-o",
-           str(out), "--theta", "10", "--time-limit", "10", "--workers", "2"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "certgrasp_ros.cli.main",
+        "batch",
+        str(catalogue),
+        "-o",
+        str(out),
+        "--theta",
+        "10",
+        "--time-limit",
+        "10",
+        "--workers",
+        "2",
+    ]
     stderr = open(tmp_path / "stderr.txt", "w+")  # noqa: SIM115 - read after the run
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=stderr)
     try:
@@ -80,8 +93,22 @@ def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsy
     names = [r["object"] for r in before]
     assert 2 <= len(names) < len(OBJECTS) and len(set(names)) == len(names)
 
-    assert main(["batch", str(catalogue), "-o", str(out), "--theta", "10", "--time-limit",
-                 "10", "--resume"]) == 0
+    assert (
+        main(
+            [
+                "batch",
+                str(catalogue),
+                "-o",
+                str(out),
+                "--theta",
+                "10",
+                "--time-limit",
+                "10",
+                "--resume",
+            ]
+        )
+        == 0
+    )
     assert f"({len(before)} from the earlier run)" in capsys.readouterr().out
     after = data_rows(out)
     assert after[: len(before)] == before  # written rows are kept as they were
@@ -90,6 +117,20 @@ def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsy
         assert row["certified"] == "true", row["reason"]
         assert (out / row["plan_file"]).is_file()
     # resumed once more: nothing left to plan, nothing appended
-    assert main(["batch", str(catalogue), "-o", str(out), "--theta", "10", "--time-limit",
-                 "10", "--resume"]) == 0
+    assert (
+        main(
+            [
+                "batch",
+                str(catalogue),
+                "-o",
+                str(out),
+                "--theta",
+                "10",
+                "--time-limit",
+                "10",
+                "--resume",
+            ]
+        )
+        == 0
+    )
     assert data_rows(out) == after

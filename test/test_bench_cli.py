@@ -14,8 +14,9 @@ THETA = "7.5"  # the square certifies on YuMi at +-7.5 deg in seconds (+-10 deg:
 
 
 def _bench_json(capsys, *extra: str, theta: str = THETA) -> dict:
-    code = main(["bench", "--objects", "square", "--theta", theta, "--json", "--plot", "none",
-                 *extra])
+    code = main(
+        ["bench", "--objects", "square", "--theta", theta, "--json", "--plot", "none", *extra]
+    )
     assert code == 0
     return json.loads(capsys.readouterr().out)
 
@@ -35,8 +36,9 @@ def test_bench_with_robot_certifies_the_square_on_yumi(capsys):
 def test_bench_with_robot_refuses_a_plan_without_trajectory(capsys, monkeypatch):
     from certgrasp_ros import api
 
-    monkeypatch.setattr(api, "add_joint_trajectory",
-                        lambda plan, name: "joint yumi_joint_2_r beyond its limit")
+    monkeypatch.setattr(
+        api, "add_joint_trajectory", lambda plan, name: "joint yumi_joint_2_r beyond its limit"
+    )
     row = _bench_json(capsys, "--robot", "yumi")["results"][0]
     assert not row["certified"] and row["time_to_certified_s"] is None
     assert "no executable joint trajectory: joint yumi_joint_2_r" in row["reason"]
@@ -54,8 +56,21 @@ def test_bench_with_a_q0_box_plans_for_it(capsys):
     row = out["results"][0]
     assert out["q0"] == "-0.002,0.002,-0.002,0.002,-10,10"
     assert row["certified"], row["reason"]
-    assert main(["bench", "--objects", "square", "--theta", "10", "--plot", "none",
-                 "--q0=-0.002,0.002,-0.002,0.002,-15,15"]) == 2
+    assert (
+        main(
+            [
+                "bench",
+                "--objects",
+                "square",
+                "--theta",
+                "10",
+                "--plot",
+                "none",
+                "--q0=-0.002,0.002,-0.002,0.002,-15,15",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "within the certified range ±10°" in err
 

@@ -27,8 +27,9 @@ def square_case():
     """The tool, its scorer for the square and the certified pinwheel's start (Q0 +-6.5 deg)."""
     tool = _tool()
     square = load_object("square")
-    start = np.asarray(pinwheel_plan(half_size=0.05, finger_radius=0.004,
-                                     along=0.03)["waypoints"][0])
+    start = np.asarray(
+        pinwheel_plan(half_size=0.05, finger_radius=0.004, along=0.03)["waypoints"][0]
+    )
     return tool, square, tool.Scorer(square, 0.004), start
 
 

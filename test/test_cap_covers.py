@@ -33,8 +33,9 @@ def _is_triangulation(cover: list[tuple[int, int, int]], n: int) -> bool:
     diagonals = [tuple(sorted(e)) for e in edges if e not in sides]
     if any(edges[frozenset(d)] != 2 for d in diagonals):
         return False
-    return not any(a < c < b < d or c < a < d < b
-                   for (a, b), (c, d) in itertools.combinations(diagonals, 2))
+    return not any(
+        a < c < b < d or c < a < d < b for (a, b), (c, d) in itertools.combinations(diagonals, 2)
+    )
 
 
 @pytest.mark.parametrize("n", [6, 7, 8])
@@ -43,8 +44,9 @@ def test_every_triangulation_is_offered_once_fans_first(n):
     assert len(covers) == CATALAN[n]
     assert len({frozenset(frozenset(t) for t in c) for c in covers}) == CATALAN[n]
     assert all(_is_triangulation(c, n) for c in covers)
-    assert covers[:n] == [[(h, (h + j) % n, (h + j + 1) % n) for j in range(1, n - 1)]
-                          for h in range(n)]
+    assert covers[:n] == [
+        [(h, (h + j) % n, (h + j + 1) % n) for j in range(1, n - 1)] for h in range(n)
+    ]
 
 
 @pytest.mark.parametrize("n, hubs", [(4, 1), (4, 2), (5, 1), (5, 2)])
@@ -61,15 +63,24 @@ def _bar_cap(every: bool) -> str:
     om = build_object_model(load_object("thin_bar"), 0.004)
     cand = grasp_candidates(om.facets, 6, 1.0)[0]
     sch = make_schedule(math.radians(7.5), 3, cap_factor=1.25, cap_extra=math.radians(3.0))
-    fingers = np.array([[-3.28, -1.61], [3.28, -1.61], [6.49, -0.08],
-                        [5.10, 1.85], [-5.10, 1.85], [-6.49, -0.08]]).T
+    fingers = np.array(
+        [[-3.28, -1.61], [3.28, -1.61], [6.49, -0.08], [5.10, 1.85], [-5.10, 1.85], [-6.49, -0.08]]
+    ).T
     prog = LinearProgram()
     p = [prog.variable(f"p[{t}]", (2, 6)) for t in range(3)]
     loop = tuple(range(6))
-    model = M.Miqp1(prog, p, sch, om, cand, loop=loop,
-                    pieces=[M.loop_nodes(loop, None, None, junctions=False), None])
-    M.add_convergence(model, M.ModelOptions(fingers=6, cap_hubs=6, every_cover=every,
-                                            caps=(True, False)))
+    model = M.Miqp1(
+        prog,
+        p,
+        sch,
+        om,
+        cand,
+        loop=loop,
+        pieces=[M.loop_nodes(loop, None, None, junctions=False), None],
+    )
+    M.add_convergence(
+        model, M.ModelOptions(fingers=6, cap_hubs=6, every_cover=every, caps=(True, False))
+    )
     for t in (0, 1):
         for i in range(6):
             prog.add_eq("fixed_fingers", p[t].col(i), fingers[:, i])
@@ -93,8 +104,9 @@ def test_with_every_cover_both_ends_of_a_segment_share_the_choice():
         prog = LinearProgram()
         p = [prog.variable(f"p[{t}]", (2, 6)) for t in range(3)]
         model = M.Miqp1(prog, p, sch, om, cand, loop=loop, pieces=[nodes, None])
-        M.add_convergence(model, M.ModelOptions(fingers=6, cap_hubs=6, every_cover=every,
-                                                caps=(True, False)))
+        M.add_convergence(
+            model, M.ModelOptions(fingers=6, cap_hubs=6, every_cover=every, caps=(True, False))
+        )
         hubs = [b for b in prog.blocks if b.startswith("convergence.cap_hub")]
         assert len(hubs) == choices
         points = [b for b in prog.blocks if b.startswith("convergence.cap_point")]

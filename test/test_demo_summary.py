@@ -60,6 +60,11 @@ def test_summary_leaves_out_what_the_run_did_not_have(capsys):
         print_summary("certified", status, {}, [], Path("b"), {}, placement)
         lines = capsys.readouterr().out.splitlines()
         assert [line.split(":")[0].strip() for line in lines] == [
-            "certified", "execution", "streamed", "tracking error", "bag"]
+            "certified",
+            "execution",
+            "streamed",
+            "tracking error",
+            "bag",
+        ]
         assert lines[1] == "  execution:      succeeded"
         assert "3/3 points at n/a; received here: 0 (3 missing, 0 sequence gaps)" in lines[2]

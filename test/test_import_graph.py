@@ -54,8 +54,9 @@ def import_graph(root: Path = ROOT, package: str = PACKAGE) -> dict[str, set[str
     files = module_files(root, package)
     known = set(files)
     return {
-        name: imported_modules(ast.parse(path.read_text(), str(path)), name,
-                               path.name == "__init__.py", known)
+        name: imported_modules(
+            ast.parse(path.read_text(), str(path)), name, path.name == "__init__.py", known
+        )
         for name, path in files.items()
     }
 
@@ -76,7 +77,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
                 state[path.pop()] = 2
                 stack.pop()
             elif state.get(nxt) == 1:
-                return path[path.index(nxt):] + [nxt]
+                return path[path.index(nxt) :] + [nxt]
             elif nxt not in state:
                 state[nxt] = 1
                 path.append(nxt)

@@ -178,9 +178,7 @@ def test_issue19_item1_executor_check_refuses_what_the_certificate_does_not_name
     assert "the certificate names no trajectory" in certification_problem(
         traj, {"certificate.certified": "true"}, 250.0
     )
-    assert "would send references it did not check" in certification_problem(
-        traj, values, 100.0
-    )
+    assert "would send references it did not check" in certification_problem(traj, values, 100.0)
 
 
 def test_rate_divides():
@@ -193,8 +191,11 @@ def test_rate_divides():
     ("trajectory", "robot", "needle"),
     [
         ("yes", "yumi", "joint_trajectory must be an object"),
-        ({"joint_names": ["a"], "points": [{"positions": ["x"], "time_from_start": 0}]},
-         "yumi", "point is malformed"),
+        (
+            {"joint_names": ["a"], "points": [{"positions": ["x"], "time_from_start": 0}]},
+            "yumi",
+            "point is malformed",
+        ),
         ({"joint_names": [], "points": []}, "yumi", "no joint names"),
         (None, "../../tmp/robot", None),  # no trajectory: the robot is not read
         ("keep", "../../tmp/robot", "not the name of a shipped robot configuration"),

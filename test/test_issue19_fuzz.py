@@ -31,8 +31,10 @@ IMAGE = DATA / "images" / "tag36h11_0_T.jpg"
 BASE_PLAN = json.loads((DATA / "plans" / "t_grasp.json").read_text())
 BASE_CAMERA = yaml.safe_load(config_path("camera_d415.yaml").read_text())
 SQUARE = [[0.0, 0.0], [0.05, 0.0], [0.05, 0.05], [0.0, 0.05]]
-L_PIECES = [[[0.0, 0.0], [0.05, 0.0], [0.05, 0.02], [0.0, 0.02]],
-            [[0.0, 0.02], [0.02, 0.02], [0.02, 0.06], [0.0, 0.06]]]
+L_PIECES = [
+    [[0.0, 0.0], [0.05, 0.0], [0.05, 0.02], [0.0, 0.02]],
+    [[0.0, 0.02], [0.02, 0.02], [0.02, 0.06], [0.0, 0.06]],
+]
 NOT_A_NUMBER = [float("nan"), float("inf"), float("-inf"), "abc", None, [], {}, "1,5"]
 NOT_A_LIST = [None, "x", 7, {}, {"a": 1}]
 
@@ -80,23 +82,42 @@ def _file(rng: random.Random, doc, as_json: bool) -> tuple[bytes, str]:
 
 
 def _bad_object(rng: random.Random) -> tuple[dict | list | str | int | None, str]:
-    obj = ({"name": "fuzz", "polygon": copy.deepcopy(SQUARE)} if rng.random() < 0.6
-           else {"name": "fuzz", "pieces": copy.deepcopy(L_PIECES)})
+    obj = (
+        {"name": "fuzz", "polygon": copy.deepcopy(SQUARE)}
+        if rng.random() < 0.6
+        else {"name": "fuzz", "pieces": copy.deepcopy(L_PIECES)}
+    )
     rings = [obj["polygon"]] if "polygon" in obj else obj["pieces"]
-    kind = rng.choice(["number", "few", "arity", "radius", "keys", "type", "scale", "bowtie",
-                       "collinear", "nonconvex", "disconnected", "empty", "polygon_type"])
+    kind = rng.choice(
+        [
+            "number",
+            "few",
+            "arity",
+            "radius",
+            "keys",
+            "type",
+            "scale",
+            "bowtie",
+            "collinear",
+            "nonconvex",
+            "disconnected",
+            "empty",
+            "polygon_type",
+        ]
+    )
     ring = rng.choice(rings)
     if kind == "number":
         bad = rng.choice(NOT_A_NUMBER + [1e300])
         rng.choice(ring)[rng.randrange(2)] = bad
     elif kind == "few":
-        del ring[rng.randrange(3):]
+        del ring[rng.randrange(3) :]
     elif kind == "arity":
         for vertex in ring:
             vertex.append(0.0) if rng.random() < 0.5 else vertex.pop()
     elif kind == "radius":
-        obj["finger_radius"] = rng.choice([-1.0, 0.11, 5, float("nan"), float("inf"), "big",
-                                           [], {}, "nan"])
+        obj["finger_radius"] = rng.choice(
+            [-1.0, 0.11, 5, float("nan"), float("inf"), "big", [], {}, "nan"]
+        )
     elif kind == "keys":
         if "polygon" in obj:
             obj["pieces"] = copy.deepcopy(L_PIECES)  # both
@@ -142,8 +163,20 @@ def _object_case(rng: random.Random, tmp: Path, k: int) -> tuple[list[str], str]
 
 def _bad_plan(rng: random.Random) -> tuple[object, str]:
     plan = copy.deepcopy(BASE_PLAN)
-    kind = rng.choice(["missing", "type", "waypoint", "fingers", "steps", "vertex", "piece",
-                       "goal", "certificate", "top"])
+    kind = rng.choice(
+        [
+            "missing",
+            "type",
+            "waypoint",
+            "fingers",
+            "steps",
+            "vertex",
+            "piece",
+            "goal",
+            "certificate",
+            "top",
+        ]
+    )
     if kind == "missing":
         key = rng.choice(["object", "object.pieces", "finger_radius", "waypoints"])
         if key == "object.pieces":
@@ -153,8 +186,9 @@ def _bad_plan(rng: random.Random) -> tuple[object, str]:
     elif kind == "type":
         key = rng.choice(["object", "pieces", "finger_radius", "waypoints"])
         if key == "finger_radius":
-            plan[key] = rng.choice([None, "x", [], {}, True, -0.01, 0.6, float("nan"),
-                                    float("inf")])
+            plan[key] = rng.choice(
+                [None, "x", [], {}, True, -0.01, 0.6, float("nan"), float("inf")]
+            )
         elif key == "pieces":
             plan["object"]["pieces"] = rng.choice([None, "x", [], {}, 3])
         else:
@@ -162,8 +196,19 @@ def _bad_plan(rng: random.Random) -> tuple[object, str]:
     elif kind == "waypoint":
         step = rng.choice(plan["waypoints"])
         step[rng.randrange(len(step))] = rng.choice(
-            [[float("nan"), 0.0], [0.0, float("inf")], ["a", 0.0], [None, 0.0], [True, 0.0],
-             [1e3, 0.0], [0.0], [0.0, 0.0, 0.0], "p", None])
+            [
+                [float("nan"), 0.0],
+                [0.0, float("inf")],
+                ["a", 0.0],
+                [None, 0.0],
+                [True, 0.0],
+                [1e3, 0.0],
+                [0.0],
+                [0.0, 0.0, 0.0],
+                "p",
+                None,
+            ]
+        )
     elif kind == "fingers":
         plan["waypoints"][rng.randrange(1, len(plan["waypoints"]))].pop()
     elif kind == "steps":
@@ -171,20 +216,33 @@ def _bad_plan(rng: random.Random) -> tuple[object, str]:
     elif kind == "vertex":
         piece = rng.choice(plan["object"]["pieces"])
         piece[rng.randrange(len(piece))] = rng.choice(
-            [[float("nan"), 0.0], ["a", 0.0], [None, 0.0], [0.0], [20.0, 0.0], "v"])
+            [[float("nan"), 0.0], ["a", 0.0], [None, 0.0], [0.0], [20.0, 0.0], "v"]
+        )
     elif kind == "piece":
         pieces = plan["object"]["pieces"]
         at = rng.randrange(len(pieces))
-        pieces[at] = rng.choice([
-            pieces[at][:2],
-            [[0, 0], [0.05, 0], [0.05, 0.05], [0.04, 0.01], [0, 0.05]],  # not convex
-            [[x * 1e4, y * 1e4] for x, y in pieces[at]],  # beyond 10 m
-            [[0, 0], [1e-6, 0], [0, 1e-6]],  # degenerate
-            [[0, 0], [0.05, 0.05], [0.05, 0], [0, 0.05]],  # self-intersecting
-        ])
+        pieces[at] = rng.choice(
+            [
+                pieces[at][:2],
+                [[0, 0], [0.05, 0], [0.05, 0.05], [0.04, 0.01], [0, 0.05]],  # not convex
+                [[x * 1e4, y * 1e4] for x, y in pieces[at]],  # beyond 10 m
+                [[0, 0], [1e-6, 0], [0, 1e-6]],  # degenerate
+                [[0, 0], [0.05, 0.05], [0.05, 0], [0, 0.05]],  # self-intersecting
+            ]
+        )
     elif kind == "goal":
-        plan["goal"] = rng.choice([[float("nan"), 0, 0], [0, 0], "x", [0, 0, None],
-                                   [100.0, 0, 0], [0, 0, float("inf")], {}, [0, 0, True]])
+        plan["goal"] = rng.choice(
+            [
+                [float("nan"), 0, 0],
+                [0, 0],
+                "x",
+                [0, 0, None],
+                [100.0, 0, 0],
+                [0, 0, float("inf")],
+                {},
+                [0, 0, True],
+            ]
+        )
     elif kind == "certificate":
         plan["certificate"] = rng.choice(["yes", 1, [], True, [{"certified": True}]])
     elif kind == "top":
@@ -201,9 +259,11 @@ def _plan_case(rng: random.Random, tmp: Path, k: int) -> tuple[list[str], str]:
     path = tmp / f"plan_{k}.json"
     path.write_bytes(data)
     verb = rng.choice(["verify", "show", "detect"])
-    argv = {"verify": ["verify", str(path)],
-            "show": ["show", str(path), "-o", str(tmp / "figure.png")],
-            "detect": ["detect", str(IMAGE), "--plan", str(path), "--robot-config", "none"]}
+    argv = {
+        "verify": ["verify", str(path)],
+        "show": ["show", str(path), "-o", str(tmp / "figure.png")],
+        "detect": ["detect", str(IMAGE), "--plan", str(path), "--robot-config", "none"],
+    }
     return argv[verb], f"{verb}: {what}, {how}"
 
 
@@ -212,16 +272,23 @@ def _plan_case(rng: random.Random, tmp: Path, k: int) -> tuple[list[str], str]:
 
 def _bad_camera(rng: random.Random) -> tuple[object, str]:
     cam = copy.deepcopy(BASE_CAMERA)
-    matrices = ["camera_matrix", "distortion_coefficients", "rectification_matrix",
-                "projection_matrix"]
-    kind = rng.choice(["missing", "size", "matrix", "entry", "count", "shape", "focal",
-                       "model", "top"])
+    matrices = [
+        "camera_matrix",
+        "distortion_coefficients",
+        "rectification_matrix",
+        "projection_matrix",
+    ]
+    kind = rng.choice(
+        ["missing", "size", "matrix", "entry", "count", "shape", "focal", "model", "top"]
+    )
     if kind == "missing":
-        del cam[rng.choice(["image_width", "image_height", "camera_matrix",
-                            "distortion_coefficients"])]
+        del cam[
+            rng.choice(["image_width", "image_height", "camera_matrix", "distortion_coefficients"])
+        ]
     elif kind == "size":
         cam[rng.choice(["image_width", "image_height"])] = rng.choice(
-            ["abc", None, [], 0, -5, float("inf"), float("nan"), {}])
+            ["abc", None, [], 0, -5, float("inf"), float("nan"), {}]
+        )
     elif kind == "matrix":
         cam[rng.choice(matrices)] = rng.choice(["x", [], None, 3, {"rows": 3}])
     elif kind == "entry":
@@ -256,8 +323,10 @@ def _camera_case(rng: random.Random, tmp: Path, k: int) -> tuple[list[str], str]
         data, how = _file(rng, doc, as_json=False)
     path = tmp / f"camera_{k}.yaml"
     path.write_bytes(data)
-    return (["detect", str(IMAGE), "--camera", str(path), "--robot-config", "none"],
-            f"{what}, {how}")
+    return (
+        ["detect", str(IMAGE), "--camera", str(path), "--robot-config", "none"],
+        f"{what}, {how}",
+    )
 
 
 # --- the test ---------------------------------------------------------------------------
@@ -267,8 +336,11 @@ def _run(argv: list[str]) -> tuple[object, str, str]:
     """(exit code or the exception, stdout, stderr); a warning (which `certgrasp` would
     print on stderr, a second line) is added to stderr."""
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-            warnings.catch_warnings(record=True) as caught:
+    with (
+        contextlib.redirect_stdout(out),
+        contextlib.redirect_stderr(err),
+        warnings.catch_warnings(record=True) as caught,
+    ):
         warnings.simplefilter("always")
         try:
             code = main(argv)
@@ -276,8 +348,9 @@ def _run(argv: list[str]) -> tuple[object, str, str]:
             code = f"SystemExit({exc.code})"
         except Exception as exc:  # the bug this test looks for
             code = f"{type(exc).__name__}: {exc}"
-    text = err.getvalue() + "".join(f"warning: {w.category.__name__}: {w.message}\n"
-                                    for w in caught)
+    text = err.getvalue() + "".join(
+        f"warning: {w.category.__name__}: {w.message}\n" for w in caught
+    )
     return code, out.getvalue(), text
 
 
@@ -293,7 +366,9 @@ def test_issue19_fuzz_malformed_files_give_exit_2_and_one_line(tmp_path):
             counted += 1
             lines = err.strip().splitlines()
             if code != 2 or len(lines) != 1 or out or "Traceback" in err:
-                failures.append(f"{kind} case {k} ({what}): exit {code}, stderr "
-                                f"{err.strip()[:300]!r}, stdout {out.strip()[:100]!r}")
+                failures.append(
+                    f"{kind} case {k} ({what}): exit {code}, stderr "
+                    f"{err.strip()[:300]!r}, stdout {out.strip()[:100]!r}"
+                )
     assert counted >= 1000
     assert not failures, f"{len(failures)} of {counted} cases failed:\n" + "\n".join(failures[:15])

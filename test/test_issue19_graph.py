@@ -29,8 +29,12 @@ from certgrasp_ros.ros_messages import status_values, trajectory_from_msg
 
 pytestmark = pytest.mark.ros
 
-MOCK = {"mode": "mirror", "joint_names": YUMI_JOINTS, "initial_positions": START,
-        "initial_from_trajectory": False}
+MOCK = {
+    "mode": "mirror",
+    "joint_names": YUMI_JOINTS,
+    "initial_positions": START,
+    "initial_from_trajectory": False,
+}
 
 
 def status(probe) -> dict:
@@ -123,7 +127,8 @@ def test_issue19_item1_forged_plans_are_refused_by_planner_and_executor(
     assert answer.success, answer.message
     final = wait_for(
         lambda: (s := status(probe)).get("state") not in ("streaming", "idle") and s,
-        60, "the end of the stream",
+        60,
+        "the end of the stream",
     )
     assert final["state"] == "succeeded", final["reason"]
     assert final["reason"] == "trajectory finished: the state is at the goal"
@@ -131,9 +136,7 @@ def test_issue19_item1_forged_plans_are_refused_by_planner_and_executor(
     del pubs
 
 
-def test_issue19_item2_frozen_or_killed_hardware_aborts_mid_stream(
-    probe, node_procs, fixture_urdf
-):
+def test_issue19_item2_frozen_or_killed_hardware_aborts_mid_stream(probe, node_procs, fixture_urdf):
     probe.subscribe(JointState, "/yumi/joint_command", 5000)
     probe.subscribe(DiagnosticArray, "/executor/status", 100)
     mock = node_procs("mock_hardware_node", MOCK)
@@ -150,14 +153,13 @@ def test_issue19_item2_frozen_or_killed_hardware_aborts_mid_stream(
     answer = probe.call(Trigger, "/execute_grasp")
     assert answer.success, answer.message
     wait_for(lambda: commands(probe) > 25, 30, "streaming")
-    assert set_remote_parameters(
-        probe, "certgrasp_mock_hardware", {"disable_commands": True}
-    )[0].successful
+    assert set_remote_parameters(probe, "certgrasp_mock_hardware", {"disable_commands": True})[
+        0
+    ].successful
     frozen = wait_for(lambda: (s := status(probe)).get("state") != "streaming" and s, 30, "end")
     assert frozen["state"] == "aborted", frozen
     assert frozen["reason"].startswith(
-        "joint states stopped changing while the command moves: the state has not changed "
-        "for "
+        "joint states stopped changing while the command moves: the state has not changed for "
     ), frozen["reason"]
     assert "ms), 25 of them with the reference of joint " in frozen["reason"]
     assert frozen["reason"].endswith("the hardware is not following")
@@ -165,12 +167,17 @@ def test_issue19_item2_frozen_or_killed_hardware_aborts_mid_stream(
 
     # killed: a fresh mock at the start, SIGKILLed about 20 ms into a 1 s stream
     mock.kill()
-    assert set_remote_parameters(
-        probe, "certgrasp_executor", {"state_timeout_cycles": 5}
-    )[0].successful
+    assert set_remote_parameters(probe, "certgrasp_executor", {"state_timeout_cycles": 5})[
+        0
+    ].successful
     stale = wait_for(
-        lambda: (a := probe.call(Trigger, "/execute_grasp")) and "no full joint state" in a.message
-        and a, 30, "the refusal without hardware",
+        lambda: (
+            (a := probe.call(Trigger, "/execute_grasp"))
+            and "no full joint state" in a.message
+            and a
+        ),
+        30,
+        "the refusal without hardware",
     )
     assert stale.message.startswith("no full joint state within 20 ms on /joint_states (last ")
     fresh = node_procs("mock_hardware_node", MOCK)  # it mirrors the held reference at once
@@ -184,8 +191,9 @@ def test_issue19_item2_frozen_or_killed_hardware_aborts_mid_stream(
     final = wait_for(lambda: (s := status(probe)).get("state") != "streaming" and s, 30, "end")
     assert final["state"] == "aborted", final
     assert final["reason"].startswith("joint states stale during streaming ("), final["reason"]
-    assert "watchdog 5 cycles = 20 ms at 250 Hz): the hardware stopped answering" in (
-        final["reason"])
+    assert (
+        "watchdog 5 cycles = 20 ms at 250 Hz): the hardware stopped answering" in (final["reason"])
+    )
     assert int(final["points_streamed"]) < int(final["points_total"])
     assert executor.alive()
     del pubs

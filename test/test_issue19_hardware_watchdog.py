@@ -22,9 +22,7 @@ RATE = 250.0
 DT = 1.0 / RATE
 
 
-def streamer(
-    tmp_path, duration: float = 1.0, dwell: float = 0.0, **settings
-) -> TrajectoryStreamer:
+def streamer(tmp_path, duration: float = 1.0, dwell: float = 0.0, **settings) -> TrajectoryStreamer:
     """A streamer of the fixture motion (after `dwell` s at its start), started at t = 0."""
     urdf = tmp_path / "yumi.urdf"
     urdf.write_text(fixture_urdf_text())
@@ -96,8 +94,9 @@ def test_issue19_item2_a_frozen_state_while_the_command_moves_aborts(tmp_path):
     start = s.trajectory.start.copy()
     run(s, s.total, lambda k, last: (0.001, start))
     assert s.state is StreamState.ABORTED
-    assert s.reason.startswith("joint states stopped changing while the command moves: the "
-                               "state has not changed for ")
+    assert s.reason.startswith(
+        "joint states stopped changing while the command moves: the state has not changed for "
+    )
     assert "ms), 25 of them with the reference of joint " in s.reason
     assert "more than 0.002 away" in s.reason and "the hardware is not following" in s.reason
     assert s.streamed < s.total // 2
@@ -158,8 +157,10 @@ def test_issue19_item2_success_only_at_the_goal_and_stopped(tmp_path):
     run(patient, 2 * patient.total, lambda k, last: (0.001, last - offset))
     assert patient.state is StreamState.ABORTED
     assert patient.reason.startswith("execution took 1.60 s, longer than the allowed 1.60 s")
-    assert patient.reason.endswith("the goal was not reached: joint 'yumi_joint_2_r' is "
-                                   "0.2100 from the goal (goal_tolerance 0.01)")
+    assert patient.reason.endswith(
+        "the goal was not reached: joint 'yumi_joint_2_r' is "
+        "0.2100 from the goal (goal_tolerance 0.01)"
+    )
     # a mirror reaches the goal: succeeded a few ticks after the last point
     good = streamer(tmp_path)
     refs = run(good, good.total + 50, mirror)

@@ -102,8 +102,9 @@ def test_issue19_item3_devices_are_refused_without_writing():
     assert stat.S_ISCHR(after.st_mode) and after.st_ino == before.st_ino
 
 
-def test_issue19_item3_out_keeps_the_mode_and_writes_a_symlinks_target(capsys, tmp_path,
-                                                                       planned_square):
+def test_issue19_item3_out_keeps_the_mode_and_writes_a_symlinks_target(
+    capsys, tmp_path, planned_square
+):
     from certgrasp_ros.plan_file import save_plan
 
     target = tmp_path / "target.json"
@@ -123,8 +124,11 @@ def test_issue19_item3_out_keeps_the_mode_and_writes_a_symlinks_target(capsys, t
     save_plan(json.loads(target.read_text()), existing)  # the planner node's writer
     assert stat.S_IMODE(existing.stat().st_mode) == 0o644
     assert json.loads(existing.read_text()) == json.loads(target.read_text())
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["existing.json", "link.json",
-                                                          "target.json"]  # no temp left
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "existing.json",
+        "link.json",
+        "target.json",
+    ]  # no temp left
 
 
 def test_issue19_item3_new_files_get_the_umask_mode(tmp_path):
@@ -145,11 +149,13 @@ def test_issue19_item3_figures_and_bags_refuse_special_files(capsys, tmp_path, m
     directory = tmp_path / "fig.png"
     directory.mkdir()
     plan = PLANS / "square_pinwheel_radius.json"
-    for argv in (["show", plan, "-o", directory],
-                 ["simulate", plan, "--trials", "1", "-o", directory],
-                 ["compare", "--plan", plan, "--trials", "1", "-o", directory],
-                 ["reach", "-o", directory],
-                 ["bench", "--objects", "square", "--plot", directory]):
+    for argv in (
+        ["show", plan, "-o", directory],
+        ["simulate", plan, "--trials", "1", "-o", directory],
+        ["compare", "--plan", plan, "--trials", "1", "-o", directory],
+        ["reach", "-o", directory],
+        ["bench", "--objects", "square", "--plot", directory],
+    ):
         code, _, err = cli(capsys, *argv)
         assert code == 2, (argv, err)
         one_line_error(err, "a directory")
@@ -182,8 +188,9 @@ def _unwritable(monkeypatch, directory: Path) -> None:
     monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
 
 
-def test_issue19_item4_unwritable_out_fails_before_planning(capsys, tmp_path, monkeypatch,
-                                                            no_planning):
+def test_issue19_item4_unwritable_out_fails_before_planning(
+    capsys, tmp_path, monkeypatch, no_planning
+):
     readonly = tmp_path / "ro"
     readonly.mkdir()
     _unwritable(monkeypatch, readonly)
@@ -198,8 +205,9 @@ def test_issue19_item4_unwritable_out_fails_before_planning(capsys, tmp_path, mo
         readonly.chmod(0o755)
 
 
-def test_issue19_item4_a_failed_write_after_planning_keeps_the_plan(capsys, tmp_path,
-                                                                   monkeypatch, planned_square):
+def test_issue19_item4_a_failed_write_after_planning_keeps_the_plan(
+    capsys, tmp_path, monkeypatch, planned_square
+):
     from certgrasp_ros.plan_file import load_plan
     from certgrasp_ros.verifier import verify_plan
 
@@ -221,8 +229,7 @@ def test_issue19_item4_a_failed_write_after_planning_keeps_the_plan(capsys, tmp_
     saved = Path(re.search(r"saved in (\S+) instead", err).group(1))
     assert saved.parent == fallback_dir and str(saved) in out_text
     plan = load_plan(saved)
-    assert verify_plan(plan["object"]["pieces"], plan["finger_radius"],
-                       plan["waypoints"]).certified
+    assert verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"]).certified
     assert not out.exists() and list(out.parent.iterdir()) == []  # no temp file left
 
 
@@ -253,8 +260,9 @@ def test_issue19_item5_non_utf8_files_are_one_line_exit_2(capsys, tmp_path):
         assert "UTF-8" in err or "cannot be opened" in err, err
 
 
-def test_issue19_item5_planner_node_rejects_an_undecodable_file_and_lives(probe, node_procs,
-                                                                         tmp_path):
+def test_issue19_item5_planner_node_rejects_an_undecodable_file_and_lives(
+    probe, node_procs, tmp_path
+):
     from conftest import set_remote_parameters
 
     binary_object = tmp_path / "binary.yaml"
@@ -271,8 +279,9 @@ def test_issue19_item5_planner_node_rejects_an_undecodable_file_and_lives(probe,
     assert ok.successful and planner.alive()
 
 
-def test_issue19_item5_apriltag_node_stops_with_one_line_on_an_undecodable_plan(node_procs,
-                                                                               tmp_path):
+def test_issue19_item5_apriltag_node_stops_with_one_line_on_an_undecodable_plan(
+    node_procs, tmp_path
+):
     binary_plan = tmp_path / "binary.json"
     binary_plan.write_bytes(NOT_UTF8)
     node = node_procs("apriltag_pose_node", {"plan_file": str(binary_plan)})
@@ -285,8 +294,12 @@ def test_issue19_item5_apriltag_node_stops_with_one_line_on_an_undecodable_plan(
 
 
 def _certgrasp(*argv) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "certgrasp_ros.cli.main", *map(str, argv)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "certgrasp_ros.cli.main", *map(str, argv)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _wait_for_line(proc: subprocess.Popen, prefix: str, timeout: float = 60.0) -> None:
@@ -303,8 +316,7 @@ def _wait_for_line(proc: subprocess.Popen, prefix: str, timeout: float = 60.0) -
 @pytest.mark.slow
 def test_issue19_item6_bag_record_with_a_duration_exits_0(tmp_path):
     recorded = tmp_path / "recorded"
-    record = _certgrasp("bag", "record", recorded, "--topics", "/joint_states",
-                        "--duration", "0.5")
+    record = _certgrasp("bag", "record", recorded, "--topics", "/joint_states", "--duration", "0.5")
     out, err = record.communicate(timeout=60)
     assert record.returncode == 0, err
     assert "terminate called" not in err and "Traceback" not in err
@@ -317,13 +329,25 @@ def test_issue19_item6_bag_play_and_ctrl_c_on_record_exit_0(tmp_path):
     record = _certgrasp("bag", "record", recorded, "--topics", "/joint_states")
     try:
         _wait_for_line(record, "recording")
-        play = _certgrasp("bag", "play", BAGS / "default_plan_joint_states", "--latch-wait",
-                          "0", "--topics", "/joint_states", "--rate", "4")
+        play = _certgrasp(
+            "bag",
+            "play",
+            BAGS / "default_plan_joint_states",
+            "--latch-wait",
+            "0",
+            "--topics",
+            "/joint_states",
+            "--rate",
+            "4",
+        )
         play_out, play_err = play.communicate(timeout=60)
         assert play.returncode == 0, play_err
-        counts = {t["topic_metadata"]["name"]: t["message_count"] for t in yaml.safe_load(
-            (BAGS / "default_plan_joint_states" / "metadata.yaml").read_text())[
-            "rosbag2_bagfile_information"]["topics_with_message_count"]}
+        counts = {
+            t["topic_metadata"]["name"]: t["message_count"]
+            for t in yaml.safe_load(
+                (BAGS / "default_plan_joint_states" / "metadata.yaml").read_text()
+            )["rosbag2_bagfile_information"]["topics_with_message_count"]
+        }
         assert f"published {counts['/joint_states']} messages" in play_out
         assert "terminate called" not in play_err and "Traceback" not in play_err
         record.send_signal(signal.SIGINT)  # Ctrl-C
@@ -374,8 +398,9 @@ def test_issue19_item7_one_line_instead_of_a_traceback(capsys, tmp_path, monkeyp
     ]
     try:
         for argv, words in cases:
-            code, _, err = cli(capsys, *argv, *(["--robot-config", "none"]
-                                                if argv[0] == "detect" else []))
+            code, _, err = cli(
+                capsys, *argv, *(["--robot-config", "none"] if argv[0] == "detect" else [])
+            )
             assert code == 2, (argv, err)
             one_line_error(err, words)
     finally:
@@ -400,8 +425,10 @@ def test_issue19_item8_detect_rejects_nonsense_and_reverifies_the_plan(capsys, t
     one_line_error(err, "'goal'")
     # another object's plan, its certificate forged to hold the object's pose
     forged = json.loads((PLANS / "square_pinwheel_radius.json").read_text())
-    forged["certificate"] = {"certified": True, "q0": {"inner_box": {
-        "x": [-0.1, 0.1], "y": [-0.1, 0.1], "theta_deg": [-40, 40]}}}
+    forged["certificate"] = {
+        "certified": True,
+        "q0": {"inner_box": {"x": [-0.1, 0.1], "y": [-0.1, 0.1], "theta_deg": [-40, 40]}},
+    }
     other = tmp_path / "other.json"
     other.write_text(json.dumps(forged))
     code, out, err = detect("--plan", other, "--object", "T")
@@ -421,8 +448,11 @@ def test_issue19_item8_detect_rejects_nonsense_and_reverifies_the_plan(capsys, t
 
 def test_issue19_item8_show_draws_the_verifiers_verdict_not_the_stored_one(capsys, tmp_path):
     plan = json.loads((PLANS / "square_pinwheel_far.json").read_text())
-    plan["certificate"] = {"certified": True, "reasons": [], "q0": {"inner_box": {
-        "x": [-0.01, 0.01], "y": [-0.01, 0.01], "theta_deg": [-10, 10]}}}
+    plan["certificate"] = {
+        "certified": True,
+        "reasons": [],
+        "q0": {"inner_box": {"x": [-0.01, 0.01], "y": [-0.01, 0.01], "theta_deg": [-10, 10]}},
+    }
     forged = tmp_path / "forged.json"
     forged.write_text(json.dumps(plan))
     code, out, _ = cli(capsys, "show", forged, "-o", tmp_path / "f.png", "--samples", "5")
@@ -439,8 +469,9 @@ def test_issue19_item9_q0_with_a_negative_first_value(capsys):
         main(["verify", str(PLANS / "square_pinwheel_radius.json"), "--q0", box])
     assert exit_info.value.code == 2
     one_line_error(capsys.readouterr().err, f"--q0={box}")
-    code, out, err = cli(capsys, "verify", PLANS / "square_pinwheel_radius.json", "--dtheta",
-                         "1", f"--q0={box}")
+    code, out, err = cli(
+        capsys, "verify", PLANS / "square_pinwheel_radius.json", "--dtheta", "1", f"--q0={box}"
+    )
     assert code == 0, err
     assert "holds the requested box" in out
 
@@ -473,8 +504,7 @@ def test_issue19_item9_time_limit_help_says_what_it_bounds(capsys):
     assert f"up to {solve.OVERRUN_GRACE:g} s more" in text
     # what the help promises, measured: one range, MIPs stopped at 1 s plus the grace
     t0 = time.perf_counter()
-    code, out, _ = cli(capsys, "plan", "triangle", "--theta", "7.5", "--time-limit", "1",
-                       "--json")
+    code, out, _ = cli(capsys, "plan", "triangle", "--theta", "7.5", "--time-limit", "1", "--json")
     wall = time.perf_counter() - t0
     assert code in (0, 1)
     assert json.loads(out)["total_time_s"] <= 1 + solve.OVERRUN_GRACE + 1.0, wall
@@ -482,8 +512,9 @@ def test_issue19_item9_time_limit_help_says_what_it_bounds(capsys):
 
 def test_issue19_item9_bag_play_rate_must_be_a_number(capsys):
     for rate in ("nan", "inf", "0"):
-        code, _, err = cli(capsys, "bag", "play", BAGS / "default_plan_joint_states", "--rate",
-                           rate)
+        code, _, err = cli(
+            capsys, "bag", "play", BAGS / "default_plan_joint_states", "--rate", rate
+        )
         assert code == 2
         one_line_error(err, "--rate")
 
@@ -497,8 +528,11 @@ def test_issue19_item9_huge_plans_are_refused_quickly(capsys, tmp_path):
     long_plan.write_text(json.dumps({**plan, "waypoints": steps}))
     big_plan = tmp_path / "big.json"
     big_plan.write_text(json.dumps({**plan, "padding": "x" * MAX_PLAN_BYTES}))
-    cases = [([long_plan], f"more than the {MAX_STEPS} accepted"), ([big_plan], "MB"),
-             ([PLANS / "square_pinwheel_radius.json", "--dtheta", "1e-5"], "--dtheta")]
+    cases = [
+        ([long_plan], f"more than the {MAX_STEPS} accepted"),
+        ([big_plan], "MB"),
+        ([PLANS / "square_pinwheel_radius.json", "--dtheta", "1e-5"], "--dtheta"),
+    ]
     for argv, words in cases:
         t0 = time.perf_counter()
         code, _, err = cli(capsys, "verify", *argv)

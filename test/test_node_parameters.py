@@ -23,8 +23,11 @@ ROOT = Path(__file__).resolve().parents[1]
 NODES = {  # ROS node name -> (its tables, params file, docs page)
     "certgrasp_planner": (P.PLANNER, "planner.params.yaml", "ros.md"),
     "certgrasp_executor": (P.EXECUTOR, "executor.params.yaml", "ros.md"),
-    "certgrasp_mock_hardware": (P.MOCK_HARDWARE + P.MOCK_HARDWARE_TWIN,
-                                "mock_hardware.params.yaml", "ros.md"),
+    "certgrasp_mock_hardware": (
+        P.MOCK_HARDWARE + P.MOCK_HARDWARE_TWIN,
+        "mock_hardware.params.yaml",
+        "ros.md",
+    ),
     "apriltag_pose": (P.APRILTAG_POSE, None, "perception.md"),
 }
 UNSET_CELL = "unset"
@@ -32,6 +35,7 @@ CONFIG_CELL = "apriltag.yaml"
 
 
 # --- reading the files ---------------------------------------------------------------
+
 
 def yaml_parameters(text: str, node: str) -> dict[str, object]:
     """`node: ros__parameters:` of a params file."""
@@ -83,15 +87,18 @@ def docs_table(text: str, node: str) -> dict[str, object]:
     """Name -> default from the first table after the heading that names `node` in
     backticks (the heading's section ends at the next heading)."""
     lines = text.splitlines()
-    start = next(i for i, line in enumerate(lines)
-                 if line.startswith("#") and f"`{node}`" in line)
+    start = next(i for i, line in enumerate(lines) if line.startswith("#") and f"`{node}`" in line)
     found: dict[str, object] = {}
-    for line in lines[start + 1:]:
+    for line in lines[start + 1 :]:
         if line.startswith("#"):
             break
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if not line.startswith("|") or len(cells) < 2 or cells[0] in ("parameter", "") \
-                or set(cells[0]) <= set("-"):
+        if (
+            not line.startswith("|")
+            or len(cells) < 2
+            or cells[0] in ("parameter", "")
+            or set(cells[0]) <= set("-")
+        ):
             continue
         names = re.findall(r"`([^`]+)`", cells[0])
         for name, value in row_defaults(names, cells[1]).items():
@@ -103,6 +110,7 @@ def docs_table(text: str, node: str) -> dict[str, object]:
 
 # --- comparing -----------------------------------------------------------------------
 
+
 def same(expected: object, listed: object, strict: bool) -> bool:
     """Equal defaults; `strict` also asks for the same number type (int vs float)."""
     if isinstance(expected, Unset) or isinstance(listed, Unset):
@@ -113,12 +121,18 @@ def same(expected: object, listed: object, strict: bool) -> bool:
         return expected == listed and (not strict or type(expected) is type(listed))
     if isinstance(expected, list | tuple) and isinstance(listed, list | tuple):
         return len(expected) == len(listed) and all(
-            same(a, b, strict) for a, b in zip(expected, listed, strict=True))
+            same(a, b, strict) for a, b in zip(expected, listed, strict=True)
+        )
     return type(expected) is type(listed) and expected == listed
 
 
-def mismatches(specs: tuple[ParamSpec, ...], listed: dict[str, object], where: str,
-               strict: bool = False, listed_unset: set[str] | None = None) -> list[str]:
+def mismatches(
+    specs: tuple[ParamSpec, ...],
+    listed: dict[str, object],
+    where: str,
+    strict: bool = False,
+    listed_unset: set[str] | None = None,
+) -> list[str]:
     """What `where` gets wrong about `specs` (missing, extra or other defaults).
 
     `listed_unset`: for a params file, the names shown commented out; an Unset parameter
@@ -134,22 +148,34 @@ def mismatches(specs: tuple[ParamSpec, ...], listed: dict[str, object], where: s
         elif spec.name not in listed:
             problems.append(f"{where}: {spec.name} is missing")
         elif not same(spec.default, listed[spec.name], strict):
-            problems.append(f"{where}: {spec.name} is {listed[spec.name]!r}, "
-                            f"the node's default is {spec.default!r}")
+            problems.append(
+                f"{where}: {spec.name} is {listed[spec.name]!r}, "
+                f"the node's default is {spec.default!r}"
+            )
     known = {s.name for s in specs}
-    problems += [f"{where}: {name} is not a parameter of the node"
-                 for name in listed if name not in known]
+    problems += [
+        f"{where}: {name} is not a parameter of the node" for name in listed if name not in known
+    ]
     return problems
 
 
 # --- the shipped files ---------------------------------------------------------------
 
+
 @pytest.mark.parametrize("node", [n for n, (_, f, _) in NODES.items() if f])
 def test_the_params_file_lists_exactly_the_node_parameters_and_defaults(node):
     specs, filename, _ = NODES[node]
     text = (ROOT / "config" / filename).read_text()
-    assert mismatches(specs, yaml_parameters(text, node), filename, strict=True,
-                      listed_unset=commented_names(text)) == []
+    assert (
+        mismatches(
+            specs,
+            yaml_parameters(text, node),
+            filename,
+            strict=True,
+            listed_unset=commented_names(text),
+        )
+        == []
+    )
 
 
 @pytest.mark.parametrize("node", NODES)
@@ -200,9 +226,13 @@ def test_without_configured_tags_the_tag_lists_default_to_one_entry():
 
 # --- the tables themselves -----------------------------------------------------------
 
-ALL_TABLES = {"planner": P.PLANNER, "executor": P.EXECUTOR,
-              "mock_hardware": P.MOCK_HARDWARE + P.MOCK_HARDWARE_TWIN,
-              "apriltag_pose": P.APRILTAG_POSE, "twin_camera": P.TWIN_CAMERA}
+ALL_TABLES = {
+    "planner": P.PLANNER,
+    "executor": P.EXECUTOR,
+    "mock_hardware": P.MOCK_HARDWARE + P.MOCK_HARDWARE_TWIN,
+    "apriltag_pose": P.APRILTAG_POSE,
+    "twin_camera": P.TWIN_CAMERA,
+}
 
 
 @pytest.mark.parametrize("node", ALL_TABLES)
@@ -239,9 +269,14 @@ def test_the_twin_camera_accepts_what_the_mock_hardware_passes_it():
 
 # --- the comparison itself fails on a mismatch ----------------------------------------
 
-SPECS = (ParamSpec("rate", 2.0, "r", 0.0, 5.0), ParamSpec("a", 1, "a"),
-         ParamSpec("b", 0.5, "b"), ParamSpec("names", Unset("string_array"), "n"),
-         ParamSpec("pose", [0.0, 0.0, 0.0], "p"), ParamSpec("flag", True, "o"))
+SPECS = (
+    ParamSpec("rate", 2.0, "r", 0.0, 5.0),
+    ParamSpec("a", 1, "a"),
+    ParamSpec("b", 0.5, "b"),
+    ParamSpec("names", Unset("string_array"), "n"),
+    ParamSpec("pose", [0.0, 0.0, 0.0], "p"),
+    ParamSpec("flag", True, "o"),
+)
 
 
 def test_the_comparison_reports_missing_extra_and_other_defaults():
@@ -253,8 +288,9 @@ def test_the_comparison_reports_missing_extra_and_other_defaults():
     flag: 1
     extra: x
 """
-    problems = mismatches(SPECS, yaml_parameters(text, "n"), "f.yaml", strict=True,
-                          listed_unset=commented_names(text))
+    problems = mismatches(
+        SPECS, yaml_parameters(text, "n"), "f.yaml", strict=True, listed_unset=commented_names(text)
+    )
     assert problems == [
         "f.yaml: rate is 2, the node's default is 2.0",
         "f.yaml: b is missing",
@@ -262,10 +298,21 @@ def test_the_comparison_reports_missing_extra_and_other_defaults():
         "f.yaml: flag is 1, the node's default is True",
         "f.yaml: extra is not a parameter of the node",
     ]
-    fixed = text.replace("rate: 2 ", "rate: 2.0").replace("flag: 1", "flag: true").replace(
-        "    extra: x\n", "    b: 0.5\n    # names: [...]\n")
-    assert mismatches(SPECS, yaml_parameters(fixed, "n"), "f.yaml", strict=True,
-                      listed_unset=commented_names(fixed)) == []
+    fixed = (
+        text.replace("rate: 2 ", "rate: 2.0")
+        .replace("flag: 1", "flag: true")
+        .replace("    extra: x\n", "    b: 0.5\n    # names: [...]\n")
+    )
+    assert (
+        mismatches(
+            SPECS,
+            yaml_parameters(fixed, "n"),
+            "f.yaml",
+            strict=True,
+            listed_unset=commented_names(fixed),
+        )
+        == []
+    )
 
 
 def test_docs_rows_may_group_names_and_a_wrong_grouped_default_is_found():
@@ -285,8 +332,7 @@ def test_docs_rows_may_group_names_and_a_wrong_grouped_default_is_found():
 """
     listed = docs_table(table, "n")
     assert listed["pose"] == [0.0, 0.0, 0.0] and "outside" not in listed
-    assert mismatches(SPECS, listed, "d.md") == [
-        "d.md: b is 0.25, the node's default is 0.5"]
+    assert mismatches(SPECS, listed, "d.md") == ["d.md: b is 0.25, the node's default is 0.5"]
     assert mismatches(SPECS, docs_table(table.replace("0.25", "0.5"), "n"), "d.md") == []
     with pytest.raises(ValueError, match="3 defaults for 2 names"):
         docs_table(table.replace("1, 0.25", "1, 0.5, 3"), "n")
@@ -305,17 +351,21 @@ def test_declare_all_declares_each_spec_with_its_descriptor():
 
         def declare_parameter(self, name, default, descriptor):
             self.calls.append((name, default, descriptor))
-            return type("P", (), {"value": None if isinstance(default, Parameter.Type)
-                                  else default})()
+            return type(
+                "P", (), {"value": None if isinstance(default, Parameter.Type) else default}
+            )()
 
-    specs = (ParamSpec("size", FromConfig("size"), "s", 0.001, 2.0),
-             ParamSpec("sizes", FromConfig("tag.sizes"), "ss"),
-             ParamSpec("n", 3, "n", 0, 9, read_only=True),
-             ParamSpec("names", Unset("string_array"), "nn"),
-             ParamSpec("mode", "a", "m", constraints="a | b"))
+    specs = (
+        ParamSpec("size", FromConfig("size"), "s", 0.001, 2.0),
+        ParamSpec("sizes", FromConfig("tag.sizes"), "ss"),
+        ParamSpec("n", 3, "n", 0, 9, read_only=True),
+        ParamSpec("names", Unset("string_array"), "nn"),
+        ParamSpec("mode", "a", "m", constraints="a | b"),
+    )
     node = Recorder()
-    values = declare_all(node, specs, {"size": 0.04,
-                                       "sizes": lambda declared: [declared["size"]] * 2})
+    values = declare_all(
+        node, specs, {"size": 0.04, "sizes": lambda declared: [declared["size"]] * 2}
+    )
     assert values == {"size": 0.04, "sizes": [0.04, 0.04], "n": 3, "names": None, "mode": "a"}
     desc = {name: d for name, _, d in node.calls}
     assert node.calls[3][1] is Parameter.Type.STRING_ARRAY

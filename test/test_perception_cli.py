@@ -33,8 +33,11 @@ def test_text_output(capsys):
     assert code == 0
     lines = out.splitlines()
     assert lines[0].startswith("tag 0 (T_tag): position [")
-    m = re.match(r"object T: x ([+-][\d.]+) mm, y ([+-][\d.]+) mm, θ ([+-][\d.]+)° in the grasp "
-                 r"frame \(height [+-][\d.]+ mm, tilt [\d.]+°\)$", lines[1])
+    m = re.match(
+        r"object T: x ([+-][\d.]+) mm, y ([+-][\d.]+) mm, θ ([+-][\d.]+)° in the grasp "
+        r"frame \(height [+-][\d.]+ mm, tilt [\d.]+°\)$",
+        lines[1],
+    )
     assert m, lines[1]
     x, y, th = (float(v) for v in m.groups())
     assert (x, y, th) == pytest.approx((12.0, -18.0, 25.0), abs=0.3)
@@ -86,11 +89,14 @@ def test_plan_gives_q0_advice(capsys, tmp_path):
     from certgrasp_ros.verifier import verify_plan
 
     plan = json.loads((PLANS / "t_grasp.json").read_text())
-    box = verify_plan(plan["object"]["pieces"], plan["finger_radius"],
-                      plan["waypoints"]).to_dict()["q0"]["inner_box"]
+    box = verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"]).to_dict()[
+        "q0"
+    ]["inner_box"]
     # a stored certificate is not used: the verifier's Q0 is, whatever the file says
-    plan["certificate"] = {"certified": True, "q0": {"inner_box": {
-        "x": [-0.1, 0.1], "y": [-0.1, 0.1], "theta_deg": [-40, 40]}}}
+    plan["certificate"] = {
+        "certified": True,
+        "q0": {"inner_box": {"x": [-0.1, 0.1], "y": [-0.1, 0.1], "theta_deg": [-40, 40]}},
+    }
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(plan))
     code, out, _ = run(capsys, IMAGE, "--plan", path)
@@ -99,10 +105,15 @@ def test_plan_gives_q0_advice(capsys, tmp_path):
     m = re.fullmatch(
         r"Outside Q0\. Move the object ([\d.]+) mm towards the robot and ([\d.]+) mm to the "
         r"robot's left, then rotate it ([\d.]+)° clockwise \(seen from above\) about its "
-        r"origin\.", out.splitlines()[-1])
+        r"origin\.",
+        out.splitlines()[-1],
+    )
     assert m, out
-    expected = (12 - (1e3 * box["x"][1] - 2), (1e3 * box["y"][0] + 2) + 18,
-                25 - (box["theta_deg"][1] - 1))
+    expected = (
+        12 - (1e3 * box["x"][1] - 2),
+        (1e3 * box["y"][0] + 2) + 18,
+        25 - (box["theta_deg"][1] - 1),
+    )
     assert tuple(float(v) for v in m.groups()) == pytest.approx(expected, abs=0.5)
     _, out, _ = run(capsys, IMAGE, "--plan", path, "--json")
     assert json.loads(out)["q0"]["inside"] is False
@@ -148,9 +159,19 @@ def test_not_an_image_and_bad_camera_file(capsys, tmp_path):
 
 def test_real_command_line():
     proc = subprocess.run(
-        [sys.executable, "-m", "certgrasp_ros.cli.main", "detect", str(IMAGE), "--json",
-         "--robot-config", "none"],
-        capture_output=True, text=True, timeout=60,
+        [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.cli.main",
+            "detect",
+            str(IMAGE),
+            "--json",
+            "--robot-config",
+            "none",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["object"]["name"] == "T"

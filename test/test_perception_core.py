@@ -53,20 +53,28 @@ def config():
 def frame_T(camera, config):
     """One rendered frame: object T at (10 mm, -20 mm, 20°)."""
     spec = config.objects["T"]
-    tag = object_tag(0, 0.04, config.base_T_grasp, (0.010, -0.020, math.radians(20)),
-                     spec.object_T_tag)
+    tag = object_tag(
+        0, 0.04, config.base_T_grasp, (0.010, -0.020, math.radians(20)), spec.object_T_tag
+    )
     return render_tags(camera, config.base_T_camera, [tag], rng=1)
 
 
 # --- camera files ---------------------------------------------------------------------
+
 
 def test_camera_file_round_trip(tmp_path, camera):
     path = tmp_path / "cam.yaml"
     save_camera_info(camera, path)
     doc = yaml.safe_load(path.read_text())
     assert set(doc) == {
-        "image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
-        "distortion_coefficients", "rectification_matrix", "projection_matrix",
+        "image_width",
+        "image_height",
+        "camera_name",
+        "camera_matrix",
+        "distortion_model",
+        "distortion_coefficients",
+        "rectification_matrix",
+        "projection_matrix",
     }
     again = load_camera_info(path)
     assert (again.width, again.height) == (1280, 720)
@@ -112,7 +120,12 @@ def test_missing_and_broken_camera_file(tmp_path):
 
 def test_camera_from_message_fields(camera):
     model = CameraModel.from_message_fields(
-        width=1280, height=720, k=camera.K.ravel(), d=camera.D, r=[0.0] * 9, p=[0.0] * 12,
+        width=1280,
+        height=720,
+        k=camera.K.ravel(),
+        d=camera.D,
+        r=[0.0] * 9,
+        p=[0.0] * 12,
     )
     np.testing.assert_allclose(model.R, np.eye(3))  # all-zero r/p mean "not given"
     np.testing.assert_allclose(model.P[:, :3], camera.K)
@@ -122,14 +135,16 @@ def test_camera_from_message_fields(camera):
 
 # --- frames ---------------------------------------------------------------------------
 
+
 def test_rpy_round_trip_and_urdf_convention():
     rng = np.random.default_rng(0)
     for _ in range(20):
         rpy = rng.uniform([-3, -1.5, -3], [3, 1.5, 3])
         np.testing.assert_allclose(rpy_from_rotation(rotation_from_rpy(rpy)), rpy, atol=1e-9)
     # yaw of +90°: x axis goes to +y
-    np.testing.assert_allclose(rotation_from_rpy([0, 0, math.pi / 2]) @ [1, 0, 0], [0, 1, 0],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        rotation_from_rpy([0, 0, math.pi / 2]) @ [1, 0, 0], [0, 1, 0], atol=1e-12
+    )
 
 
 def test_look_at_points_optical_axis_at_target():
@@ -146,11 +161,13 @@ def test_quaternion_matches_rotation():
     for _ in range(20):
         R = rotation_from_rpy(rng.uniform(-3, 3, 3))
         x, y, z, w = quaternion_from_matrix(R)
-        Rq = np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ])
+        Rq = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
         np.testing.assert_allclose(Rq, R, atol=1e-12)
 
 
@@ -162,6 +179,7 @@ def test_planar_pose_of_a_tilted_object_keeps_heading():
 
 
 # --- detection ------------------------------------------------------------------------
+
 
 def test_detected_corners_and_pose_match_truth(camera, config, frame_T):
     tags = detect_tags(frame_T.image, camera, config.tags)
@@ -259,6 +277,7 @@ def test_object_points_order():
 
 # --- object location ------------------------------------------------------------------
 
+
 def test_object_planar_pose_matches_truth(camera, config, frame_T):
     tags = detect_tags(frame_T.image, camera, config.tags)
     loc = locate_object(tags, config, "T")
@@ -309,8 +328,9 @@ def test_several_candidate_tags(camera, config):
 
 def test_grasp_frame_prefers_robot_config(tmp_path):
     robot = tmp_path / "yumi.yaml"
-    robot.write_text(yaml.safe_dump({"grasp_frame": {"xyz": [0.35, 0.01, 0.02],
-                                                    "rpy": [0.0, 0.0, 0.1]}}))
+    robot.write_text(
+        yaml.safe_dump({"grasp_frame": {"xyz": [0.35, 0.01, 0.02], "rpy": [0.0, 0.0, 0.1]}})
+    )
     cfg = load_perception_config(robot_config=robot)
     np.testing.assert_allclose(cfg.base_T_grasp, transform([0.35, 0.01, 0.02], [0, 0, 0.1]))
     assert cfg.grasp_frame_source == str(robot)
@@ -364,7 +384,7 @@ def test_edge_refinement_gives_a_reason_when_a_side_is_hidden(camera, config, fr
     a, b = truth[0], truth[1]  # hide the top side (TL-TR) under a grey strip
     lo = np.floor(np.minimum(a, b)).astype(int) - 6
     hi = np.ceil(np.maximum(a, b)).astype(int) + 6
-    gray[lo[1]:hi[1], lo[0]:hi[0]] = 120
+    gray[lo[1] : hi[1], lo[0] : hi[0]] = 120
     hidden = refine_tag_corners(gray, start, white, camera=camera)
     assert not hidden.ok and "side 1 of 4" in hidden.reason
     np.testing.assert_array_equal(hidden.corners, start)

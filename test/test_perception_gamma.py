@@ -48,9 +48,9 @@ def _frame(config, camera, gamma: float, seed: int = 5):
     base_T_tag = config.base_T_grasp @ planar_transform(*PLANAR) @ spec.object_T_tag
     tilt, azimuth = math.radians(40.0), math.radians(120.0)
     eye = base_T_tag[:3, 3] + 0.72 * np.array(
-        [math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth), math.cos(tilt)])
-    settings = RenderSettings(gamma=gamma, blur_sigma_px=0.8, noise_sigma=2.0,
-                              noise_space="linear")
+        [math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth), math.cos(tilt)]
+    )
+    settings = RenderSettings(gamma=gamma, blur_sigma_px=0.8, noise_sigma=2.0, noise_space="linear")
     tag = object_tag(0, 0.04, config.base_T_grasp, PLANAR, spec.object_T_tag)
     config.base_T_camera = look_at(eye, base_T_tag[:3, 3])
     return render_tags(camera, config.base_T_camera, [tag], settings=settings, rng=seed)
@@ -97,11 +97,17 @@ def test_half_occluded_tag_gives_no_pose_and_a_reason(config, camera):
     # a hand over the tag's left half, white margin included
     top, bottom = tl + 0.5 * (tr - tl), bl + 0.5 * (br - bl)
     outside = 0.6
-    polygon = np.array([top + outside * (tl - bl) / 4, bottom + outside * (bl - tl) / 4,
-                        bl + outside * (bl - br) / 2 + outside * (bl - tl) / 4,
-                        tl + outside * (tl - tr) / 2 + outside * (tl - bl) / 4])
+    polygon = np.array(
+        [
+            top + outside * (tl - bl) / 4,
+            bottom + outside * (bl - tl) / 4,
+            bl + outside * (bl - br) / 2 + outside * (bl - tl) / 4,
+            tl + outside * (tl - tr) / 2 + outside * (tl - bl) / 4,
+        ]
+    )
     result = ObjectPerception(config, camera, object_name="T").process(
-        _cover(frame.image, polygon, 120), q0=BOX)
+        _cover(frame.image, polygon, 120), q0=BOX
+    )
     assert not result.location.found and result.location.planar is None
     assert result.location.status in (NO_TAG, TAG_NOT_LOCATED)
     assert result.location.message and result.advice is None
@@ -115,8 +121,7 @@ def test_partly_covered_side_gives_no_pose_and_a_reason(config, camera):
     tl, tr, br, bl = frame.corners_px[0]
     inward = (bl - tl) / 8.0  # one cell from the top side towards the centre
     s0, s1 = tl + 0.2 * (tr - tl), tl + 0.8 * (tr - tl)
-    polygon = np.array([s0 - 1.5 * inward, s1 - 1.5 * inward, s1 + 0.3 * inward,
-                        s0 + 0.3 * inward])
+    polygon = np.array([s0 - 1.5 * inward, s1 - 1.5 * inward, s1 + 0.3 * inward, s0 + 0.3 * inward])
     perception = ObjectPerception(config, camera, object_name="T")
     result = perception.process(_cover(frame.image, polygon, 215), q0=BOX)
     assert result.location.status == TAG_NOT_LOCATED, result.location.message
@@ -140,9 +145,21 @@ def test_gamma_benchmark_runs_and_reports_the_three_detectors(tmp_path, monkeypa
     import bench_apriltag_gamma
 
     out = tmp_path / "result.json"
-    monkeypatch.setattr(sys, "argv", ["bench_apriltag_gamma.py", "--frames", "1",
-                                      "--opencv-frames", "0", "--gammas", "1.0",
-                                      "--json", str(out)])
+    monkeypatch.setattr(
+        sys,
+        "argv",
+        [
+            "bench_apriltag_gamma.py",
+            "--frames",
+            "1",
+            "--opencv-frames",
+            "0",
+            "--gammas",
+            "1.0",
+            "--json",
+            str(out),
+        ],
+    )
     assert bench_apriltag_gamma.main() == 0
     report = json.loads(out.read_text())
     (row,) = report["results"]

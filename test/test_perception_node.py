@@ -49,17 +49,34 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
     from certgrasp_ros.bags.player import BagPlayer
     from certgrasp_ros.perception.pose import invert, load_perception_config, planar_pose
 
-    for msg_type, topic in ((PoseStamped, "/object_pose"), (Bool, "/object_in_q0"),
-                            (DiagnosticArray, "/object_placement"),
-                            (Image, "/apriltag/debug_image")):
+    for msg_type, topic in (
+        (PoseStamped, "/object_pose"),
+        (Bool, "/object_in_q0"),
+        (DiagnosticArray, "/object_placement"),
+        (Image, "/apriltag/debug_image"),
+    ):
         probe.subscribe(msg_type, topic)
-    node = node_procs("apriltag_pose_node", {"object": "T", "image_qos": "reliable",
-                                             "publish_debug_image": True,
-                                             "robot_config": "none"})
+    node = node_procs(
+        "apriltag_pose_node",
+        {
+            "object": "T",
+            "image_qos": "reliable",
+            "publish_debug_image": True,
+            "robot_config": "none",
+        },
+    )
     player = BagPlayer(probe.node, BAG)
-    wait_for(lambda: not node.alive() or (
-        all(p.get_subscription_count() > 0 for p in player.publishers.values())
-        and certificate.get_subscription_count() > 0), 60, "apriltag_pose subscriptions")
+    wait_for(
+        lambda: (
+            not node.alive()
+            or (
+                all(p.get_subscription_count() > 0 for p in player.publishers.values())
+                and certificate.get_subscription_count() > 0
+            )
+        ),
+        60,
+        "apriltag_pose subscriptions",
+    )
     assert node.alive(), node.output()
     time.sleep(0.5)  # the latched certificate reaches the node
     stamps = {t["stamp_ns"]: t for t in TRUTH}
@@ -120,8 +137,10 @@ def test_bag_replay_publishes_pose_q0_and_advice(probe, node_procs, certificate)
 @pytest.mark.ros
 @pytest.mark.parametrize(
     "send_info, status, words",
-    [(True, "not_synchronised", "image and camera_info are not synchronised"),
-     (False, "no_camera_info", "images arrive but no camera_info")],
+    [
+        (True, "not_synchronised", "image and camera_info are not synchronised"),
+        (False, "no_camera_info", "images arrive but no camera_info"),
+    ],
 )
 def test_unpaired_inputs_are_reported(probe, node_procs, send_info, status, words):
     from diagnostic_msgs.msg import DiagnosticArray
@@ -130,13 +149,20 @@ def test_unpaired_inputs_are_reported(probe, node_procs, send_info, status, word
 
     probe.subscribe(DiagnosticArray, "/object_placement")
     node = node_procs("apriltag_pose_node", {"sync_timeout": 0.5})
-    img_pub = probe.node.create_publisher(Image, "/camera/camera/color/image_raw",
-                                          qos_profile_sensor_data)
-    info_pub = probe.node.create_publisher(CameraInfo, "/camera/camera/color/camera_info",
-                                           qos_profile_sensor_data)
-    wait_for(lambda: not node.alive() or (img_pub.get_subscription_count()
-                                          and info_pub.get_subscription_count()), 60,
-             "apriltag_pose subscriptions")
+    img_pub = probe.node.create_publisher(
+        Image, "/camera/camera/color/image_raw", qos_profile_sensor_data
+    )
+    info_pub = probe.node.create_publisher(
+        CameraInfo, "/camera/camera/color/camera_info", qos_profile_sensor_data
+    )
+    wait_for(
+        lambda: (
+            not node.alive()
+            or (img_pub.get_subscription_count() and info_pub.get_subscription_count())
+        ),
+        60,
+        "apriltag_pose subscriptions",
+    )
     assert node.alive(), node.output()
 
     def complaint():
@@ -166,8 +192,10 @@ def test_unpaired_inputs_are_reported(probe, node_procs, send_info, status, word
 @pytest.mark.parametrize(
     "params, words",
     [
-        ({"tag.ids": [0, 1], "tag.sizes": [0.04], "tag.frames": ["a", "b"]},
-         "tag.sizes has 1 entries but tag.ids has 2"),
+        (
+            {"tag.ids": [0, 1], "tag.sizes": [0.04], "tag.frames": ["a", "b"]},
+            "tag.sizes has 1 entries but tag.ids has 2",
+        ),
         ({"object": "banana"}, "object 'banana' has no tag"),
         ({"plan_file": "UNCERTIFIED"}, "is not certified"),
     ],
@@ -176,8 +204,10 @@ def test_unpaired_inputs_are_reported(probe, node_procs, send_info, status, word
 def test_bad_parameters_stop_the_node_with_one_line(node_procs, tmp_path, params, words):
     if params.get("plan_file") == "UNCERTIFIED":  # a stored "certified" is not trusted
         plan = json.loads((PLANS / "square_pinwheel_far.json").read_text())
-        plan["certificate"] = {"certified": True, "q0": {"inner_box": {
-            "x": [-0.01, 0.01], "y": [-0.01, 0.01], "theta_deg": [-10, 10]}}}
+        plan["certificate"] = {
+            "certified": True,
+            "q0": {"inner_box": {"x": [-0.01, 0.01], "y": [-0.01, 0.01], "theta_deg": [-10, 10]}},
+        }
         (tmp_path / "plan.json").write_text(json.dumps(plan))
         params = {"plan_file": str(tmp_path / "plan.json")}
     node = node_procs("apriltag_pose_node", params)

@@ -78,8 +78,10 @@ def test_goal_and_grasp_frame_rotate_directions():
 
 
 def test_box_from_certificate_and_key_values():
-    cert = {"certified": True, "q0": {"inner_box": {"x": [-0.002, 0.003], "y": [-0.001, 0.001],
-                                                  "theta_deg": [-5.0, 4.0]}}}
+    cert = {
+        "certified": True,
+        "q0": {"inner_box": {"x": [-0.002, 0.003], "y": [-0.001, 0.001], "theta_deg": [-5.0, 4.0]}},
+    }
     box = Q0Box.from_certificate(cert)
     assert box.theta == pytest.approx((math.radians(-5), math.radians(4)))
     values = {
@@ -98,14 +100,22 @@ def test_box_from_certificate_and_key_values():
 def test_a_box_the_plan_was_asked_for_is_used_once_the_verifier_holds_it():
     inner = {"x": [-0.002, 0.003], "y": [-0.001, 0.001], "theta_deg": [-5.0, 4.0]}
     asked = {"x": [-0.004, 0.004], "y": [-0.004, 0.004], "theta_deg": [-10.0, 10.0]}
-    cert = {"certified": True, "q0_holds_box": True,
-            "q0": {"inner_box": inner, "required_box": asked}}
+    cert = {
+        "certified": True,
+        "q0_holds_box": True,
+        "q0": {"inner_box": inner, "required_box": asked},
+    }
     assert Q0Box.from_certificate(cert).x == (-0.004, 0.004)
     assert Q0Box.from_certificate({**cert, "q0_holds_box": False}).x == (-0.002, 0.003)
-    values = {"certificate.certified": "true", "certificate.q0_holds_box": "true",
-              **{f"certificate.q0.{name}.{k}": json.dumps(v)
-                 for name, box in (("inner_box", inner), ("required_box", asked))
-                 for k, v in box.items()}}
+    values = {
+        "certificate.certified": "true",
+        "certificate.q0_holds_box": "true",
+        **{
+            f"certificate.q0.{name}.{k}": json.dumps(v)
+            for name, box in (("inner_box", inner), ("required_box", asked))
+            for k, v in box.items()
+        },
+    }
     assert Q0Box.from_key_values(values) == Q0Box.from_certificate(cert)
     values["certificate.q0_holds_box"] = "false"
     assert Q0Box.from_key_values(values).theta[1] == pytest.approx(math.radians(4.0))

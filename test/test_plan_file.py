@@ -19,9 +19,13 @@ SQUARE = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]
 
 
 def good_plan():
-    return {"format": "certgrasp-plan/1", "object": {"name": "sq", "pieces": [SQUARE]},
-            "finger_radius": 0.004, "goal": [0, 0, 0],
-            "waypoints": [[[0.07, 0.0], [-0.07, 0.0]], [[0.06, 0.0], [-0.06, 0.0]]]}
+    return {
+        "format": "certgrasp-plan/1",
+        "object": {"name": "sq", "pieces": [SQUARE]},
+        "finger_radius": 0.004,
+        "goal": [0, 0, 0],
+        "waypoints": [[[0.07, 0.0], [-0.07, 0.0]], [[0.06, 0.0], [-0.06, 0.0]]],
+    }
 
 
 def write(tmp_path, plan, name="p.json"):
@@ -53,8 +57,9 @@ def test_save_refuses_nan(tmp_path):
 
 def test_clockwise_piece_is_made_ccw_and_collinear_vertices_dropped():
     plan = good_plan()
-    plan["object"]["pieces"] = [[[-0.05, -0.05], [-0.05, 0.05], [0.0, 0.05], [0.05, 0.05],
-                                 [0.05, -0.05]]]
+    plan["object"]["pieces"] = [
+        [[-0.05, -0.05], [-0.05, 0.05], [0.0, 0.05], [0.05, 0.05], [0.05, -0.05]]
+    ]
     (piece,) = plan_pieces(plan)
     assert len(piece) == 4
     x, y = piece[:, 0], piece[:, 1]
@@ -76,12 +81,16 @@ def test_clockwise_piece_is_made_ccw_and_collinear_vertices_dropped():
         (lambda p: p["waypoints"][0].__setitem__(0, [math.inf, 0.0]), "finite"),
         (lambda p: p.update(waypoints=[]), "non-empty"),
         (lambda p: p["waypoints"][0].__setitem__(0, [50.0, 0.0]), "more than 10"),
-        (lambda p: p["object"].update(pieces=[[[0, 0], [0.1, 0], [0.02, 0.02], [0, 0.1]]]),
-         "not convex"),
+        (
+            lambda p: p["object"].update(pieces=[[[0, 0], [0.1, 0], [0.02, 0.02], [0, 0.1]]]),
+            "not convex",
+        ),
         (lambda p: p["object"].update(pieces=[[[0, 0], [0.1, 0], [0.2, 0]]]), "degenerate"),
         (lambda p: p["object"].update(pieces=[[[0, 0], [0.1, 0]]]), "at least 3"),
-        (lambda p: p["object"].update(pieces=[[[0, 0], [0.1, 0.1], [0.1, 0], [0, 0.1]]]),
-         "not convex"),
+        (
+            lambda p: p["object"].update(pieces=[[[0, 0], [0.1, 0.1], [0.1, 0], [0, 0.1]]]),
+            "not convex",
+        ),
         (lambda p: p["object"].update(pieces=[[[0, 0], [5, 0], [5, 5]]]), "table-top"),
         (lambda p: p["object"].update(pieces=[[[0, 0], [1e-4, 0], [0, 1e-4]]]), "too small"),
         (lambda p: p["object"].update(pieces=[]), "non-empty list"),
@@ -116,11 +125,16 @@ def test_q0_theta_text_names_the_goal_range_only_when_narrower():
     same = {"theta_range_deg": [-10.0, 10.0], "goal_theta_range_deg": [-10.0, 10.0]}
     assert q0_theta_text(same) == "Q0 theta in [-10.0, 10.0] deg"
     wider = {"theta_range_deg": [-23.5, 23.5], "goal_theta_range_deg": [-15.5, 15.0]}
-    assert q0_theta_text(wider) == ("Q0 theta in [-23.5, 23.5] deg "
-                                    "([-15.5, 15.0] at the goal position)")
-    boxed = {**same, "required_box": {"x": [-0.002, 0.002], "y": [-0.001, 0.003],
-                                      "theta_deg": [-10.0, 10.0]}}
-    assert q0_theta_text(boxed) == ("Q0 theta in [-10.0, 10.0] deg, holding the requested box "
-                                    "x [-2, 2] mm, y [-1, 3] mm, θ [-10, 10]°")
+    assert q0_theta_text(wider) == (
+        "Q0 theta in [-23.5, 23.5] deg ([-15.5, 15.0] at the goal position)"
+    )
+    boxed = {
+        **same,
+        "required_box": {"x": [-0.002, 0.002], "y": [-0.001, 0.003], "theta_deg": [-10.0, 10.0]},
+    }
+    assert q0_theta_text(boxed) == (
+        "Q0 theta in [-10.0, 10.0] deg, holding the requested box "
+        "x [-2, 2] mm, y [-1, 3] mm, θ [-10, 10]°"
+    )
     old_file = {"theta_range_deg": [-5.0, 5.0]}  # plans written before the field existed
     assert q0_theta_text(old_file) == "Q0 theta in [-5.0, 5.0] deg"

@@ -46,8 +46,9 @@ def test_a_rejected_polish_falls_back_to_the_milp_answer_if_the_verifier_takes_i
     assert np.allclose(shown[1], res.waypoints)
     assert res.solver["cost"] == pytest.approx(trajectory_cost(res.waypoints), rel=1e-12)
     assert res.solver["cost"] >= polished.solver["cost"] - 1e-15  # the QP's is the least
-    cert = verify_plan([np.asarray(p) for p in obj.pieces], res.finger_radius,
-                       res.waypoints.tolist())
+    cert = verify_plan(
+        [np.asarray(p) for p in obj.pieces], res.finger_radius, res.waypoints.tolist()
+    )
     assert cert.certified and res.certificate["certified"]
 
 

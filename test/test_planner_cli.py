@@ -16,8 +16,12 @@ from certgrasp_ros.verifier import verify_plan
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "certgrasp_ros.cli.main", *args],
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "certgrasp_ros.cli.main", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -75,8 +79,9 @@ def test_more_than_four_fingers_are_certified(tmp_path):
     """Five fingers, two on one facet of the square (every MIP was infeasible until the
     loop's sector layouts could put the first witness below the goal)."""
     out = tmp_path / "square5.json"
-    proc = run("plan", "square", "--fingers", "5", "--theta", "10", "--steps", "4",
-               "--out", str(out))
+    proc = run(
+        "plan", "square", "--fingers", "5", "--theta", "10", "--steps", "4", "--out", str(out)
+    )
     assert proc.returncode == 0, proc.stderr
     plan = load_plan(out)
     assert np.asarray(plan["waypoints"]).shape == (4, 5, 2)
@@ -111,8 +116,7 @@ def test_without_theta_the_widest_range_that_certifies_is_planned(tmp_path):
     """The square on YuMi with 4 steps: +-22.5 deg is infeasible for its grippers, so a
     narrower range of WIDEST_FIRST is planned and the wider ones are named with reasons."""
     out = tmp_path / "square_yumi.json"
-    proc = run("plan", "square", "--robot", "yumi", "--steps", "4", "--out", str(out),
-               "--json")
+    proc = run("plan", "square", "--robot", "yumi", "--steps", "4", "--out", str(out), "--json")
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
     theta = report["theta_deg"]
@@ -123,14 +127,12 @@ def test_without_theta_the_widest_range_that_certifies_is_planned(tmp_path):
     lo, hi = plan["certificate"]["q0"]["theta_range_deg"]
     assert lo <= -theta + 1e-6 and hi >= theta - 1e-6
     assert plan["joint_trajectory"]["points"]
-    assert verify_plan(plan["object"]["pieces"], plan["finger_radius"],
-                       plan["waypoints"]).certified
+    assert verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"]).certified
 
 
 @pytest.mark.slow
 def test_an_explicit_theta_is_the_only_range_planned():
-    proc = run("plan", "square", "--robot", "yumi", "--steps", "4", "--theta", "22.5",
-               "--json")
+    proc = run("plan", "square", "--robot", "yumi", "--steps", "4", "--theta", "22.5", "--json")
     assert proc.returncode == 1
     report = json.loads(proc.stdout)
     assert report["theta_deg"] == 22.5 and report["wider_ranges_not_certified"] == []
@@ -153,30 +155,39 @@ def test_a_requested_q0_box_is_planned_for_and_verified(square_plan, tmp_path):
     """±5 mm × ±15°: the plain plan's Q0 does not hold it, the plan asked for it does."""
     _, plain = square_plan
     plan = load_plan(plain)
-    assert not verify_plan(plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"],
-                           q0_box=BOX).certified
+    assert not verify_plan(
+        plan["object"]["pieces"], plan["finger_radius"], plan["waypoints"], q0_box=BOX
+    ).certified
     out = tmp_path / "boxed.json"
-    proc = run("plan", "square", "--theta", "15", "--q0=" + ",".join(map(str, BOX)),
-               "--out", str(out))
+    proc = run(
+        "plan", "square", "--theta", "15", "--q0=" + ",".join(map(str, BOX)), "--out", str(out)
+    )
     assert proc.returncode == 0, proc.stderr
     cert = load_plan(out)["certificate"]
     assert cert["q0_holds_box"] is True
-    assert cert["q0"]["required_box"] == {"x": [-0.005, 0.005], "y": [-0.005, 0.005],
-                                          "theta_deg": [-15.0, 15.0]}
+    assert cert["q0"]["required_box"] == {
+        "x": [-0.005, 0.005],
+        "y": [-0.005, 0.005],
+        "theta_deg": [-15.0, 15.0],
+    }
     boxed = load_plan(out)
-    assert verify_plan(boxed["object"]["pieces"], boxed["finger_radius"], boxed["waypoints"],
-                       q0_box=BOX).certified
+    assert verify_plan(
+        boxed["object"]["pieces"], boxed["finger_radius"], boxed["waypoints"], q0_box=BOX
+    ).certified
 
 
-@pytest.mark.parametrize("args", [
-    ("plan", "no_such_object"),
-    ("plan", "square", "--theta", "-5"),
-    ("plan", "square", "--finger-radius", "-0.01"),
-    ("plan", "square", "--q0", "1,2,3"),
-    ("plan", "square", "--q0=-0.001,0.001,-0.001,0.001,-20,5", "--theta", "15"),
-    ("plan", "square", "--solver", "cplex"),
-    ("plan", "square", "--fingers", "40"),  # (N-1)! loop orders: would run for hours
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("plan", "no_such_object"),
+        ("plan", "square", "--theta", "-5"),
+        ("plan", "square", "--finger-radius", "-0.01"),
+        ("plan", "square", "--q0", "1,2,3"),
+        ("plan", "square", "--q0=-0.001,0.001,-0.001,0.001,-20,5", "--theta", "15"),
+        ("plan", "square", "--solver", "cplex"),
+        ("plan", "square", "--fingers", "40"),  # (N-1)! loop orders: would run for hours
+    ],
+)
 def test_bad_input_exits_2_with_one_line(args):
     proc = run(*args)
     assert proc.returncode == 2

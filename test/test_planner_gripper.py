@@ -32,10 +32,12 @@ def _model(steps: int = 3):
 def _constraints(half_width: float = math.pi / 8):
     box_a, box_b = np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]]), np.full(4, 0.08)
     # footprints 2 x 1 cm (long side along the closing axis), 0.5 cm apart at least
-    right = Gripper((0, 1), CENTRES, (0.02, 0.06), box_a, box_b, "right", rectangle(0.02, 0.01),
-                    half_width)
-    left = Gripper((2, 3), CENTRES, (0.02, 0.06), box_a, box_b, "left", rectangle(0.02, 0.01),
-                   half_width)
+    right = Gripper(
+        (0, 1), CENTRES, (0.02, 0.06), box_a, box_b, "right", rectangle(0.02, 0.01), half_width
+    )
+    left = Gripper(
+        (2, 3), CENTRES, (0.02, 0.06), box_a, box_b, "left", rectangle(0.02, 0.01), half_width
+    )
     return GripperConstraints((right, left), hand_clearance=0.005)
 
 
@@ -55,8 +57,11 @@ def _values(model, fingers, sectors=(0, 2), direction=0):
 def _rejected_for_every_choice(model, fingers, group: str, hand_sectors=None) -> bool:
     """`group` is violated whatever the binaries: no sector / direction choice saves it."""
     choices = hand_sectors or [(a, b) for a in range(8) for b in range(8)]
-    return all(group in model.program.violations(_values(model, fingers, s, d))
-               for s in choices for d in range(8))
+    return all(
+        group in model.program.violations(_values(model, fingers, s, d))
+        for s in choices
+        for d in range(8)
+    )
 
 
 def test_fingers_in_their_sectors_within_reach_satisfy_every_group():
@@ -72,14 +77,17 @@ def test_a_gripper_turning_45_degrees_between_waypoints_is_accepted():
     add_gripper_constraints(model, _constraints())
     d = [4.0 * np.array([math.cos(a), math.sin(a)]) for a in (-math.pi / 8, math.pi / 8)]
     left = [[3.0, -2.0], [3.0, 2.0]]
-    turn = np.array([[[-4.0, 0.0], (np.array([-4.0, 0.0]) + d[0]).tolist()] + left,
-                     [[-4.0, 0.0], (np.array([-4.0, 0.0]) + d[1]).tolist()] + left])
+    turn = np.array(
+        [
+            [[-4.0, 0.0], (np.array([-4.0, 0.0]) + d[0]).tolist()] + left,
+            [[-4.0, 0.0], (np.array([-4.0, 0.0]) + d[1]).tolist()] + left,
+        ]
+    )
     assert model.program.violations(_values(model, turn, sectors=(0, 2))) == {}
     # a fixed closing axis (half-width 0) refuses the same motion in every sector
     fixed = _model(steps=2)
     add_gripper_constraints(fixed, _constraints(half_width=0.0))
-    assert _rejected_for_every_choice(fixed, turn, "robot.yaw_sector",
-                                      [(a, 2) for a in range(8)])
+    assert _rejected_for_every_choice(fixed, turn, "robot.yaw_sector", [(a, 2) for a in range(8)])
 
 
 def test_crossing_fingers_too_wide_jaws_and_far_hands_are_rejected():
@@ -88,8 +96,9 @@ def test_crossing_fingers_too_wide_jaws_and_far_hands_are_rejected():
     left = [[3.0, -2.0], [3.0, 2.0]]
     # finger 1 passes through finger 0: the jaw vector flips from +x to -x on the segment
     crossing = np.array([[[-4.0, 0.0], [0.0, 0.0]] + left, [[-4.0, 0.0], [-8.0, 0.0]] + left])
-    assert _rejected_for_every_choice(model, crossing, "robot.yaw_sector",
-                                      [(a, 2) for a in range(8)])
+    assert _rejected_for_every_choice(
+        model, crossing, "robot.yaw_sector", [(a, 2) for a in range(8)]
+    )
     too_wide = np.array([[-7.0, 0.0], [0.0, 0.0]] + left)  # 7 cm: above the 6 cm stroke
     assert "robot.stroke" in model.program.violations(_values(model, too_wide))
     too_wide_diagonal = np.array([[-4.0, -4.0], [0.5, 0.5]] + left)  # 6.4 cm at 45 deg
@@ -159,15 +168,16 @@ def test_restricted_directions_keep_each_hand_on_its_side():
 def test_sector_support_bounds_the_footprint_at_every_yaw(half_width):
     rng = np.random.default_rng(4)
     poly = tuple(map(tuple, rng.uniform(-0.05, 0.05, (7, 2))))
-    g = Gripper((0, 1), CENTRES, (0.01, 0.06), np.zeros((0, 2)), np.zeros(0), "g", poly,
-                half_width)
+    g = Gripper((0, 1), CENTRES, (0.01, 0.06), np.zeros((0, 2)), np.zeros(0), "g", poly, half_width)
     for k in range(8):
         for direction in rng.uniform(-math.pi, math.pi, 20):
             yaws = np.linspace(CENTRES[k] - half_width, CENTRES[k] + half_width, 721)
             dense = max(
                 (x * math.cos(psi) - y * math.sin(psi)) * math.cos(direction)
                 + (x * math.sin(psi) + y * math.cos(psi)) * math.sin(direction)
-                for x, y in poly for psi in yaws)
+                for x, y in poly
+                for psi in yaws
+            )
             assert g.support(direction, k) >= dense - 1e-12
             assert g.support(direction, k) <= dense + 1e-4
 

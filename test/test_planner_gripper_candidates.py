@@ -69,8 +69,12 @@ def test_candidates_are_holdable_form_closure_grasps(name, yumi):
         assert gripper_violation(pts, gc) < 1e-7
         assert np.all((c.rho >= 0.08 - 1e-9) & (c.rho <= 0.92 + 1e-9))
         # the recorded margin is the form-closure margin of these contacts
-        tau = np.array([torque_rows(om.facets[j])[0] + torque_rows(om.facets[j])[1] * r
-                        for j, r in zip(c.facets, c.rho, strict=True)])
+        tau = np.array(
+            [
+                torque_rows(om.facets[j])[0] + torque_rows(om.facets[j])[1] * r
+                for j, r in zip(c.facets, c.rho, strict=True)
+            ]
+        )
         assert tau @ c.positive_ray >= c.margin - 1e-6 > 0
         assert tau @ c.negative_ray <= -c.margin + 1e-6
         assert c.margin <= max(f.margin for f in free) + 1e-9
@@ -88,8 +92,9 @@ def test_the_free_finger_best_grasp_is_not_holdable(yumi):
 
 def test_a_gripper_that_cannot_span_a_corner_gives_no_candidates(yumi):
     gc, _ = yumi
-    narrow = dataclasses.replace(gc, grippers=tuple(
-        dataclasses.replace(g, opening=(0.009, 0.012)) for g in gc.grippers))
+    narrow = dataclasses.replace(
+        gc, grippers=tuple(dataclasses.replace(g, opening=(0.009, 0.012)) for g in gc.grippers)
+    )
     _, _, cands = candidates_for("square", narrow)
     assert cands == []
 
@@ -106,10 +111,27 @@ def test_square_robot_plan_is_certified_and_runs_on_yumi(tmp_path):
     from certgrasp_ros.verifier import verify_plan
 
     out = tmp_path / "square_yumi.json"
-    proc = subprocess.run([sys.executable, "-m", "certgrasp_ros.cli.main", "plan", "square",
-                           "--robot", "yumi", "--theta", "10", "--steps", "4",
-                           "--out", str(out), "--json"],
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.cli.main",
+            "plan",
+            "square",
+            "--robot",
+            "yumi",
+            "--theta",
+            "10",
+            "--steps",
+            "4",
+            "--out",
+            str(out),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert json.loads(proc.stdout)["certified"] is True
     plan = load_plan(out)
@@ -131,7 +153,11 @@ def test_no_holdable_final_grasp_is_said_so():
 
     from certgrasp_ros.planner import PlanOptions, plan_grasp
 
-    result = plan_grasp(load_object("rpg04"), PlanOptions(
-        theta=math.radians(15), time_limit=30, gripper_constraints=gripper_constraints("yumi")))
+    result = plan_grasp(
+        load_object("rpg04"),
+        PlanOptions(
+            theta=math.radians(15), time_limit=30, gripper_constraints=gripper_constraints("yumi")
+        ),
+    )
     assert not result.certified and not result.attempts
     assert "grippers can hold" in result.reason

@@ -34,9 +34,11 @@ def test_affine_algebra_matches_numbers():
 
 def test_member_accepts_inside_and_rejects_outside():
     """x ∈ R(theta) P: the unit square rotated by 45° holds (0, 0.65) but not (0.45, 0.45)."""
-    piece = M.Piece(np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]),
-                    np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]),
-                    np.full(4, 0.5))
+    piece = M.Piece(
+        np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]),
+        np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]),
+        np.full(4, 0.5),
+    )
     prog = LinearProgram()
     x = prog.variable("x", 2)
     M.member(prog, "g", piece, math.pi / 4, x.col(0), margin=0.0)
@@ -68,17 +70,20 @@ def test_observability_contacts_and_form_closure(square_model):
     model = M.Miqp1(prog, [prog.variable("p[0]", (2, 4))], make_schedule(0.3, 3), om, cand)
     M.add_observability(model, M.ModelOptions())
     good = M.final_contacts_guess(om, cand) + M.CONTACT_CLEARANCE * np.array(
-        [om.facets[j].normal for j in cand.facets])
+        [om.facets[j].normal for j in cand.facets]
+    )
     assert prog.violations({"p[0]": good.T, "observability.rho": cand.rho}, tol=1e-7) == {}
     # all four contacts at the facet midpoints: balanced torques, no form closure margin
-    mid = np.array([om.facets[j].point(0.5) for j in cand.facets]) + M.CONTACT_CLEARANCE * \
-        np.array([om.facets[j].normal for j in cand.facets])
+    mid = np.array([om.facets[j].point(0.5) for j in cand.facets]) + M.CONTACT_CLEARANCE * np.array(
+        [om.facets[j].normal for j in cand.facets]
+    )
     bad = prog.violations({"p[0]": mid.T, "observability.rho": np.full(4, 0.5)})
     assert any(k.startswith("observability.form_closure") for k in bad)
     off = good.copy()
     off[0] += 0.5 * om.facets[cand.facets[0]].normal
     assert "observability.contact" in prog.violations(
-        {"p[0]": off.T, "observability.rho": cand.rho})
+        {"p[0]": off.T, "observability.rho": cand.rho}
+    )
 
 
 def test_enclosure_sectors_accept_a_winding_loop_and_reject_a_one_sided_one():
@@ -90,7 +95,8 @@ def test_enclosure_sectors_accept_a_winding_loop_and_reject_a_one_sided_one():
     assert prog.violations({"w": around, "invariance.sector_layout": [1.0]}) == {}
     one_side = np.array([[3, 3], [2, 3], [1, 3], [3, 1]], float).T
     assert "invariance.sector" in prog.violations(
-        {"w": one_side, "invariance.sector_layout": [1.0]})
+        {"w": one_side, "invariance.sector_layout": [1.0]}
+    )
 
 
 def test_two_line_layouts_need_ccw_witnesses():
@@ -200,5 +206,4 @@ def test_junction_must_not_change_the_winding():
     cols[1::2], cols[0::2] = wit, junction
     assert prog.violations({"w": cols.T, "invariance.sector_layout": [1.0]}) == {}
     cols[0] = [-1.0, -4.0]  # junction 0 behind the line through witnesses 3 and 0's sectors
-    assert "invariance.sector" in prog.violations(
-        {"w": cols.T, "invariance.sector_layout": [1.0]})
+    assert "invariance.sector" in prog.violations({"w": cols.T, "invariance.sector_layout": [1.0]})

@@ -30,8 +30,9 @@ def example():
     wp = plan_waypoints(plan) * CM  # (N_T, N, 2) cm
     # which offset facet each final contact lies on (stem right and left, bar top, under
     # the bar's right wing), then the planner's candidate with those facets
-    facets = [min(range(len(om.facets)), key=lambda j, q=q: _distance(om.facets[j], q))
-              for q in wp[-1]]
+    facets = [
+        min(range(len(om.facets)), key=lambda j, q=q: _distance(om.facets[j], q)) for q in wp[-1]
+    ]
     cands = grasp_candidates(om.facets, 4, 2.0 * radius * CM + 0.2)
     cand = next(c for c in cands if sorted(c.facets) == sorted(facets))
     order = [facets.index(j) for j in cand.facets]
@@ -44,17 +45,24 @@ def _distance(facet, q) -> float:
     return float(np.linalg.norm(q - (facet.start + t * d)))
 
 
-def _invariance_status(example, junctions: bool, segment: int,
-                       junction_fingers: tuple[int, ...] | None = None) -> str:
+def _invariance_status(
+    example, junctions: bool, segment: int, junction_fingers: tuple[int, ...] | None = None
+) -> str:
     om, cand, wp = example
     sch = make_schedule(math.radians(15.0), 5, cap_factor=1.25, cap_extra=math.radians(3.0))
-    opts = replace(ModelOptions(fingers=4, junctions=junctions,
-                                junction_fingers=junction_fingers), loop_segments=(segment,))
+    opts = replace(
+        ModelOptions(fingers=4, junctions=junctions, junction_fingers=junction_fingers),
+        loop_segments=(segment,),
+    )
     model = build_miqp1(om, sch, cand, opts, (0, 2, 3, 1))
     prog = model.program
     prog.groups = [g for g in prog.groups if g.name.startswith("invariance.")]
-    fixed = {pv.index(r, i): float(wp[t, i, r])
-             for t, pv in enumerate(model.p) for i in range(4) for r in range(2)}
+    fixed = {
+        pv.index(r, i): float(wp[t, i, r])
+        for t, pv in enumerate(model.p)
+        for i in range(4)
+        for r in range(2)
+    }
     return solve(prog, time_limit=60.0, fixed=fixed).status
 
 

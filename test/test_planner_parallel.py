@@ -21,8 +21,10 @@ from certgrasp_ros.planner.object_model import build_object_model
 
 
 def _attempted(workers: int):
-    res = plan_grasp(load_object("thin_bar"),
-                     PlanOptions(theta=math.radians(10.0), time_limit=60.0, workers=workers))
+    res = plan_grasp(
+        load_object("thin_bar"),
+        PlanOptions(theta=math.radians(10.0), time_limit=60.0, workers=workers),
+    )
     return res, sorted((a.candidate, a.loop, a.status) for a in res.attempts)
 
 
@@ -37,8 +39,10 @@ def test_parallel_attempts_cover_the_same_search_as_sequential():
 
 
 def test_parallel_plan_is_verified():
-    res = plan_grasp(load_object("square"),
-                     PlanOptions(theta=math.radians(10.0), steps=4, time_limit=60.0, workers=2))
+    res = plan_grasp(
+        load_object("square"),
+        PlanOptions(theta=math.radians(10.0), steps=4, time_limit=60.0, workers=2),
+    )
     assert res.certified and res.certificate["certified"]
 
 
@@ -57,7 +61,7 @@ def test_the_cheap_levels_come_pair_by_pair_then_the_rest_level_by_level():
     for first, second in zip(cheap[::2], cheap[1::2], strict=True):
         assert (first[0].facets, first[1]) == (second[0].facets, second[1])
         assert (first[2], second[2]) == (0, 1)
-    rest = [lv for _, _, lv, _ in lane[len(cheap):]]
+    rest = [lv for _, _, lv, _ in lane[len(cheap) :]]
     assert rest and rest == sorted(rest)
 
 
@@ -67,15 +71,20 @@ def test_junction_attempts_get_a_lane_of_their_own_for_multi_piece_objects():
     main, junction = _lanes("T")
     assert {lv for _, _, lv, _ in main} == {0, 1, 2}
     assert [lv for _, _, lv, _ in junction] == sorted(lv for _, _, lv, _ in junction)
-    one = [(c.facets, lp, v["junction_fingers"]) for c, lp, lv, v in junction
-           if lv == ONE_JUNCTION_LEVEL]
+    one = [
+        (c.facets, lp, v["junction_fingers"])
+        for c, lp, lv, v in junction
+        if lv == ONE_JUNCTION_LEVEL
+    ]
     pairs = {(f, lp) for f, lp, _ in one}
     assert len(one) == 4 * len(pairs) and {j for *_, j in one} == {(0,), (1,), (2,), (3,)}
 
 
 def test_lanes_share_the_cheap_levels_then_each_worker_takes_its_own():
-    lanes = [[("a", None, 0, {}), ("b", None, 2, {}), ("c", None, 2, {})],
-             [("j1", None, 3, {}), ("j2", None, 4, {})]]
+    lanes = [
+        [("a", None, 0, {}), ("b", None, 2, {}), ("c", None, 2, {})],
+        [("j1", None, 3, {}), ("j2", None, 4, {})],
+    ]
     q = Lanes(lanes, lambda name, loop, level, variant: name)
     assert SHARED_LEVELS == 2
     assert q.take(1) == ((0, 1), "a")  # lane 0 still at level 1: the junction worker helps
@@ -97,9 +106,16 @@ def test_two_workers_return_the_plan_one_worker_returns():
     from certgrasp_ros.robot.planning_constraints import gripper_constraints
 
     def plan(workers: int):
-        res = plan_grasp(load_object("square"), PlanOptions(
-            theta=math.radians(10.0), steps=4, time_limit=60.0, workers=workers,
-            gripper_constraints=gripper_constraints("yumi")))
+        res = plan_grasp(
+            load_object("square"),
+            PlanOptions(
+                theta=math.radians(10.0),
+                steps=4,
+                time_limit=60.0,
+                workers=workers,
+                gripper_constraints=gripper_constraints("yumi"),
+            ),
+        )
         assert res.certified
         return res.solver["final_facets"], res.waypoints
 
@@ -137,8 +153,10 @@ def test_attempts_still_running_past_the_deadline_are_stopped():
     deadline the call stops waiting, reports it as stopped and ends its worker."""
     from certgrasp_ros.planner.scheduler import completed_attempts
 
-    q = Lanes([[(0.0, None, 2, {}), (30.0, None, 2, {})]],
-               lambda seconds, loop, level, variant: (seconds,))
+    q = Lanes(
+        [[(0.0, None, 2, {}), (30.0, None, 2, {})]],
+        lambda seconds, loop, level, variant: (seconds,),
+    )
     t0 = time.perf_counter()
     got = list(completed_attempts(q, 2, run=_sleep_then_echo, deadline=t0 + 3.0))
     assert [outcome for _, outcome, _ in got] == [0.0, None]
@@ -152,8 +170,11 @@ def test_a_grasp_without_a_loop_at_its_lp_contacts_still_gets_its_mips_if_none_h
     om = build_object_model(load_object("thin_bar"), 0.002)
     opts = PlanOptions(theta=math.radians(10.0))
     (lane,) = attempt_lanes(om, grasp_candidates(om.facets, 4, 0.6), opts, time.perf_counter())
-    assert {(lv, loop) for _, loop, lv, _ in lane} == {(0, (0, 1, 2, 3)), (1, (0, 1, 2, 3)),
-                                                      (2, (0, 1, 2, 3))}
+    assert {(lv, loop) for _, loop, lv, _ in lane} == {
+        (0, (0, 1, 2, 3)),
+        (1, (0, 1, 2, 3)),
+        (2, (0, 1, 2, 3)),
+    }
 
 
 def test_final_grasp_enumeration_stops_at_the_deadline():

@@ -14,8 +14,10 @@ import pytest
 from certgrasp_ros.nodes.planning_job import PlanWorker
 from certgrasp_ros.plan_request import PlanRequest
 
-pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2,
-                                reason="reads /proc; two attempts at a time need two cores")
+pytestmark = pytest.mark.skipif(
+    not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2,
+    reason="reads /proc; two attempts at a time need two cores",
+)
 
 
 def _group(pgid: int) -> list[int]:
@@ -66,8 +68,14 @@ def test_a_killed_call_ran_attempts_in_parallel_and_leaves_no_process():
 def test_worker_answers_and_stays_warm_after_a_plan(tmp_path):
     worker = PlanWorker()
     try:
-        request = PlanRequest(object="square", theta_range_deg=10.0, steps=4,
-                              time_limit_s=60.0, output_dir=str(tmp_path), robot="yumi")
+        request = PlanRequest(
+            object="square",
+            theta_range_deg=10.0,
+            steps=4,
+            time_limit_s=60.0,
+            output_dir=str(tmp_path),
+            robot="yumi",
+        )
         answer = worker.run(request, timeout_s=120.0)
         assert answer["ok"] and answer["certified"], answer.get("message")
         assert Path(answer["plan_path"]).parent == tmp_path
@@ -85,8 +93,9 @@ def test_a_request_without_a_range_plans_the_widest_that_certifies(tmp_path):
     YuMi with 4 steps is not certifiable at +-22.5 deg, a narrower range is planned."""
     worker = PlanWorker()
     try:
-        request = PlanRequest(object="square", steps=4, time_limit_s=60.0,
-                              output_dir=str(tmp_path), robot="yumi")
+        request = PlanRequest(
+            object="square", steps=4, time_limit_s=60.0, output_dir=str(tmp_path), robot="yumi"
+        )
         assert request.theta_range_deg == 0.0
         answer = worker.run(request, timeout_s=300.0)
         assert answer["ok"] and answer["certified"], answer.get("message")

@@ -56,8 +56,12 @@ def test_baxter_constraints_build(cfg):
 def test_baxter_trajectory_passes_checks(cfg):
     out = plan_joint_trajectory(_plan(cfg), cfg)
     assert out["robot"] == "baxter"
-    assert out["finger_links"] == ["r_gripper_r_finger_tip", "r_gripper_l_finger_tip",
-                                   "l_gripper_r_finger_tip", "l_gripper_l_finger_tip"]
+    assert out["finger_links"] == [
+        "r_gripper_r_finger_tip",
+        "r_gripper_l_finger_tip",
+        "l_gripper_r_finger_tip",
+        "l_gripper_l_finger_tip",
+    ]
     names = out["joint_trajectory"]["joint_names"]
     assert names[:7] == list(cfg.arm("right").joints) and names[-1] == "l_gripper_l_finger_joint"
     assert out["kinematics"]["max_finger_error_m"] < 1e-3

@@ -37,14 +37,19 @@ def test_unknown_robot_is_one_line_input_error():
         load_robot_config("r2d2")
 
 
-@pytest.mark.parametrize("edit, message", [
-    (("robot: yumi", "robot_name: yumi"), "missing key 'robot'"),
-    (("seed: [1.44, -1.46, -1.42, 0.44, -2.45, 1.33, -2.21]", "seed: [1.44]"),
-     "seed must have 7 numbers"),
-    (("planner_fingers: [2, 3]", "planner_fingers: [1, 3]"), "planner_fingers"),
-    (("velocity_scale: 0.25", "velocity_scale: 2.5"), "velocity_scale"),
-    (("urdf: yumi.urdf", "urdf: missing.urdf"), "URDF 'missing.urdf' not found"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (("robot: yumi", "robot_name: yumi"), "missing key 'robot'"),
+        (
+            ("seed: [1.44, -1.46, -1.42, 0.44, -2.45, 1.33, -2.21]", "seed: [1.44]"),
+            "seed must have 7 numbers",
+        ),
+        (("planner_fingers: [2, 3]", "planner_fingers: [1, 3]"), "planner_fingers"),
+        (("velocity_scale: 0.25", "velocity_scale: 2.5"), "velocity_scale"),
+        (("urdf: yumi.urdf", "urdf: missing.urdf"), "URDF 'missing.urdf' not found"),
+    ],
+)
 def test_bad_config_files(tmp_path, edit, message):
     text = config_path("yumi.yaml").read_text()
     assert edit[0] in text
@@ -55,8 +60,11 @@ def test_bad_config_files(tmp_path, edit, message):
 
 
 def test_frames_must_exist(tmp_path):
-    text = config_path("yumi.yaml").read_text().replace("gripper_frame: gripper_r_base",
-                                                        "gripper_frame: gripper_x_base")
+    text = (
+        config_path("yumi.yaml")
+        .read_text()
+        .replace("gripper_frame: gripper_r_base", "gripper_frame: gripper_x_base")
+    )
     path = tmp_path / "frames.yaml"
     path.write_text(text)
     with pytest.raises(InputError, match="frame 'gripper_x_base' is not in yumi.urdf"):

@@ -46,8 +46,9 @@ def test_vertical_fingers_every_yaw_from_fresh_seeds(robot, arm_name, y):
     arm = robot.arms[arm_name]
     for yaw in robot.cfg.yaw_candidates:
         target = robot.tool_target([0.02, y], yaw, 0.0)
-        res = solve_arm_ik_seeds(robot, arm, target,
-                                 arm_seeds(robot, arm, robot.seed_configuration(), yaw))
+        res = solve_arm_ik_seeds(
+            robot, arm, target, arm_seeds(robot, arm, robot.seed_configuration(), yaw)
+        )
         assert res.converged, res.message
         robot.forward(res.q)
         assert robot.tool_axis_tilt(arm) < 1e-3

@@ -15,8 +15,11 @@ def test_certified_pinwheel_of_the_square_runs_on_yumi():
     verifier = pytest.importorskip("certgrasp_ros.verifier")
     cfg = load_robot_config("yumi")
     plan = pinwheel_plan(half_size=0.05, finger_radius=cfg.finger_radius, along=0.03)
-    cert = verifier.verify_plan([np.asarray(p) for p in plan["object"]["pieces"]],
-                                plan["finger_radius"], np.asarray(plan["waypoints"]))
+    cert = verifier.verify_plan(
+        [np.asarray(p) for p in plan["object"]["pieces"]],
+        plan["finger_radius"],
+        np.asarray(plan["waypoints"]),
+    )
     assert cert.certified, cert.to_dict()["reasons"]
     # the plan also satisfies what the planner is told about the grippers
     data = gripper_constraint_data(cfg, compute=False)

@@ -77,8 +77,12 @@ def test_yumi_regions_are_sound_at_random_interior_points():
                 continue
             tested += 1
             for yaw in cfg.yaw_candidates:
-                res = solve_arm_ik_seeds(robot, arm, robot.tool_target(p, yaw, 0.0),
-                                         arm_seeds(robot, arm, robot.seed_configuration(), yaw))
+                res = solve_arm_ik_seeds(
+                    robot,
+                    arm,
+                    robot.tool_target(p, yaw, 0.0),
+                    arm_seeds(robot, arm, robot.seed_configuration(), yaw),
+                )
                 assert res.converged, f"{name} at {p}, yaw {yaw}: {res.message}"
     right, left = regions["right"], regions["left"]
     assert right.contains([0.0, -0.09]) and left.contains([0.0, 0.09])
@@ -89,10 +93,10 @@ def test_compute_then_cache(tmp_path, monkeypatch):
     """A coarse configuration is sampled once, written under ~/.cache/certgrasp_ros/ and read
     back without sampling again."""
     text = config_path("yumi.yaml").read_text()
-    text = text.replace("reach: {x: [-0.28, 0.34], y: [-0.50, 0.50], step: 0.02, "
-                        "validation_samples: 200,",
-                        "reach: {x: [-0.1, 0.1], y: [-0.2, 0.2], step: 0.1, "
-                        "validation_samples: 3,")
+    text = text.replace(
+        "reach: {x: [-0.28, 0.34], y: [-0.50, 0.50], step: 0.02, validation_samples: 200,",
+        "reach: {x: [-0.1, 0.1], y: [-0.2, 0.2], step: 0.1, validation_samples: 3,",
+    )
     text = text.replace("cache: reach_yumi.json", "cache: reach_coarse_test.json")
     assert "reach_coarse_test" in text and "step: 0.1," in text
     path = tmp_path / "coarse.yaml"

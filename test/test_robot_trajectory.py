@@ -51,8 +51,12 @@ def test_output_has_the_contract_fields(result, cfg):
     times = [p["time_from_start"] for p in jt["points"]]
     assert times[0] == 0.0 and np.all(np.diff(times) > 0)
     assert result["grasp_frame"] == {"xyz": list(cfg.grasp_xyz), "rpy": list(cfg.grasp_rpy)}
-    assert result["finger_links"] == ["gripper_r_finger_r_tip", "gripper_r_finger_l_tip",
-                                      "gripper_l_finger_r_tip", "gripper_l_finger_l_tip"]
+    assert result["finger_links"] == [
+        "gripper_r_finger_r_tip",
+        "gripper_r_finger_l_tip",
+        "gripper_l_finger_r_tip",
+        "gripper_l_finger_l_tip",
+    ]
     assert result["robot"] == "yumi"
     assert "waypoints" in result and "joint_trajectory" not in squeeze_plan(finger_radius=0.004)
 
@@ -65,15 +69,22 @@ def test_waypoints_reproduced_by_urdf_fk(result, cfg):
     per_point = []
     for point in jt["points"]:
         model, data = _model_fk(jt["joint_names"], point["positions"])
-        tips = np.array([grasp.actInv(data.oMf[model.getFrameId(f)].translation)
-                         for f in result["finger_links"]])
-        tilt = [np.degrees(np.arccos(-data.oMf[model.getFrameId(g)].rotation[2, 2]))
-                for g in ("gripper_r_base", "gripper_l_base")]
+        tips = np.array(
+            [
+                grasp.actInv(data.oMf[model.getFrameId(f)].translation)
+                for f in result["finger_links"]
+            ]
+        )
+        tilt = [
+            np.degrees(np.arccos(-data.oMf[model.getFrameId(g)].rotation[2, 2]))
+            for g in ("gripper_r_base", "gripper_l_base")
+        ]
         per_point.append((tips, max(tilt)))
     assert max(t for _, t in per_point) < 2.0
     k = 0
     for w in np.asarray(result["waypoints"]):
         planned = np.column_stack([w, np.zeros(len(w))])
+
         def err(i, planned=planned):
             return np.max(np.linalg.norm(per_point[i][0] - planned, axis=1))
 
@@ -153,9 +164,11 @@ def test_hands_too_close_is_refused(cfg):
     waypoint, under the 5 mm."""
     plan, gap = _final_gap(cfg, 0.04)
     plan, _ = _final_gap(cfg, 0.04 + 0.5 * (0.003 - gap))
-    with pytest.raises(KinematicsError,
-                       match=r"waypoint 4: the grippers' footprints are 3.0 mm apart, less than "
-                             r"hand_clearance 5.0 mm"):
+    with pytest.raises(
+        KinematicsError,
+        match=r"waypoint 4: the grippers' footprints are 3.0 mm apart, less than "
+        r"hand_clearance 5.0 mm",
+    ):
         plan_joint_trajectory(plan, cfg)
 
 
@@ -172,8 +185,11 @@ def test_arms_crossing_over_the_object_collide(cfg):
     """The same squeeze with the hands swapped (the right hand on the left): the forearms
     cross and the check names the two links that overlap."""
     plan = squeeze_plan(finger_radius=cfg.finger_radius, rotation=np.pi)
-    with pytest.raises(KinematicsError, match=r"yumi_link_\d_r:link_\d and yumi_link_\d_l:link_\d "
-                                              r"overlap by \d+\.\d mm"):
+    with pytest.raises(
+        KinematicsError,
+        match=r"yumi_link_\d_r:link_\d and yumi_link_\d_l:link_\d "
+        r"overlap by \d+\.\d mm",
+    ):
         plan_joint_trajectory(plan, cfg)
 
 
@@ -204,7 +220,7 @@ def test_move_from_the_ready_posture(result, cfg):
     assert t[0] == 0.0 and np.all(np.diff(t) > 0)
     vmax = velocity_limits(RobotModel(cfg))
     assert np.all(np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None] <= vmax * (1 + 1e-9))
-    tail = moved["points"][-len(jt["points"]):]
+    tail = moved["points"][-len(jt["points"]) :]
     shift = tail[0]["time_from_start"]
     assert shift > 0
     for a, b in zip(tail, jt["points"], strict=True):
@@ -248,8 +264,9 @@ def test_random_plans_inside_the_planner_constraints_pass(cfg):
 
     data = gripper_constraint_data(cfg, compute=False)
     # the planar constraints alone: no 3-D link collisions, the same footprint polygon
-    cfg = dataclasses.replace(cfg, collision=None,
-                              gripper_footprint=data["grippers"][0]["footprint"])
+    cfg = dataclasses.replace(
+        cfg, collision=None, gripper_footprint=data["grippers"][0]["footprint"]
+    )
     rng = np.random.default_rng(11)
 
     def centre_in(g):
@@ -266,8 +283,13 @@ def test_random_plans_inside_the_planner_constraints_pass(cfg):
         if not all(np.all(g["reach_A"] @ c <= g["reach_b"]) for g, c in zip(gs, c1, strict=True)):
             continue
         yaws = [rng.choice(g["yaw_candidates"]) for g in gs]
-        if min(_hand_gap(gs, yaws, [(1 - s) * a + s * b for a, b in zip(c0, c1, strict=True)])
-               for s in np.linspace(0, 1, 11)) < data["hand_clearance"]:
+        if (
+            min(
+                _hand_gap(gs, yaws, [(1 - s) * a + s * b for a, b in zip(c0, c1, strict=True)])
+                for s in np.linspace(0, 1, 11)
+            )
+            < data["hand_clearance"]
+        ):
             continue
         widths = [rng.uniform(*g["opening"], size=2) for g in gs]
         waypoints = []
@@ -279,8 +301,9 @@ def test_random_plans_inside_the_planner_constraints_pass(cfg):
                 i, j = g["fingers"]
                 fingers[i], fingers[j] = (c - half).tolist(), (c + half).tolist()
             waypoints.append(fingers)
-        out = plan_joint_trajectory({"finger_radius": cfg.finger_radius,
-                                     "waypoints": waypoints}, cfg)
+        out = plan_joint_trajectory(
+            {"finger_radius": cfg.finger_radius, "waypoints": waypoints}, cfg
+        )
         assert out["kinematics"]["max_finger_error_m"] < 1e-3
         done += 1
 

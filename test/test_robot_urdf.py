@@ -96,8 +96,14 @@ def test_urdf_loads_with_one_coordinate_per_gripper(robot):
         assert mimic.shortname() == "JointModelMimic"
         for k in range(1, 8):
             assert model.existJointName(f"yumi_joint_{k}_{x}")
-        for link in (f"gripper_{x}_base", f"gripper_{x}_finger_r", f"gripper_{x}_finger_l",
-                     f"gripper_{x}_finger_r_tip", f"gripper_{x}_finger_l_tip", f"yumi_link_7_{x}"):
+        for link in (
+            f"gripper_{x}_base",
+            f"gripper_{x}_finger_r",
+            f"gripper_{x}_finger_l",
+            f"gripper_{x}_finger_r_tip",
+            f"gripper_{x}_finger_l_tip",
+            f"yumi_link_7_{x}",
+        ):
             assert model.existFrame(link), link
     assert model.existFrame("yumi_base_link") and model.existFrame("yumi_body")
     # kinematic order 1, 2, 7, 3, 4, 5, 6: each joint's parent is the previous one
@@ -109,8 +115,12 @@ def test_urdf_loads_with_one_coordinate_per_gripper(robot):
 
 def test_urdf_limits_match_published_numbers():
     model = pin.buildModelFromUrdf(str(urdf_path("yumi.urdf")), True)
-    published = {1: (2.94087978961, 3.14159265359), 2: (None, 3.14159265359),
-                 4: (5.06145483078, 6.98131700798), 6: (3.99680398707, 6.98131700798)}
+    published = {
+        1: (2.94087978961, 3.14159265359),
+        2: (None, 3.14159265359),
+        4: (5.06145483078, 6.98131700798),
+        6: (3.99680398707, 6.98131700798),
+    }
     for k, (bound, vel) in published.items():
         j = model.joints[model.getJointId(f"yumi_joint_{k}_l")]
         if bound is not None:
@@ -136,15 +146,17 @@ def test_fk_matches_hand_composition(robot, seed):
         grippers[name] = 0.0 if seed is None else rng.uniform(0.0, 0.025)
     frame = _pin_fk(robot, q_arms, grippers)
     for name, chain, x in (("right", RIGHT, "r"), ("left", LEFT, "l")):
-        T_base, (tip_r, tip_l) = hand_fk(chain, q_arms[name], grippers[name],
-                                         cfg.finger_radius, cfg.finger_length)
+        T_base, (tip_r, tip_l) = hand_fk(
+            chain, q_arms[name], grippers[name], cfg.finger_radius, cfg.finger_length
+        )
         M = frame(f"gripper_{x}_base")
         np.testing.assert_allclose(M.homogeneous, T_base, atol=1e-9)
         np.testing.assert_allclose(frame(f"gripper_{x}_finger_r_tip").translation, tip_r, atol=1e-9)
         np.testing.assert_allclose(frame(f"gripper_{x}_finger_l_tip").translation, tip_l, atol=1e-9)
         # the point fingers are 2 (q + r) apart, on the gripper's x axis
         assert np.linalg.norm(tip_l - tip_r) == pytest.approx(
-            2 * (grippers[name] + cfg.finger_radius), abs=1e-9)
+            2 * (grippers[name] + cfg.finger_radius), abs=1e-9
+        )
 
 
 def test_zero_pose_numbers(robot):
@@ -165,8 +177,11 @@ def test_finger_geometry_matches_config(robot):
         x = name[0]
         for jaw in ("r", "l"):
             tip = robot.model.frames[robot.model.getFrameId(f"gripper_{x}_finger_{jaw}_tip")]
-            np.testing.assert_allclose(tip.placement.translation,
-                                       [-cfg.finger_radius, 0.0065, cfg.finger_length], atol=1e-12)
+            np.testing.assert_allclose(
+                tip.placement.translation,
+                [-cfg.finger_radius, 0.0065, cfg.finger_length],
+                atol=1e-12,
+            )
 
 
 def test_mimic_moves_both_jaws(robot):

@@ -53,13 +53,17 @@ def test_plan_file_is_reverified_and_published_latched(probe, node_procs, plan_f
     held = probe.call(Trigger, "/plan_grasp", timeout=120)
     assert held.success, held.message
     assert "holding the requested box x [-0.2, 0.2] mm, y [-0.2, 0.2] mm, θ [-1, 1]°" in (
-        held.message)
+        held.message
+    )
     assert set_remote_parameters(probe, NODE, {"q0_box": "-0.02,0.02,-0.02,0.02,-1,1"})[
-        0].successful
+        0
+    ].successful
     missed = probe.call(Trigger, "/plan_grasp", timeout=120)
     assert not missed.success
-    assert missed.message.endswith("the certified initial set Q0 does not contain the "
-                                   "requested box x [-20, 20] mm, y [-20, 20] mm, θ [-1, 1]°")
+    assert missed.message.endswith(
+        "the certified initial set Q0 does not contain the "
+        "requested box x [-20, 20] mm, y [-20, 20] mm, θ [-1, 1]°"
+    )
     assert set_remote_parameters(probe, NODE, {"q0_box": ""})[0].successful
 
     # an uncertified plan file: refused with the verifier's reason, nothing new latched

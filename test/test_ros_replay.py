@@ -213,4 +213,5 @@ def test_main_job_refuses_a_plan_whose_trajectory_is_not_its_own(tmp_path):
     assert run.returncode == 1, run.stdout + run.stderr
     assert "/execute_grasp" not in run.stdout
     assert "the joint trajectory does not follow the certified finger paths" in (
-        run.stdout + run.stderr)
+        run.stdout + run.stderr
+    )

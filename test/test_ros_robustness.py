@@ -151,13 +151,17 @@ def test_missing_or_corrupted_bag_is_one_clear_line(tmp_path):
     assert demo.stderr.strip() == f"certgrasp demo: error: bag {tmp_path / 'none'} does not exist"
     for args, message in (
         (["--q0", "1,2"], "--q0 '1,2': expected six numbers x1,x2,y1,y2,th1,th2"),
-        (["--theta", "5"],
-         "--q0 θ range [-6, 6]° must lie within the certified range ±5° (--theta)"),
+        (
+            ["--theta", "5"],
+            "--q0 θ range [-6, 6]° must lie within the certified range ±5° (--theta)",
+        ),
     ):
         bad = subprocess.run(
-            [sys.executable, "-m", "certgrasp_ros.cli.main", "demo", *args, "--out",
-             str(tmp_path)],
-            capture_output=True, text=True, cwd=REPO, timeout=60,
+            [sys.executable, "-m", "certgrasp_ros.cli.main", "demo", *args, "--out", str(tmp_path)],
+            capture_output=True,
+            text=True,
+            cwd=REPO,
+            timeout=60,
         )
         assert bad.returncode == 2 and bad.stderr.strip() == f"certgrasp demo: error: {message}"
 

@@ -36,10 +36,30 @@ CAMERA_TOPICS = ["/camera/camera/color/image_raw", "/camera/camera/color/camera_
 def experiment(tmp_path_factory):
     out = tmp_path_factory.mktemp("twin") / "exp"
     run = subprocess.run(
-        [sys.executable, "-m", "certgrasp_ros.cli.main", "experiment", "square",
-         "--plan-file", str(PLAN), "--placements", "1", "--outside", "1", "--seed", "3",
-         "-o", str(out), "--json", "--timeout", "400"],
-        capture_output=True, text=True, timeout=450, cwd=REPO,
+        [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.cli.main",
+            "experiment",
+            "square",
+            "--plan-file",
+            str(PLAN),
+            "--placements",
+            "1",
+            "--outside",
+            "1",
+            "--seed",
+            "3",
+            "-o",
+            str(out),
+            "--json",
+            "--timeout",
+            "400",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=450,
+        cwd=REPO,
     )
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     return json.loads(run.stdout), out
@@ -77,8 +97,14 @@ def test_the_runs_bag_replays_to_the_same_verdict_and_commands(experiment, probe
         msg = probe.latest("/executor/status")
         return status_values(msg) if msg else {}
 
-    wait_for(lambda: executor().get("certificate_matched") == "true"
-             and int(executor().get("joint_state_messages", 0)) > 0, 60, "executor ready")
+    wait_for(
+        lambda: (
+            executor().get("certificate_matched") == "true"
+            and int(executor().get("joint_state_messages", 0)) > 0
+        ),
+        60,
+        "executor ready",
+    )
     camera = BagPlayer(probe.node, bag, topics=CAMERA_TOPICS)
     camera.start(loop=True)
     try:
@@ -96,19 +122,31 @@ def test_the_runs_bag_replays_to_the_same_verdict_and_commands(experiment, probe
 
     replayed = wait_for(
         lambda: len(got := stream(probe.received("/yumi/joint_command"))) >= total and got,
-        10, "every command")
+        10,
+        "every command",
+    )
     assert len(stream(live)) == len(replayed) == total
     assert [m.name for m in replayed] == [m.name for m in stream(live)]
-    np.testing.assert_allclose([m.position for m in replayed],
-                               [m.position for m in stream(live)], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        [m.position for m in replayed], [m.position for m in stream(live)], rtol=0, atol=1e-9
+    )
 
 
 def test_bad_experiment_input_is_one_line(tmp_path):
     run = subprocess.run(
-        [sys.executable, "-m", "certgrasp_ros.cli.main", "experiment", "no_such_object",
-         "-o", str(tmp_path / "x")],
-        capture_output=True, text=True, timeout=60, cwd=REPO,
+        [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.cli.main",
+            "experiment",
+            "no_such_object",
+            "-o",
+            str(tmp_path / "x"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=REPO,
     )
     assert run.returncode == 2
     assert len(run.stderr.strip().splitlines()) == 1 and "Traceback" not in run.stderr
-

@@ -20,9 +20,12 @@ NORMALS = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
 def _plan(waypoints, box=None):
     box = box or {"x": [-0.002, 0.002], "y": [-0.001, 0.003], "theta_deg": [-10, 10]}
-    return {"object": {"name": "square", "pieces": SQUARE}, "finger_radius": R,
-            "waypoints": np.asarray(waypoints).tolist(),
-            "certificate": {"certified": True, "q0": {"inner_box": box}}}
+    return {
+        "object": {"name": "square", "pieces": SQUARE},
+        "finger_radius": R,
+        "waypoints": np.asarray(waypoints).tolist(),
+        "certificate": {"certified": True, "q0": {"inner_box": box}},
+    }
 
 
 def test_baseline_approaches_each_contact_along_its_facet_normal():
@@ -56,8 +59,11 @@ def test_initial_poses_stay_in_the_q0_box():
 def test_a_held_requested_box_is_sampled_instead_of_the_inner_box():
     data = _plan([GRASP + 0.02 * NORMALS, GRASP])
     data["certificate"]["q0_holds_box"] = True
-    data["certificate"]["q0"]["required_box"] = {"x": [-0.004, -0.003], "y": [0.0, 0.001],
-                                                 "theta_deg": [-1, 1]}
+    data["certificate"]["q0"]["required_box"] = {
+        "x": [-0.004, -0.003],
+        "y": [0.0, 0.001],
+        "theta_deg": [-1, 1],
+    }
     poses = sample_initial_poses(plan_from_dict(data), 50, np.random.default_rng(1), q0="box")
     assert poses[:, 0].max() <= -0.003 and np.abs(poses[:, 2]).max() <= np.deg2rad(1) + 1e-12
 
@@ -73,8 +79,10 @@ def test_comparison_on_a_form_closure_squeeze_succeeds_for_both():
     plan = plan_from_dict(_plan([GRASP + 0.02 * NORMALS, GRASP + 0.01 * NORMALS, GRASP]))
     poses, outcomes = compare_strategies(plan, 3, seed=2, q0="box", baseline_grasp="plan")
     assert poses.shape == (3, 3)
-    assert [o.name for o in outcomes] == ["plan (file's certificate, not re-verified)",
-                                          "force-closure baseline"]
+    assert [o.name for o in outcomes] == [
+        "plan (file's certificate, not re-verified)",
+        "force-closure baseline",
+    ]
     for outcome in outcomes:
         summary = outcome.summary()
         assert summary["success_rate"] == 1.0 and summary["jammed"] == 0
@@ -143,8 +151,10 @@ def test_searched_grasp_beats_every_sampled_contact_set_and_the_closed_form_is_t
     )
     from certgrasp_ros.simulation.mass_properties import mass_properties
 
-    t_shape = [[[-0.0165, -0.075], [0.0165, -0.075], [0.0165, 0.0075], [-0.0165, 0.0075]],
-               [[-0.0515, 0.0075], [0.0515, 0.0075], [0.0515, 0.043], [-0.0515, 0.043]]]
+    t_shape = [
+        [[-0.0165, -0.075], [0.0165, -0.075], [0.0165, 0.0075], [-0.0165, 0.0075]],
+        [[-0.0515, 0.0075], [0.0515, 0.0075], [0.0515, 0.043], [-0.0515, 0.043]],
+    ]
     _, _, best = search_form_closure_grasp(t_shape, R, 4)
     points, normals, centres = boundary_samples(t_shape, R)
     props = mass_properties(t_shape)
@@ -152,10 +162,10 @@ def test_searched_grasp_beats_every_sampled_contact_set_and_the_closed_form_is_t
     closures = 0
     for _ in range(400):
         idx = rng.choice(len(points), 4, replace=False)
-        hull = form_closure_quality(points[idx], normals[idx], props.centroid,
-                                    props.radius_of_gyration)
-        w = contact_wrenches(points[idx], normals[idx], props.centroid,
-                             props.radius_of_gyration)
+        hull = form_closure_quality(
+            points[idx], normals[idx], props.centroid, props.radius_of_gyration
+        )
+        w = contact_wrenches(points[idx], normals[idx], props.centroid, props.radius_of_gyration)
         closed = tetrahedron_quality(w[None])[0]
         if hull > 0:
             closures += 1

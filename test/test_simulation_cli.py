@@ -29,8 +29,10 @@ def plan_file(tmp_path, certified_square):
     data = {
         "format": "certgrasp-plan/1",
         "object": {"name": "square", "pieces": [[[-A, -A], [A, -A], [A, A], [-A, A]]]},
-        "finger_radius": R, "goal": [0, 0, 0],
-        "waypoints": wp.tolist(), "certificate": cert,
+        "finger_radius": R,
+        "goal": [0, 0, 0],
+        "waypoints": wp.tolist(),
+        "certificate": cert,
     }
     path = tmp_path / "square.json"
     path.write_text(json.dumps(data))
@@ -42,8 +44,21 @@ ISSUE_KEYS = {"trials", "success_rate", "median_error_l1", "max_error_l1", "fric
 
 def test_simulate_json_has_the_issue_keys_and_converges(plan_file, tmp_path, capsys):
     fig = tmp_path / "fig.png"
-    code = main(["simulate", str(plan_file), "--trials", "3", "--seed", "4", "--speed", "20",
-                 "--json", "-o", str(fig)])
+    code = main(
+        [
+            "simulate",
+            str(plan_file),
+            "--trials",
+            "3",
+            "--seed",
+            "4",
+            "--speed",
+            "20",
+            "--json",
+            "-o",
+            str(fig),
+        ]
+    )
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert ISSUE_KEYS <= set(out)
@@ -54,8 +69,21 @@ def test_simulate_json_has_the_issue_keys_and_converges(plan_file, tmp_path, cap
 
 
 def test_simulate_with_friction_and_box_sampler(plan_file, capsys):
-    code = main(["simulate", str(plan_file), "--trials", "2", "--q0", "box", "--friction",
-                 "0.2", "--speed", "20", "--json"])
+    code = main(
+        [
+            "simulate",
+            str(plan_file),
+            "--trials",
+            "2",
+            "--q0",
+            "box",
+            "--friction",
+            "0.2",
+            "--speed",
+            "20",
+            "--json",
+        ]
+    )
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert out["friction"] == 0.2 and out["trials"] == 2
@@ -70,8 +98,20 @@ def test_simulate_text_summary_names_success_rate(plan_file, capsys):
 @pytest.mark.slow
 def test_compare_json_has_both_strategies_from_the_same_poses(plan_file, tmp_path, capsys):
     fig = tmp_path / "compare.png"
-    code = main(["compare", "--plan", str(plan_file), "--trials", "2", "--speed", "20",
-                 "--json", "-o", str(fig)])
+    code = main(
+        [
+            "compare",
+            "--plan",
+            str(plan_file),
+            "--trials",
+            "2",
+            "--speed",
+            "20",
+            "--json",
+            "-o",
+            str(fig),
+        ]
+    )
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert ISSUE_KEYS <= set(out["certified"]) and ISSUE_KEYS <= set(out["baseline"])
@@ -85,12 +125,29 @@ def test_compare_json_has_both_strategies_from_the_same_poses(plan_file, tmp_pat
 
 
 def test_compare_can_sample_the_certificates_box(plan_file, capsys):
-    assert main(["compare", "--plan", str(plan_file), "--trials", "2", "--speed", "20",
-                 "--q0", "box", "--json"]) == 0
+    assert (
+        main(
+            [
+                "compare",
+                "--plan",
+                str(plan_file),
+                "--trials",
+                "2",
+                "--speed",
+                "20",
+                "--q0",
+                "box",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["q0_sampler"] == "box" and out["certified"]["trials"] == 2
-    assert main(["compare", "--plan", str(plan_file), "--trials", "1", "--speed", "20",
-                 "--q0", "box"]) == 0
+    assert (
+        main(["compare", "--plan", str(plan_file), "--trials", "1", "--speed", "20", "--q0", "box"])
+        == 0
+    )
     text = capsys.readouterr().out
     assert "1 initial poses from the certificate's Q0 box" in text
     assert "baseline final fingers (mm): (" in text
@@ -145,9 +202,19 @@ def test_bench_simulate_row_reports_the_success_rate(plan_file, monkeypatch):
     monkeypatch.setattr(bench, "SIM_TRIALS", 2)
     row = bench.simulate_row(json.loads(plan_file.read_text()), "square")
     assert row["trials"] == 2 and row["success_rate"] == 1.0 and row["immobilised"] == 2
-    text = bench._row_text({"object": "square", "certified": True, "time_to_certified_s": 1.0,
-                            "total_time_s": 1.0, "cost": 1e-4, "theta_range_deg": [-10, 10],
-                            "inner_box": None, "binaries": 10, "simulation": row})
+    text = bench._row_text(
+        {
+            "object": "square",
+            "certified": True,
+            "time_to_certified_s": 1.0,
+            "total_time_s": 1.0,
+            "cost": 1e-4,
+            "theta_range_deg": [-10, 10],
+            "inner_box": None,
+            "binaries": 10,
+            "simulation": row,
+        }
+    )
     assert text.endswith("simulated 100% of 2")
 
 
@@ -162,8 +229,7 @@ def test_compare_plans_the_object_as_plan_does_at_22_5_deg_by_default(capsys, mo
 
     def plan_grasp(obj, options):
         asked.append(math.degrees(options.theta))
-        return planner.PlanResult(False, None, [], None, {}, [], "no plan (test)", None, 0.0,
-                                  0.004)
+        return planner.PlanResult(False, None, [], None, {}, [], "no plan (test)", None, 0.0, 0.004)
 
     monkeypatch.setattr(planner, "plan_grasp", plan_grasp)
     assert main(["compare", "square"]) == 1

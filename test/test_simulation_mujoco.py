@@ -77,8 +77,7 @@ def test_over_squeeze_is_a_jam():
 def test_finger_friction_drags_a_squeezed_square_and_frictionless_fingers_do_not():
     """Squeeze by 0.1 mm, then carry both fingers 1 cm along y: only friction carries it."""
     grip = A + R - 0.0001
-    wp = [[[-0.04, 0.0], [0.04, 0.0]], [[-grip, 0.0], [grip, 0.0]],
-          [[-grip, 0.01], [grip, 0.01]]]
+    wp = [[[-0.04, 0.0], [0.04, 0.0]], [[-grip, 0.0], [grip, 0.0]], [[-grip, 0.01], [grip, 0.01]]]
     options = TrialOptions(speed=0.02, settle=0.05, probe_time=0.05, jam_depth=1e-3)
     slippery = _run(SQUARE, wp, [0.0, 0.0, 0.0], friction=0.0, options=options)
     sticky = _run(SQUARE, wp, [0.0, 0.0, 0.0], friction=0.5, options=options)

@@ -60,8 +60,9 @@ def drive(robot, pieces, trajectory: dict, start, friction: float = 0.0) -> Twin
 def test_certified_stream_brings_q0_poses_to_the_goal(plan, robot, placement):
     poses = placement.inside(3, np.random.default_rng(4))
     for q in poses:
-        twin = drive(robot, plan["object"]["pieces"], plan["joint_trajectory"],
-                     compose(placement.goal, q))
+        twin = drive(
+            robot, plan["object"]["pieces"], plan["joint_trajectory"], compose(placement.goal, q)
+        )
         result = score(twin.object_pose(), placement.goal)
         assert result["success"], (q, twin.object_pose(), result)
         assert result["error_l1"] < 0.1
@@ -135,8 +136,9 @@ def test_placements_outside_are_not_in_q0(placement):
     poses = placement.outside(6)
     assert len(poses) == 6
     assert not any(placement.in_q0(q) for q in poses)
-    outside_box = [np.any(q < placement.box[:, 0]) or np.any(q > placement.box[:, 1])
-                   for q in poses]
+    outside_box = [
+        np.any(q < placement.box[:, 0]) or np.any(q > placement.box[:, 1]) for q in poses
+    ]
     assert all(outside_box)
 
 

@@ -25,8 +25,15 @@ def test_a_pinwheel_just_outside_is_certified(pinwheel):
     d = pinwheel.to_dict()
     assert d["certified"] is True, d["reasons"]
     assert d["reasons"] == []
-    for key in ("goal_free", "caged_at_start", "compact_throughout", "unique_throughout",
-                "monotone_shrinking", "converges_to_goal", "form_closure"):
+    for key in (
+        "goal_free",
+        "caged_at_start",
+        "compact_throughout",
+        "unique_throughout",
+        "monotone_shrinking",
+        "converges_to_goal",
+        "form_closure",
+    ):
         assert d[key] is True, key
     assert d["form_closure_margin"] > 0.1
     lo, hi = d["q0"]["theta_range_deg"]
@@ -54,8 +61,10 @@ def test_c_midpoints_immobilise_but_are_not_first_order_closed():
     assert cert.checks["caged_at_start"] and cert.checks["compact_throughout"]
     assert cert.checks["converges_to_goal"]  # second-order immobilisation
     assert not cert.checks["form_closure"]
-    assert cert.reasons == ["final contacts are not in first-order form closure: "
-                            "all contact normals pass through one point"]
+    assert cert.reasons == [
+        "final contacts are not in first-order form closure: "
+        "all contact normals pass through one point"
+    ]
 
 
 def test_penetrating_plan_is_rejected():
@@ -94,8 +103,9 @@ def test_finger_radius_is_part_of_the_geometry():
 
 
 def test_two_piece_t_example_is_certified():
-    cert = verify_plan_file(Path(__file__).parents[1] / "config" / "example_plan.json",
-                            dtheta_deg=1.0)
+    cert = verify_plan_file(
+        Path(__file__).parents[1] / "config" / "example_plan.json", dtheta_deg=1.0
+    )
     assert cert.certified, cert.reasons
 
 
@@ -103,8 +113,9 @@ def test_rotating_freely_is_not_caged():
     # Fingers far from a small square, but closer than its width: can spin, not escape.
     small = SQUARE * 0.3  # 3 cm square
     ring = [[0.025 * np.cos(a), 0.025 * np.sin(a)] for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
-    cert = verify_plan([small], 0.0, [ring, ring], dtheta_deg=2.0, theta_max_deg=60,
-                       eps_theta_deg=2.0)
+    cert = verify_plan(
+        [small], 0.0, [ring, ring], dtheta_deg=2.0, theta_max_deg=60, eps_theta_deg=2.0
+    )
     assert not cert.checks["caged_at_start"]
     assert any("rotate" in r for r in cert.reasons), cert.reasons
 
@@ -115,8 +126,12 @@ def test_cli_exit_codes_and_json(tmp_path, capsys):
     assert ok == 0, out.err
     d = json.loads(out.out)
     assert d["certified"] and d["resolution"]["dtheta_deg"] == 1.0
-    assert set(d["q0"]) == {"theta_range_deg", "goal_theta_range_deg", "area_at_theta0_m2",
-                          "inner_box"}
+    assert set(d["q0"]) == {
+        "theta_range_deg",
+        "goal_theta_range_deg",
+        "area_at_theta0_m2",
+        "inner_box",
+    }
     assert cli(["verify", str(PLANS / "square_pinwheel_far.json")]) == 1
     out = capsys.readouterr().out
     assert "NOT CERTIFIED" in out and "escape" in out
@@ -147,8 +162,9 @@ def test_goal_theta_range_stops_where_the_goal_position_leaves_q0():
 
     d = math.radians(0.5)
     near, off = box(-0.002, -0.002, 0.002, 0.002), box(0.008, -0.002, 0.012, 0.002)
-    q0 = InitialSet(dtheta=d, regions={-2: [near], -1: [near], 0: [near], 1: [near],
-                                       2: [off], 3: [near, off]})
+    q0 = InitialSet(
+        dtheta=d, regions={-2: [near], -1: [near], 0: [near], 1: [near], 2: [off], 3: [near, off]}
+    )
     assert q0.theta_range() == (-2 * d, 4 * d)
     assert q0.goal_theta_range() == (-2 * d, 2 * d)
     assert InitialSet(dtheta=d, regions={0: [off]}).goal_theta_range() == (0.0, 0.0)
@@ -186,7 +202,8 @@ def test_a_requested_box_is_a_check_of_its_own(pinwheel):
     assert not outside.certified and not outside.checks["q0_holds_box"]
     assert outside.reasons == [
         f"the certified initial set Q0 does not contain the requested box x [-0.5, 0.5] mm, "
-        f"y [-0.5, 0.5] mm, θ [{lo - 5:g}, {hi:g}]°"]
+        f"y [-0.5, 0.5] mm, θ [{lo - 5:g}, {hi:g}]°"
+    ]
     with pytest.raises(ValueError, match="must contain the goal"):
         verify_plan(*args, q0_box=(0.001, 0.002, -0.001, 0.001, -1, 1))
 
@@ -215,13 +232,15 @@ def test_options_are_one_frozen_checked_record():
     assert isinstance(VerifierOptions(contact_tol=1).contact_tol, float)
     with pytest.raises(FrozenInstanceError):
         opt.dtheta_deg = 1.0
-    for bad, message in [({"dtheta_deg": 0}, "dtheta_deg must be a positive number"),
-                         ({"eps_xy": True}, "eps_xy must be a positive number"),
-                         ({"dtheta_deg": 11, "eps_theta_deg": 12}, "too coarse"),
-                         ({"eps_theta_deg": 0.25}, "at least dtheta"),
-                         ({"theta_max_deg": 200}, "theta_max"),
-                         ({"max_finger_step": 0.2}, "max finger step"),
-                         ({"q0_box": (0.001, 0.002, 0, 0, 0, 0)}, "must contain the goal")]:
+    for bad, message in [
+        ({"dtheta_deg": 0}, "dtheta_deg must be a positive number"),
+        ({"eps_xy": True}, "eps_xy must be a positive number"),
+        ({"dtheta_deg": 11, "eps_theta_deg": 12}, "too coarse"),
+        ({"eps_theta_deg": 0.25}, "at least dtheta"),
+        ({"theta_max_deg": 200}, "theta_max"),
+        ({"max_finger_step": 0.2}, "max finger step"),
+        ({"q0_box": (0.001, 0.002, 0, 0, 0, 0)}, "must contain the goal"),
+    ]:
         with pytest.raises(InputError, match=message):
             VerifierOptions(**bad)
         with pytest.raises(InputError, match=message):  # verify_plan checks before any work

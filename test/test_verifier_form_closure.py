@@ -6,32 +6,37 @@ import pytest
 from certgrasp_ros.verifier.form_closure import find_contacts, form_closure
 
 SQUARE = np.array([[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]])
-L_SHAPE = [np.array([[0, 0], [0.06, 0], [0.06, 0.02], [0, 0.02]], float),
-           np.array([[0, 0.02], [0.02, 0.02], [0.02, 0.06], [0, 0.06]], float)]
+L_SHAPE = [
+    np.array([[0, 0], [0.06, 0], [0.06, 0.02], [0, 0.02]], float),
+    np.array([[0, 0.02], [0.02, 0.02], [0.02, 0.06], [0, 0.06]], float),
+]
 
 
 def test_mirror_pinwheel_is_closed_with_positive_margin():
     d = 0.015
-    fc = form_closure([SQUARE], 0.0, np.array([[0.05, d], [d, 0.05], [-0.05, -d], [-d, -0.05]]),
-                      5e-4)
+    fc = form_closure(
+        [SQUARE], 0.0, np.array([[0.05, d], [d, 0.05], [-0.05, -d], [-d, -0.05]]), 5e-4
+    )
     assert fc.closed and fc.margin == pytest.approx(0.25)
     assert fc.reason == ""
 
 
 def test_rotational_pinwheel_turns_away():
     d = 0.015  # every torque has the same sign: the square can spin
-    fc = form_closure([SQUARE], 0.0, np.array([[0.05, d], [-d, 0.05], [-0.05, -d], [d, -0.05]]),
-                      5e-4)
+    fc = form_closure(
+        [SQUARE], 0.0, np.array([[0.05, d], [-d, 0.05], [-0.05, -d], [d, -0.05]]), 5e-4
+    )
     assert not fc.closed and "cannot balance" in fc.reason
 
 
 def test_concurrent_and_parallel_normals():
-    mid = form_closure([SQUARE], 0.0, np.array([[0.05, 0], [0, 0.05], [-0.05, 0], [0, -0.05]]),
-                       5e-4)
+    mid = form_closure(
+        [SQUARE], 0.0, np.array([[0.05, 0], [0, 0.05], [-0.05, 0], [0, -0.05]]), 5e-4
+    )
     assert not mid.closed and "pass through one point" in mid.reason
-    par = form_closure([SQUARE], 0.0,
-                       np.array([[0.05, 0.02], [0.05, -0.02], [-0.05, 0.02], [-0.05, -0.02]]),
-                       5e-4)
+    par = form_closure(
+        [SQUARE], 0.0, np.array([[0.05, 0.02], [0.05, -0.02], [-0.05, 0.02], [-0.05, -0.02]]), 5e-4
+    )
     assert not par.closed and "parallel" in par.reason
 
 

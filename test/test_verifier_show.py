@@ -14,8 +14,10 @@ PLANS = Path(__file__).parent / "data" / "plans"
 def test_show_writes_png_for_certified_and_failed_plans(tmp_path, capsys):
     for name in ("square_pinwheel_radius.json", "square_pinwheel_far.json"):
         out = tmp_path / (name + ".png")
-        assert cli(["show", str(PLANS / name), "-o", str(out), "--samples", "10",
-                    "--dtheta", "1"]) == 0
+        assert (
+            cli(["show", str(PLANS / name), "-o", str(out), "--samples", "10", "--dtheta", "1"])
+            == 0
+        )
         assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert out.stat().st_size > 20_000
 
@@ -30,9 +32,19 @@ def test_show_uses_stored_certificate(tmp_path):
 
 def test_show_bad_input_is_one_line_exit_2(tmp_path, capsys):
     assert cli(["show", str(tmp_path / "none.json"), "-o", str(tmp_path / "x.png")]) == 2
-    assert cli(["show", str(PLANS / "square_pinwheel.json"), "-o",
-                str(tmp_path / "missing_dir" / "x.png")]) == 2
+    assert (
+        cli(
+            [
+                "show",
+                str(PLANS / "square_pinwheel.json"),
+                "-o",
+                str(tmp_path / "missing_dir" / "x.png"),
+            ]
+        )
+        == 2
+    )
     assert cli(["show", str(PLANS / "square_pinwheel.json"), "-o", str(tmp_path / "x.txt")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 3 and all(line.startswith("certgrasp show: error:")
-                                        for line in err.splitlines())
+    assert err.count("\n") == 3 and all(
+        line.startswith("certgrasp show: error:") for line in err.splitlines()
+    )

@@ -249,8 +249,9 @@ def test_random_cages_agree_with_a_voxel_flood_fill(seed):
     direction is asserted in general: a verifier cage must be a voxel cage, with a wider θ
     range. For these seeds every verifier escape is also a voxel escape."""
     pieces, fingers = _random_case(seed)
-    cert = verify_plan(pieces, 0.0, [fingers, fingers], dtheta_deg=1.0, theta_max_deg=60,
-                       eps_theta_deg=3)
+    cert = verify_plan(
+        pieces, 0.0, [fingers, fingers], dtheta_deg=1.0, theta_max_deg=60, eps_theta_deg=3
+    )
     grid = voxel_grid(0.07, 0.0015, 60.0, 1.5)
     comp = component_of_goal(free_voxels(pieces, 0.0, fingers, grid))
     escapes = touches_border(comp)

@@ -62,13 +62,13 @@ def main() -> None:
         cands = gripper_grasp_candidates(om, cands, gc, gap)
     level = args.level - 1
     lanes = attempt_lanes(om, cands, opts, time.perf_counter())
-    pairs = [(c, lp, var) for lane in lanes for c, lp, lv, var in lane
-             if lv == level][: args.pairs]
+    pairs = [(c, lp, var) for lane in lanes for c, lp, lv, var in lane if lv == level][: args.pairs]
     settings, schedule_settings, _ = LEVELS[level]
     schedule = make_schedule(opts.theta, opts.steps, **schedule_settings)
     for cand, loop, variant in pairs:
-        model = build_miqp1(om, schedule, cand,
-                            ModelOptions(fingers=opts.fingers, **settings, **variant), loop)
+        model = build_miqp1(
+            om, schedule, cand, ModelOptions(fingers=opts.fingers, **settings, **variant), loop
+        )
         if gc is not None:
             add_gripper_constraints(model, gc)
         prog = model.program

@@ -39,9 +39,14 @@ def function_spans(path: Path) -> list[tuple[int, str, bool]]:
         for child in ast.iter_child_nodes(node):
             if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef):
                 name = f"{prefix}{child.name}"
-                body = lines[child.lineno - 1:child.end_lineno]
-                found.append((child.end_lineno - child.lineno + 1, name,
-                              any(line.strip().startswith(REASON) for line in body)))
+                body = lines[child.lineno - 1 : child.end_lineno]
+                found.append(
+                    (
+                        child.end_lineno - child.lineno + 1,
+                        name,
+                        any(line.strip().startswith(REASON) for line in body),
+                    )
+                )
                 visit(child, f"{name}.")
             elif isinstance(child, ast.ClassDef):
                 visit(child, f"{prefix}{child.name}.")
@@ -67,8 +72,13 @@ def long_functions(paths: list[Path], over: int) -> list[tuple[int, str, bool]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("paths", nargs="*", type=Path, default=[ROOT / "certgrasp_ros"])
-    parser.add_argument("--over", type=int, default=80, metavar="N",
-                        help="list functions longer than N lines (default 80)")
+    parser.add_argument(
+        "--over",
+        type=int,
+        default=80,
+        metavar="N",
+        help="list functions longer than N lines (default 80)",
+    )
     args = parser.parse_args(argv)
     for p in args.paths:
         if not p.exists():

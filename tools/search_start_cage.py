@@ -54,12 +54,17 @@ class Scorer:
     def __init__(self, obj, radius: float) -> None:
         self.radius = radius
         self.dtheta = math.radians(DEFAULTS["dtheta_deg"])
-        self.ps = prepare_pieces([np.asarray(p) for p in obj.pieces], radius, self.dtheta,
-                                 math.radians(DEFAULTS["disc_step_deg"]))
+        self.ps = prepare_pieces(
+            [np.asarray(p) for p in obj.pieces],
+            radius,
+            self.dtheta,
+            math.radians(DEFAULTS["disc_step_deg"]),
+        )
         body = shapely.union_all([Polygon(p) for p in obj.pieces])
-        self.turned = [(affinity.rotate(body, a, origin=(0, 0)),
-                        affinity.rotate(body, -a, origin=(0, 0)))
-                       for a in np.arange(STEP_DEG, LIMIT_DEG + 1e-9, STEP_DEG)]
+        self.turned = [
+            (affinity.rotate(body, a, origin=(0, 0)), affinity.rotate(body, -a, origin=(0, 0)))
+            for a in np.arange(STEP_DEG, LIMIT_DEG + 1e-9, STEP_DEG)
+        ]
         self.calls = 0
 
     def axis_free(self, w: np.ndarray) -> float:
@@ -75,8 +80,9 @@ class Scorer:
         free = self.axis_free(w)
         if free <= 0.0:
             return -1.0
-        reach = Reach(self.ps, np.asarray([w]), self.dtheta, math.radians(90.0),
-                      DEFAULTS["max_finger_step"])
+        reach = Reach(
+            self.ps, np.asarray([w]), self.dtheta, math.radians(90.0), DEFAULTS["max_finger_step"]
+        )
         start = reach.run().start
         if start is None:
             return -1.0
@@ -172,20 +178,25 @@ class FreeYawGrippers(Grippers):
         w = self.fingers(x)
         # opening and reach by the planner's own rule, each gripper at its searched yaw;
         # the hands' distance below, exactly
-        at_yaw = replace(self.gc, hand_clearance=0.0, grippers=tuple(
-            replace(g, yaw_candidates=(float(row[3]),), footprint=(0.0, 0.0))
-            for g, row in zip(self.gc.grippers, x, strict=True)))
+        at_yaw = replace(
+            self.gc,
+            hand_clearance=0.0,
+            grippers=tuple(
+                replace(g, yaw_candidates=(float(row[3]),), footprint=(0.0, 0.0))
+                for g, row in zip(self.gc.grippers, x, strict=True)
+            ),
+        )
         if gripper_violation(w * CM, at_yaw) > FEASIBILITY_TOL:
             return False
-        hands = [footprint(w[g.fingers[0]], w[g.fingers[1]], g.footprint)
-                 for g in self.gc.grippers]
+        hands = [footprint(w[g.fingers[0]], w[g.fingers[1]], g.footprint) for g in self.gc.grippers]
         if len(hands) == 2 and hands[0].distance(hands[1]) < self.gc.hand_clearance:
             return False
         return all(self.body.distance(Point(*p)) >= radius for p in w)
 
 
-def climb(space, score: Scorer, iters: int, rng: np.random.Generator,
-          radius: float) -> tuple[float, np.ndarray]:
+def climb(
+    space, score: Scorer, iters: int, rng: np.random.Generator, radius: float
+) -> tuple[float, np.ndarray]:
     """Accept-if-not-worse random steps of 0.3, 1 or 3 mm on half the coordinates."""
     x = space.x0
     best = score(space.fingers(x)) if space.feasible(x, radius) else -1.0
@@ -200,8 +211,9 @@ def climb(space, score: Scorer, iters: int, rng: np.random.Generator,
     return best, space.fingers(x)
 
 
-def pushed_off(w: np.ndarray, body, radius: float, rng: np.random.Generator,
-               space_of) -> object | None:
+def pushed_off(
+    w: np.ndarray, body, radius: float, rng: np.random.Generator, space_of
+) -> object | None:
     """A feasible space around contacts w: small random pushes until the fingers are free."""
     for _ in range(500):
         space = space_of(w + rng.normal(0.0, 1e-3, w.shape))
@@ -219,8 +231,11 @@ def main() -> None:
     ap.add_argument("--from", dest="plan", default=None, help="seed: a plan's first waypoint")
     ap.add_argument("--iters", type=int, default=1000, help="verifier calls per seed")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--free-yaw", action="store_true",
-                    help="with --robot: search each gripper's yaw too (any fixed angle)")
+    ap.add_argument(
+        "--free-yaw",
+        action="store_true",
+        help="with --robot: search each gripper's yaw too (any fixed angle)",
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     obj = load_object(args.object)
@@ -248,8 +263,9 @@ def main() -> None:
         if gc is not None:
             cands = gripper_grasp_candidates(om, cands, gc, gap)
         for c in cands:
-            seeds.append((f"facets {tuple(c.facets)}",
-                          contacts(om.facets, tuple(c.facets), c.rho) / CM))
+            seeds.append(
+                (f"facets {tuple(c.facets)}", contacts(om.facets, tuple(c.facets), c.rho) / CM)
+            )
     rng = np.random.default_rng(args.seed)
     score = Scorer(obj, radius)
     t0 = time.perf_counter()
@@ -263,18 +279,29 @@ def main() -> None:
         half = math.floor(best / STEP_DEG + 1e-6) * STEP_DEG if best >= 0 else None
         rows.append({"seed": name, "half_range_deg": half, "start": fingers.tolist()})
         if not args.json:
-            print(f"{name}: start cage with the goal axis free: "
-                  + (f"+-{half:.1f} deg" if half is not None else "none found"), flush=True)
+            print(
+                f"{name}: start cage with the goal axis free: "
+                + (f"+-{half:.1f} deg" if half is not None else "none found"),
+                flush=True,
+            )
     found = [r["half_range_deg"] for r in rows if r["half_range_deg"] is not None]
-    summary = {"object": args.object, "robot": args.robot, "fingers": args.fingers,
-               "iters_per_seed": args.iters, "verifier_calls": score.calls,
-               "time_s": round(time.perf_counter() - t0, 1),
-               "best_half_range_deg": max(found) if found else None, "seeds": rows}
+    summary = {
+        "object": args.object,
+        "robot": args.robot,
+        "fingers": args.fingers,
+        "iters_per_seed": args.iters,
+        "verifier_calls": score.calls,
+        "time_s": round(time.perf_counter() - t0, 1),
+        "best_half_range_deg": max(found) if found else None,
+        "seeds": rows,
+    }
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"best +-{summary['best_half_range_deg']} deg over {len(rows)} seeds, "
-              f"{score.calls} verifier calls, {summary['time_s']} s")
+        print(
+            f"best +-{summary['best_half_range_deg']} deg over {len(rows)} seeds, "
+            f"{score.calls} verifier calls, {summary['time_s']} s"
+        )
 
 
 if __name__ == "__main__":

@@ -98,9 +98,13 @@ class BagRecorder:
 
     def _connect(self, topic: str):
         msgtype, qos = self._specs[topic]
-        return self._writer.add_connection(topic, msgtype, typestore=TYPESTORE,
-                                           serialization_format="cdr",
-                                           offered_qos_profiles=[qos])
+        return self._writer.add_connection(
+            topic,
+            msgtype,
+            typestore=TYPESTORE,
+            serialization_format="cdr",
+            offered_qos_profiles=[qos],
+        )
 
     def split(self, path: str | Path) -> dict[str, int]:
         """Finish this bag and go on recording into a new one at `path`, with the same

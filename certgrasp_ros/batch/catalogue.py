@@ -73,8 +73,9 @@ def random_catalogue(spec: str) -> list[Entry]:
         if vertices is None:
             entries.append(Entry(name, None, "no acceptable random polygon in 10000 draws"))
             continue
-        entries.append(Entry(name, object_from_polygon(np.round(vertices, 7), name,
-                                                       source=f"{spec}#{k}")))
+        entries.append(
+            Entry(name, object_from_polygon(np.round(vertices, 7), name, source=f"{spec}#{k}"))
+        )
     return entries
 
 
@@ -86,8 +87,7 @@ def plan_file_name(name: str) -> str:
 def _directory(path: Path) -> list[Entry]:
     from certgrasp_ros.geometry.objects import load_object
 
-    files = sorted(p for p in path.iterdir()
-                   if p.is_file() and p.suffix.lower() in OBJECT_SUFFIXES)
+    files = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in OBJECT_SUFFIXES)
     if not files:
         raise InputError(f"{path}: no object files (*.yaml, *.yml, *.json) in this directory")
     stems = [p.stem for p in files]
@@ -121,15 +121,19 @@ def _yaml_catalogue(path: Path) -> list[Entry]:
     if isinstance(data, Mapping) and isinstance(data.get("objects"), Mapping):
         data = data["objects"]
     if not isinstance(data, Mapping) or not data:
-        raise InputError(f"{path}: a catalogue maps object names to {{polygon: ...}} or "
-                         "{pieces: ...} (at the top level or under 'objects:')")
+        raise InputError(
+            f"{path}: a catalogue maps object names to {{polygon: ...}} or "
+            "{pieces: ...} (at the top level or under 'objects:')"
+        )
     entries = []
     for key, value in data.items():
         name = str(key)
         try:
             if not isinstance(value, Mapping):
-                raise InputError(f"object '{name}': expected a mapping with 'polygon' or "
-                                 f"'pieces', got {type(value).__name__}")
+                raise InputError(
+                    f"object '{name}': expected a mapping with 'polygon' or "
+                    f"'pieces', got {type(value).__name__}"
+                )
             obj = object_from_dict({**value, "name": name}, source=f"{path}#{name}")
         except InputError as exc:
             entries.append(Entry(name, None, str(exc)))
@@ -151,7 +155,12 @@ def _unique_plan_files(entries: list[Entry]) -> list[Entry]:
     for entry in entries:
         file_name = plan_file_name(entry.name).lower()
         if file_name in seen and entry.obj is not None:
-            entry.obj, entry.error = None, (f"plan file name {plan_file_name(entry.name)} "
-                                            f"clashes with object '{seen[file_name]}'; rename it")
+            entry.obj, entry.error = (
+                None,
+                (
+                    f"plan file name {plan_file_name(entry.name)} "
+                    f"clashes with object '{seen[file_name]}'; rename it"
+                ),
+            )
         seen.setdefault(file_name, entry.name)
     return entries

@@ -49,19 +49,31 @@ def run_job(name: str, obj, settings: JobSettings) -> dict:
             reason = str(exc)
         else:
             where = traceback.extract_tb(exc.__traceback__)[-1]
-            reason = (f"planner error: {type(exc).__name__}: {exc} "
-                      f"({where.filename.rsplit('/', 1)[-1]}:{where.lineno})")
-        return failure(name, reason, total_time_s=time.perf_counter() - t0,
-                       theta_deg=settings.theta_deg)
+            reason = (
+                f"planner error: {type(exc).__name__}: {exc} "
+                f"({where.filename.rsplit('/', 1)[-1]}:{where.lineno})"
+            )
+        return failure(
+            name, reason, total_time_s=time.perf_counter() - t0, theta_deg=settings.theta_deg
+        )
 
 
-def failure(name: str, reason: str, total_time_s: float | None = None,
-            theta_deg: float | None = None) -> dict:
+def failure(
+    name: str, reason: str, total_time_s: float | None = None, theta_deg: float | None = None
+) -> dict:
     """The result of an object that was not planned (bad input, a worker that died)."""
-    return {"object": name, "certified": False, "reason": reason, "theta_deg": theta_deg,
-            "time_to_certified_s": None,
-            "total_time_s": None if total_time_s is None else round(total_time_s, 3),
-            "q0_theta_range_deg": None, "inner_box": None, "solver": "", "plan": None}
+    return {
+        "object": name,
+        "certified": False,
+        "reason": reason,
+        "theta_deg": theta_deg,
+        "time_to_certified_s": None,
+        "total_time_s": None if total_time_s is None else round(total_time_s, 3),
+        "q0_theta_range_deg": None,
+        "inner_box": None,
+        "solver": "",
+        "plan": None,
+    }
 
 
 def _plan(name: str, obj, settings: JobSettings, t0: float) -> dict:
@@ -76,7 +88,8 @@ def _plan(name: str, obj, settings: JobSettings, t0: float) -> dict:
     certified = outcome.certified
     solver = result.solver or {}
     return {
-        "object": name, "certified": certified,
+        "object": name,
+        "certified": certified,
         "reason": "" if certified else outcome.reason,
         "theta_deg": outcome.theta_deg,
         "time_to_certified_s": round(elapsed, 3) if certified else None,

@@ -24,8 +24,12 @@ POLL_S = 0.5
 STOP_GRACE_S = 5.0  # a worker asked to stop (SIGTERM) gets this long before SIGKILL
 
 
-def run_local(jobs: list[tuple[str, object]], settings: JobSettings, workers: int,
-              job_fn: Callable[[str, object, JobSettings], dict] = run_job) -> Iterator[dict]:
+def run_local(
+    jobs: list[tuple[str, object]],
+    settings: JobSettings,
+    workers: int,
+    job_fn: Callable[[str, object, JobSettings], dict] = run_job,
+) -> Iterator[dict]:
     """Results of `job_fn(name, obj, settings)` for every (name, obj), in completion order.
 
     Closing the iterator (or an exception in the caller, KeyboardInterrupt included) stops
@@ -57,13 +61,19 @@ def run_local(jobs: list[tuple[str, object]], settings: JobSettings, workers: in
                 if died and tries == 0:
                     pending.appendleft((name, obj, 1))  # planned again first, by a new worker
                 elif died:
-                    yield failure(name, "worker process died twice while planning this "
-                                        f"object ({_exit_text(code)})",
-                                  theta_deg=settings.theta_deg)
+                    yield failure(
+                        name,
+                        "worker process died twice while planning this "
+                        f"object ({_exit_text(code)})",
+                        theta_deg=settings.theta_deg,
+                    )
                 else:
-                    yield failure(name, f"stopped after {settings.hard_limit():.0f} s, past "
-                                        "the time limit and the planner's grace",
-                                  theta_deg=settings.theta_deg)
+                    yield failure(
+                        name,
+                        f"stopped after {settings.hard_limit():.0f} s, past "
+                        "the time limit and the planner's grace",
+                        theta_deg=settings.theta_deg,
+                    )
     finally:
         for slot in slots:
             slot.stop()
@@ -74,8 +84,9 @@ class _Slot:
 
     def __init__(self, ctx, job_fn) -> None:
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker_main, args=(child, job_fn),
-                                   name="certgrasp-batch-worker", daemon=False)
+        self.process = ctx.Process(
+            target=_worker_main, args=(child, job_fn), name="certgrasp-batch-worker", daemon=False
+        )
         # Started with SIGINT ignored (inherited through exec, kept by Python): a Ctrl-C
         # reaches the whole process group, and only the driver decides what stops.
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -29,8 +29,10 @@ def connect(address: str) -> None:
     try:
         import ray
     except ImportError:
-        raise InputError("--ray needs Ray: pip install '.[ray]' (in the certgrasp_ros "
-                         "source tree) on every machine of the cluster") from None
+        raise InputError(
+            "--ray needs Ray: pip install '.[ray]' (in the certgrasp_ros "
+            "source tree) on every machine of the cluster"
+        ) from None
     _check_reachable(address)
     if ray.is_initialized():
         return
@@ -52,12 +54,16 @@ def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
     try:
         socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
     except OSError as exc:
-        raise InputError(f"--ray {address}: cannot reach the Ray head ({exc.strerror or exc})"
-                         ) from None
+        raise InputError(
+            f"--ray {address}: cannot reach the Ray head ({exc.strerror or exc})"
+        ) from None
 
 
-def run_ray(jobs: list[tuple[str, object]], settings: JobSettings,
-            job_fn: Callable[[str, object, JobSettings], dict] = run_job) -> Iterator[dict]:
+def run_ray(
+    jobs: list[tuple[str, object]],
+    settings: JobSettings,
+    job_fn: Callable[[str, object, JobSettings], dict] = run_job,
+) -> Iterator[dict]:
     """Results of `job_fn(name, obj, settings)` as Ray tasks, in completion order; closing
     the iterator cancels the tasks still in flight."""
     import ray
@@ -79,16 +85,21 @@ def run_ray(jobs: list[tuple[str, object]], settings: JobSettings,
                     yield ray.get(ref)
                 except ray.exceptions.RayError as exc:
                     first = (str(exc).strip().splitlines() or [""])[0]
-                    yield failure(name, f"Ray task failed after {RETRIES} re-run "
-                                        f"({type(exc).__name__}: {first})",
-                                  theta_deg=settings.theta_deg)
+                    yield failure(
+                        name,
+                        f"Ray task failed after {RETRIES} re-run ({type(exc).__name__}: {first})",
+                        theta_deg=settings.theta_deg,
+                    )
             now = time.perf_counter()
             for ref, (name, submitted) in list(in_flight.items()):
                 if now - submitted > limit:
                     ray.cancel(ref, force=True)
                     del in_flight[ref]
-                    yield failure(name, f"stopped after {limit:.0f} s, past the time limit "
-                                        "and the planner's grace", theta_deg=settings.theta_deg)
+                    yield failure(
+                        name,
+                        f"stopped after {limit:.0f} s, past the time limit and the planner's grace",
+                        theta_deg=settings.theta_deg,
+                    )
     finally:
         for ref in in_flight:
             ray.cancel(ref, force=True)

@@ -22,10 +22,24 @@ from certgrasp_ros.errors import InputError
 RESULTS = "results.csv"
 PLANS = "plans"
 SETTINGS = "batch.json"  # the INPUT and options a resumed batch must match
-COLUMNS = ("object", "certified", "reason", "theta_deg", "time_to_certified_s",
-           "total_time_s", "q0_theta_min_deg", "q0_theta_max_deg", "box_x_min_m",
-           "box_x_max_m", "box_y_min_m", "box_y_max_m", "box_theta_min_deg",
-           "box_theta_max_deg", "solver", "plan_file")
+COLUMNS = (
+    "object",
+    "certified",
+    "reason",
+    "theta_deg",
+    "time_to_certified_s",
+    "total_time_s",
+    "q0_theta_min_deg",
+    "q0_theta_max_deg",
+    "box_x_min_m",
+    "box_x_max_m",
+    "box_y_min_m",
+    "box_y_max_m",
+    "box_theta_min_deg",
+    "box_theta_max_deg",
+    "solver",
+    "plan_file",
+)
 
 
 @dataclass
@@ -48,8 +62,10 @@ def to_row(result: dict, plan_file: str) -> dict:
         "theta_deg": result.get("theta_deg"),
         "time_to_certified_s": result.get("time_to_certified_s"),
         "total_time_s": result.get("total_time_s"),
-        "q0_theta_min_deg": _round(theta[0], 3), "q0_theta_max_deg": _round(theta[1], 3),
-        "solver": result.get("solver") or "", "plan_file": plan_file,
+        "q0_theta_min_deg": _round(theta[0], 3),
+        "q0_theta_max_deg": _round(theta[1], 3),
+        "solver": result.get("solver") or "",
+        "plan_file": plan_file,
     }
     for key, unit in (("x", "m"), ("y", "m"), ("theta", "deg")):
         lo, hi = box.get(key if key != "theta" else "theta_deg") or (None, None)
@@ -66,9 +82,12 @@ def check_settings(out_dir: Path, settings: dict, resume: bool) -> None:
     results = out_dir / RESULTS
     if not resume:
         if results.exists() and results.read_text(errors="replace").strip() not in (
-                "", ",".join(COLUMNS)):  # anything beyond the header
-            raise InputError(f"{results} exists: pass --resume to continue that batch, or "
-                             "choose another -o")
+            "",
+            ",".join(COLUMNS),
+        ):  # anything beyond the header
+            raise InputError(
+                f"{results} exists: pass --resume to continue that batch, or choose another -o"
+            )
         _write_atomic(path, json.dumps(settings, indent=2) + "\n")
         return
     if not path.exists():
@@ -145,7 +164,7 @@ class ResultsWriter:
     def _append(self, text: str) -> None:
         data = text.encode("utf-8")
         while data:  # one write(2) for a row in practice; a short write is continued
-            data = data[os.write(self._fd, data):]
+            data = data[os.write(self._fd, data) :]
         os.fsync(self._fd)
 
 

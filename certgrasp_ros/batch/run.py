@@ -64,8 +64,9 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
-def run_batch(options: BatchOptions,
-              job_fn: Callable[[str, object, JobSettings], dict] = run_job) -> BatchSummary:
+def run_batch(
+    options: BatchOptions, job_fn: Callable[[str, object, JobSettings], dict] = run_job
+) -> BatchSummary:
     """Plan every object of `options.input` not yet in `options.out_dir`; InputError for a
     bad INPUT or option (nothing is planned then). A KeyboardInterrupt (or SIGTERM) stops
     the batch with the rows written so far and `interrupted` set."""
@@ -76,9 +77,16 @@ def run_batch(options: BatchOptions,
 
         connect(options.ray)
     out_dir = Path(options.out_dir)
-    check_settings(out_dir, {"input": options.input, "theta_deg": options.theta_deg,
-                             "robot": options.robot, "time_limit_s": options.time_limit},
-                   options.resume)
+    check_settings(
+        out_dir,
+        {
+            "input": options.input,
+            "theta_deg": options.theta_deg,
+            "robot": options.robot,
+            "time_limit_s": options.time_limit,
+        },
+        options.resume,
+    )
     existing = read_existing(out_dir) if options.resume else None
     rows = dict(existing.rows) if existing else {}
     writer = ResultsWriter(out_dir)
@@ -86,8 +94,9 @@ def run_batch(options: BatchOptions,
     todo = [entry for entry in entries if entry.name not in rows]
     for entry in todo:
         if entry.obj is None:  # bad object: its row now, no worker needed
-            rows[entry.name] = writer.write(failure(entry.name, entry.error,
-                                                    theta_deg=options.theta_deg), "")
+            rows[entry.name] = writer.write(
+                failure(entry.name, entry.error, theta_deg=options.theta_deg), ""
+            )
     jobs = [(entry.name, entry.obj) for entry in todo if entry.obj is not None]
     skipped = len(entries) - len(todo)
     bar = _progress(len(entries), len(entries) - len(jobs), options.progress)
@@ -108,8 +117,9 @@ def run_batch(options: BatchOptions,
         for result in results:
             rows[result["object"]] = writer.write(result, plan_file_name(result["object"]))
             planned += 1
-            bar.set_postfix_str(f"{sum(r['certified'] == 'true' for r in rows.values())} "
-                                "certified", refresh=False)
+            bar.set_postfix_str(
+                f"{sum(r['certified'] == 'true' for r in rows.values())} certified", refresh=False
+            )
             bar.update(1)
     except KeyboardInterrupt:
         interrupted = True
@@ -121,8 +131,17 @@ def run_batch(options: BatchOptions,
         writer.close()
         bar.close()
     elapsed = time.perf_counter() - t0
-    return _summary(names, rows, planned, elapsed, runner, skipped,
-                    existing.dropped if existing else 0, interrupted, out_dir / RESULTS)
+    return _summary(
+        names,
+        rows,
+        planned,
+        elapsed,
+        runner,
+        skipped,
+        existing.dropped if existing else 0,
+        interrupted,
+        out_dir / RESULTS,
+    )
 
 
 def _settings(options: BatchOptions) -> tuple[JobSettings, str]:
@@ -136,11 +155,14 @@ def _settings(options: BatchOptions) -> tuple[JobSettings, str]:
         robot_gripper_constraints(options.robot)
     if options.ray:
         if options.workers is not None:
-            raise InputError("--workers is for local runs; a Ray batch runs one task per CPU "
-                             "of the cluster")
+            raise InputError(
+                "--workers is for local runs; a Ray batch runs one task per CPU of the cluster"
+            )
         # one CPU per task and one planner worker in it: the cluster's CPUs are the pool
-        return (JobSettings(options.theta_deg, options.robot, options.time_limit, 1),
-                f"Ray tasks ({options.ray})")
+        return (
+            JobSettings(options.theta_deg, options.robot, options.time_limit, 1),
+            f"Ray tasks ({options.ray})",
+        )
     n = cores()
     if options.workers is None:
         options.workers = n
@@ -148,38 +170,59 @@ def _settings(options: BatchOptions) -> tuple[JobSettings, str]:
         raise InputError(f"--workers must be >= 1 (got {options.workers})")
     # The planner runs attempts in parallel itself; together they use the cores once.
     planner = max(1, n // options.workers)
-    return (JobSettings(options.theta_deg, options.robot, options.time_limit, planner),
-            f"{options.workers} local worker{'s' if options.workers > 1 else ''} "
-            f"(planner: {planner} each)")
+    return (
+        JobSettings(options.theta_deg, options.robot, options.time_limit, planner),
+        f"{options.workers} local worker{'s' if options.workers > 1 else ''} "
+        f"(planner: {planner} each)",
+    )
 
 
-def _summary(names, rows, planned, elapsed, runner, skipped, dropped, interrupted,
-             results_path) -> BatchSummary:
+def _summary(
+    names, rows, planned, elapsed, runner, skipped, dropped, interrupted, results_path
+) -> BatchSummary:
     done = [rows[n] for n in names if n in rows]
     certified = [r for r in done if r["certified"] == "true"]
     times = [float(r["time_to_certified_s"]) for r in certified if r["time_to_certified_s"]]
-    failed = [{"object": r["object"], "reason": r["reason"]} for r in done
-              if r["certified"] != "true"]
+    failed = [
+        {"object": r["object"], "reason": r["reason"]} for r in done if r["certified"] != "true"
+    ]
     return BatchSummary(
-        objects=len(names), certified=len(certified), failed=failed,
+        objects=len(names),
+        certified=len(certified),
+        failed=failed,
         median_time_to_certified_s=round(statistics.median(times), 3) if times else None,
         worst_time_to_certified_s=round(max(times), 3) if times else None,
-        planned_now=planned, elapsed_s=round(elapsed, 2),
+        planned_now=planned,
+        elapsed_s=round(elapsed, 2),
         objects_per_minute=round(60.0 * planned / elapsed, 2) if planned and elapsed else None,
-        runner=runner, skipped=skipped, dropped=dropped, interrupted=interrupted,
-        results=str(results_path), extra={"done": len(done)})
+        runner=runner,
+        skipped=skipped,
+        dropped=dropped,
+        interrupted=interrupted,
+        results=str(results_path),
+        extra={"done": len(done)},
+    )
 
 
 def _progress(total: int, initial: int, enabled: bool):
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, unit="obj", desc="certgrasp batch",
-                file=sys.stderr, disable=not enabled, dynamic_ncols=True, mininterval=0.5)
+    return tqdm(
+        total=total,
+        initial=initial,
+        unit="obj",
+        desc="certgrasp batch",
+        file=sys.stderr,
+        disable=not enabled,
+        dynamic_ncols=True,
+        mininterval=0.5,
+    )
 
 
 def _sigterm_as_interrupt():
     """SIGTERM stops the batch as Ctrl-C does (rows kept, workers stopped); the previous
     handler is returned for restoring."""
+
     def handler(*_):
         raise KeyboardInterrupt
 

@@ -48,8 +48,7 @@ def main(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.latch_wait) and args.latch_wait >= 0):
             raise InputError(f"--latch-wait must be a number >= 0, got {args.latch_wait:g}")
     if args.action == "record":
-        if args.duration is not None and not (math.isfinite(args.duration)
-                                              and args.duration > 0):
+        if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
             raise InputError(f"--duration must be a positive number, got {args.duration:g}")
         from certgrasp_ros.file_io import check_new_directory
 
@@ -101,13 +100,13 @@ def main(args: argparse.Namespace) -> int:
 def _stop_on_signals() -> dict:
     """SIGINT and SIGTERM raise KeyboardInterrupt (also when the shell started us with
     SIGINT ignored, as it does for `cmd &` in a script); returns the handlers replaced."""
+
     def interrupt(signum, frame):
         raise KeyboardInterrupt
 
     if threading.current_thread() is not threading.main_thread():
         return {}
-    return {signum: signal.signal(signum, interrupt)
-            for signum in (signal.SIGINT, signal.SIGTERM)}
+    return {signum: signal.signal(signum, interrupt) for signum in (signal.SIGINT, signal.SIGTERM)}
 
 
 def _record(node, spinner: threading.Thread, args: argparse.Namespace) -> int:

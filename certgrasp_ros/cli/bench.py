@@ -23,27 +23,61 @@ SIM_TRIALS = 100  # initial poses per certified plan with --simulate
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--theta", type=float, default=22.5, metavar="DEG",
-                        help="rotation range +-DEG (default 22.5)")
-    parser.add_argument("--objects", default=None, metavar="NAME,...",
-                        help="objects to plan (default: the benchmark set T, rpg01..rpg12)")
-    parser.add_argument("--fingers", type=int, default=4, metavar="N",
-                        help="point fingers, 4 to 8 (default 4; the thin bar needs 6)")
-    parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
-                        help="per-object planning limit (default 60)")
-    parser.add_argument("--plot", default="bench/results/bench.png", metavar="FILE",
-                        help="plot file (default bench/results/bench.png; 'none' to skip)")
-    parser.add_argument("--robot", default=None, metavar="NAME",
-                        help="plan with the robot's gripper constraints (config/NAME.yaml); an "
-                             "object counts as certified only with an executable joint "
-                             "trajectory, as in `certgrasp plan --robot`")
-    parser.add_argument("--q0", default=None, metavar="x1,x2,y1,y2,th1,th2",
-                        help="plan every object for this box of initial poses (m, deg), as "
-                             "`certgrasp plan --q0`: certified only if the verifier's Q0 "
-                             "holds it")
-    parser.add_argument("--simulate", action="store_true",
-                        help=f"also simulate each certified plan from {SIM_TRIALS} initial "
-                             "poses in its Q0 (MuJoCo, frictionless) and add the success rate")
+    parser.add_argument(
+        "--theta",
+        type=float,
+        default=22.5,
+        metavar="DEG",
+        help="rotation range +-DEG (default 22.5)",
+    )
+    parser.add_argument(
+        "--objects",
+        default=None,
+        metavar="NAME,...",
+        help="objects to plan (default: the benchmark set T, rpg01..rpg12)",
+    )
+    parser.add_argument(
+        "--fingers",
+        type=int,
+        default=4,
+        metavar="N",
+        help="point fingers, 4 to 8 (default 4; the thin bar needs 6)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="per-object planning limit (default 60)",
+    )
+    parser.add_argument(
+        "--plot",
+        default="bench/results/bench.png",
+        metavar="FILE",
+        help="plot file (default bench/results/bench.png; 'none' to skip)",
+    )
+    parser.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help="plan with the robot's gripper constraints (config/NAME.yaml); an "
+        "object counts as certified only with an executable joint "
+        "trajectory, as in `certgrasp plan --robot`",
+    )
+    parser.add_argument(
+        "--q0",
+        default=None,
+        metavar="x1,x2,y1,y2,th1,th2",
+        help="plan every object for this box of initial poses (m, deg), as "
+        "`certgrasp plan --q0`: certified only if the verifier's Q0 "
+        "holds it",
+    )
+    parser.add_argument(
+        "--simulate",
+        action="store_true",
+        help=f"also simulate each certified plan from {SIM_TRIALS} initial "
+        "poses in its Q0 (MuJoCo, frictionless) and add the success rate",
+    )
 
 
 def machine() -> dict:
@@ -58,8 +92,13 @@ def machine() -> dict:
                     break
     except OSError:
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "casadi": casadi.__version__, "platform": platform.platform()}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "casadi": casadi.__version__,
+        "platform": platform.platform(),
+    }
 
 
 def simulate_row(plan: dict, name: str) -> dict:
@@ -69,14 +108,19 @@ def simulate_row(plan: dict, name: str) -> dict:
     t0 = time.perf_counter()
     _, outcome = simulate_plan(plan_from_dict(plan, name), SIM_TRIALS, seed=0)
     s = outcome.summary()
-    keys = ("trials", "success_rate", "median_error_l1", "max_error_l1", "immobilised",
-            "jammed")
+    keys = ("trials", "success_rate", "median_error_l1", "max_error_l1", "immobilised", "jammed")
     return {**{k: s[k] for k in keys}, "time_s": round(time.perf_counter() - t0, 2)}
 
 
-def run_object(name: str, theta_deg: float, time_limit: float,
-               simulate: bool = False, robot: str | None = None,
-               q0_box: tuple[float, ...] | None = None, fingers: int = 4) -> dict:
+def run_object(
+    name: str,
+    theta_deg: float,
+    time_limit: float,
+    simulate: bool = False,
+    robot: str | None = None,
+    q0_box: tuple[float, ...] | None = None,
+    fingers: int = 4,
+) -> dict:
     """One benchmark row. With a robot the trajectory's IK and checks count in the times:
     a certified plan the arms cannot execute is no use on that robot."""
     from certgrasp_ros import api
@@ -86,9 +130,12 @@ def run_object(name: str, theta_deg: float, time_limit: float,
     obj = load_object(name)
     gc = api.robot_gripper_constraints(robot) if robot else None
     t0 = time.perf_counter()  # the object and the robot's constraints are not the planner's
-    outcome = api.plan(obj, PlanOptions(fingers=fingers, time_limit=time_limit, q0_box=q0_box,
-                                        gripper_constraints=gc),
-                       theta_deg=theta_deg, robot=robot)
+    outcome = api.plan(
+        obj,
+        PlanOptions(fingers=fingers, time_limit=time_limit, q0_box=q0_box, gripper_constraints=gc),
+        theta_deg=theta_deg,
+        robot=robot,
+    )
     res, plan = outcome.result, outcome.plan
     certified, reason = outcome.certified, outcome.reason
     total = time.perf_counter() - t0
@@ -128,8 +175,11 @@ def main(args: argparse.Namespace) -> int:
 
         check_output_file(plot, "--plot")
     q0_box = parse_q0_box(args.q0, args.theta)
-    names = benchmark_names() if not args.objects else [
-        n.strip() for n in args.objects.split(",") if n.strip()]
+    names = (
+        benchmark_names()
+        if not args.objects
+        else [n.strip() for n in args.objects.split(",") if n.strip()]
+    )
     if not names:
         raise InputError("--objects: no object names given")
     if args.robot:  # a bad robot name fails before any planning
@@ -138,20 +188,27 @@ def main(args: argparse.Namespace) -> int:
         robot_gripper_constraints(args.robot)
     results = []
     for name in names:
-        row = run_object(name, args.theta, args.time_limit, args.simulate, args.robot, q0_box,
-                         args.fingers)
+        row = run_object(
+            name, args.theta, args.time_limit, args.simulate, args.robot, q0_box, args.fingers
+        )
         results.append(row)
         if not args.json:
             print(_row_text(row), flush=True)
     times = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
     median = statistics.median(times)
     worst = max(times)
-    out = {"machine": machine(), "theta_deg": args.theta, "fingers": args.fingers,
-           "robot": args.robot, "q0": args.q0,
-           "results": results,
-           "median_time_to_certified_s": round(median, 3),
-           "worst_time_to_certified_s": round(worst, 3),
-           "certified": sum(r["certified"] for r in results), "objects": len(results)}
+    out = {
+        "machine": machine(),
+        "theta_deg": args.theta,
+        "fingers": args.fingers,
+        "robot": args.robot,
+        "q0": args.q0,
+        "results": results,
+        "median_time_to_certified_s": round(median, 3),
+        "worst_time_to_certified_s": round(worst, 3),
+        "certified": sum(r["certified"] for r in results),
+        "objects": len(results),
+    }
     if plot:
         from certgrasp_ros.file_io import write_with
 
@@ -163,36 +220,48 @@ def main(args: argparse.Namespace) -> int:
         on = f" on {args.robot} (with an executable joint trajectory)" if args.robot else ""
         on += f", Q0 holding the box {args.q0}" if args.q0 else ""
         on += f" with {args.fingers} fingers" if args.fingers != 4 else ""
-        print(f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg{on}; time to certified: "
-              f"median {median:.2f} s, worst {worst:.2f} s"
-              + ("" if n_ok == len(results) else " (uncertified objects count their total)"))
+        print(
+            f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg{on}; time to certified: "
+            f"median {median:.2f} s, worst {worst:.2f} s"
+            + ("" if n_ok == len(results) else " (uncertified objects count their total)")
+        )
         sims = [r["simulation"] for r in results if r.get("simulation")]
         if sims:
             ok = sum(round(s_["success_rate"] * s_["trials"]) for s_ in sims)
-            print(f"simulated (MuJoCo, frictionless): {ok}/{sum(s_['trials'] for s_ in sims)} "
-                  f"trials of {len(sims)} certified plans within 2 mm / 1 deg")
+            print(
+                f"simulated (MuJoCo, frictionless): {ok}/{sum(s_['trials'] for s_ in sims)} "
+                f"trials of {len(sims)} certified plans within 2 mm / 1 deg"
+            )
         m = out["machine"]
-        print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, "
-              f"CasADi {m['casadi']}", file=sys.stdout)
+        print(
+            f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, CasADi {m['casadi']}",
+            file=sys.stdout,
+        )
     return 0
 
 
 def _row_text(r: dict) -> str:
     if not r["certified"]:
-        return (f"{r['object']:>10}  NOT certified  total {r['total_time_s']:6.2f} s  "
-                f"({r['reason']})")
+        return (
+            f"{r['object']:>10}  NOT certified  total {r['total_time_s']:6.2f} s  ({r['reason']})"
+        )
     lo, hi = r["theta_range_deg"]
     g_lo, g_hi = r.get("goal_theta_range_deg") or (lo, hi)
     at_goal = f" (goal [{g_lo:.1f}, {g_hi:.1f}])" if (g_lo, g_hi) != (lo, hi) else ""
     box = r["inner_box"]
-    size = (f"{1e3 * (box['x'][1] - box['x'][0]):.1f} x {1e3 * (box['y'][1] - box['y'][0]):.1f}"
-            f" mm x {box['theta_deg'][1] - box['theta_deg'][0]:.0f} deg" if box else "-")
+    size = (
+        f"{1e3 * (box['x'][1] - box['x'][0]):.1f} x {1e3 * (box['y'][1] - box['y'][0]):.1f}"
+        f" mm x {box['theta_deg'][1] - box['theta_deg'][0]:.0f} deg"
+        if box
+        else "-"
+    )
     sim = r.get("simulation")
-    sim_text = (f"  simulated {sim['success_rate'] * 100:.0f}% of {sim['trials']}" if sim
-                else "")
-    return (f"{r['object']:>10}  certified  {r['time_to_certified_s']:6.2f} s  total "
-            f"{r['total_time_s']:6.2f} s  cost {r['cost']:.2e}  Q0 theta [{lo:.1f}, {hi:.1f}]"
-            f"{at_goal}  box {size}  binaries {r['binaries']}{sim_text}")
+    sim_text = f"  simulated {sim['success_rate'] * 100:.0f}% of {sim['trials']}" if sim else ""
+    return (
+        f"{r['object']:>10}  certified  {r['time_to_certified_s']:6.2f} s  total "
+        f"{r['total_time_s']:6.2f} s  cost {r['cost']:.2e}  Q0 theta [{lo:.1f}, {hi:.1f}]"
+        f"{at_goal}  box {size}  binaries {r['binaries']}{sim_text}"
+    )
 
 
 def write_plot(results: list[dict], path: str, theta: float) -> None:

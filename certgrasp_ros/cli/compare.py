@@ -26,19 +26,40 @@ from certgrasp_ros.errors import InputError, NotCertifiedError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("object", metavar="OBJECT", nargs="?", default=None,
-                        help="benchmark name (T, rpg01, ...) or object file; optional with "
-                             "--plan")
-    parser.add_argument("--plan", metavar="PLAN.json", default=None,
-                        help="use this certified plan instead of planning OBJECT")
-    parser.add_argument("--theta", type=float, default=22.5, metavar="DEG",
-                        help="certified rotation range +-DEG when planning (default 22.5, as "
-                             "`certgrasp plan`)")
-    parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
-                        help="planning time limit (default 60)")
-    parser.add_argument("--baseline-grasp", choices=["search", "plan"], default="search",
-                        help="baseline grasp: best form-closure quality found independently "
-                             "(default, the paper's) or the plan's own final contacts")
+    parser.add_argument(
+        "object",
+        metavar="OBJECT",
+        nargs="?",
+        default=None,
+        help="benchmark name (T, rpg01, ...) or object file; optional with --plan",
+    )
+    parser.add_argument(
+        "--plan",
+        metavar="PLAN.json",
+        default=None,
+        help="use this certified plan instead of planning OBJECT",
+    )
+    parser.add_argument(
+        "--theta",
+        type=float,
+        default=22.5,
+        metavar="DEG",
+        help="certified rotation range +-DEG when planning (default 22.5, as `certgrasp plan`)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="planning time limit (default 60)",
+    )
+    parser.add_argument(
+        "--baseline-grasp",
+        choices=["search", "plan"],
+        default="search",
+        help="baseline grasp: best form-closure quality found independently "
+        "(default, the paper's) or the plan's own final contacts",
+    )
     add_simulation_arguments(parser)
 
 
@@ -51,8 +72,10 @@ def plan_object(name: str, theta_deg: float, time_limit: float):
     obj = load_object(name)  # the planner rejects a bad --theta / --time-limit itself
     result = plan_grasp(obj, PlanOptions(theta=math.radians(theta_deg), time_limit=time_limit))
     if not result.certified:
-        raise NotCertifiedError(f"{name} at +-{theta_deg:g} deg: {result.reason} (try a "
-                                "smaller --theta, or --plan PLAN.json)")
+        raise NotCertifiedError(
+            f"{name} at +-{theta_deg:g} deg: {result.reason} (try a "
+            "smaller --theta, or --plan PLAN.json)"
+        )
     return plan_from_dict(result.plan_dict(obj), name)
 
 
@@ -68,9 +91,15 @@ def main(args: argparse.Namespace) -> int:
             raise InputError(f"--plan is for object {plan.name!r}, not {args.object!r}")
     else:
         plan = plan_object(args.object, args.theta, args.time_limit)
-    poses, outcomes = compare_strategies(plan, args.trials, args.seed, friction=args.friction,
-                                         baseline_grasp=args.baseline_grasp, q0=args.q0,
-                                         trial_options=trial_options(args))
+    poses, outcomes = compare_strategies(
+        plan,
+        args.trials,
+        args.seed,
+        friction=args.friction,
+        baseline_grasp=args.baseline_grasp,
+        q0=args.q0,
+        trial_options=trial_options(args),
+    )
     certified, baseline = (o.summary() for o in outcomes)
     # Which naive grasp was reached: a symmetric object has tied best grasps (mirror
     # images) that can fare differently, so the comparison names the one it used.
@@ -78,23 +107,43 @@ def main(args: argparse.Namespace) -> int:
     if args.output:
         from certgrasp_ros.simulation.figure import write_comparison_figure
 
-        write_figure(args.output, write_comparison_figure, plan.pieces, plan.finger_radius,
-                     poses, outcomes, title=f"{plan.name}: {args.trials} initial poses in Q0")
+        write_figure(
+            args.output,
+            write_comparison_figure,
+            plan.pieces,
+            plan.finger_radius,
+            poses,
+            outcomes,
+            title=f"{plan.name}: {args.trials} initial poses in Q0",
+        )
     if args.json:
-        json.dump({"certified": certified, "baseline": baseline, "object": plan.name,
-                   "plan": args.plan, "seed": args.seed,
-                   "baseline_grasp": args.baseline_grasp, "baseline_fingers_m": contacts,
-                   "q0_sampler": args.q0}, sys.stdout,
-                  indent=2)
+        json.dump(
+            {
+                "certified": certified,
+                "baseline": baseline,
+                "object": plan.name,
+                "plan": args.plan,
+                "seed": args.seed,
+                "baseline_grasp": args.baseline_grasp,
+                "baseline_fingers_m": contacts,
+                "q0_sampler": args.q0,
+            },
+            sys.stdout,
+            indent=2,
+        )
         print()
     else:
         where = "the verifier's Q0" if args.q0 == "verifier" else "the certificate's Q0 box"
-        print(f"{plan.name}: {args.trials} initial poses from {where} "
-              f"(seed {args.seed}), fingers at {args.speed:g} mm/s")
+        print(
+            f"{plan.name}: {args.trials} initial poses from {where} "
+            f"(seed {args.seed}), fingers at {args.speed:g} mm/s"
+        )
         print(format_summary(certified))
         print(format_summary(baseline))
-        print("baseline final fingers (mm): "
-              + ", ".join(f"({x * 1e3:.1f}, {y * 1e3:.1f})" for x, y in contacts))
+        print(
+            "baseline final fingers (mm): "
+            + ", ".join(f"({x * 1e3:.1f}, {y * 1e3:.1f})" for x, y in contacts)
+        )
         if args.output:
             print(f"figure: {args.output}")
     return 0

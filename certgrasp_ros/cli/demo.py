@@ -424,9 +424,7 @@ def _subscribe(client: GraphClient) -> tuple[list[tuple[int, float]], object]:
     return commands, subscription
 
 
-def _connect_streams(
-    client: GraphClient, recorder, commands_sub, record_topics: list[str]
-) -> None:
+def _connect_streams(client: GraphClient, recorder, commands_sub, record_topics: list[str]) -> None:
     """Wait until the executor holds the trajectory and joint states, and its command
     stream reaches this client and the recorder."""
 

@@ -27,24 +27,47 @@ from certgrasp_ros.perception.q0_guidance import q0_of_plan_file
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("image", help="image file (PNG, JPEG, ...)")
-    parser.add_argument("--camera", metavar="CAMERA.yaml",
-                        help="camera-info YAML (default: the one named in the AprilTag config)")
-    parser.add_argument("--tag-size", type=float, metavar="M",
-                        help="tag edge in metres (outer black square), overrides the config")
+    parser.add_argument(
+        "--camera",
+        metavar="CAMERA.yaml",
+        help="camera-info YAML (default: the one named in the AprilTag config)",
+    )
+    parser.add_argument(
+        "--tag-size",
+        type=float,
+        metavar="M",
+        help="tag edge in metres (outer black square), overrides the config",
+    )
     parser.add_argument("--object", metavar="NAME", help="object whose tag to look for")
-    parser.add_argument("--config", metavar="APRILTAG.yaml",
-                        help="perception config (default: config/apriltag.yaml)")
-    parser.add_argument("--robot-config", metavar="ROBOT.yaml",
-                        help="robot config whose grasp_frame is the grasp plane (default "
-                        "config/yumi.yaml; 'none': the AprilTag config's grasp_frame)")
-    parser.add_argument("--plan", metavar="PLAN.json",
-                        help="certified plan: also say whether the object lies in its Q0 "
-                             "(re-verified; the object is the plan's)")
-    parser.add_argument("--gamma", type=float, metavar="G",
-                        help="decode intensities with this gamma instead of estimating it "
-                        "from each tag (2.2 sRGB-like, 1.0 linear)")
-    parser.add_argument("--rectified", action="store_true",
-                        help="the image is rectified: use the projection matrix P")
+    parser.add_argument(
+        "--config",
+        metavar="APRILTAG.yaml",
+        help="perception config (default: config/apriltag.yaml)",
+    )
+    parser.add_argument(
+        "--robot-config",
+        metavar="ROBOT.yaml",
+        help="robot config whose grasp_frame is the grasp plane (default "
+        "config/yumi.yaml; 'none': the AprilTag config's grasp_frame)",
+    )
+    parser.add_argument(
+        "--plan",
+        metavar="PLAN.json",
+        help="certified plan: also say whether the object lies in its Q0 "
+        "(re-verified; the object is the plan's)",
+    )
+    parser.add_argument(
+        "--gamma",
+        type=float,
+        metavar="G",
+        help="decode intensities with this gamma instead of estimating it "
+        "from each tag (2.2 sRGB-like, 1.0 linear)",
+    )
+    parser.add_argument(
+        "--rectified",
+        action="store_true",
+        help="the image is rectified: use the projection matrix P",
+    )
     parser.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -54,7 +77,8 @@ def main(args: argparse.Namespace) -> int:
         if not args.tag_size > 0:  # the range: TagTable
             raise InputError(f"--tag-size must be positive (metres), got {args.tag_size}")
         config.tags = dataclasses.replace(
-            config.tags, default_size=args.tag_size,
+            config.tags,
+            default_size=args.tag_size,
             sizes={i: args.tag_size for i in config.tags.sizes},
         )
     if args.gamma is not None:

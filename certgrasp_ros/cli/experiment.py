@@ -45,24 +45,49 @@ TERMINAL = ("succeeded", "aborted", "cancelled")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("object", help="benchmark name (T, rpg01, ..., square) or object file")
     parser.add_argument("--robot", default="yumi", help="robot configuration (default yumi)")
-    parser.add_argument("--placements", type=int, default=10,
-                        help="placements inside the certified Q0 (default 10)")
-    parser.add_argument("--outside", type=int, default=0,
-                        help="placements just outside Q0, which must be refused (default 0)")
+    parser.add_argument(
+        "--placements", type=int, default=10, help="placements inside the certified Q0 (default 10)"
+    )
+    parser.add_argument(
+        "--outside",
+        type=int,
+        default=0,
+        help="placements just outside Q0, which must be refused (default 0)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the placements")
-    parser.add_argument("--friction", type=float, default=0.0,
-                        help="finger-object friction in the twin (default 0, frictionless)")
-    parser.add_argument("--theta", type=float, default=0.0,
-                        help="rotational range +-DEG to plan (default: the widest certified)")
+    parser.add_argument(
+        "--friction",
+        type=float,
+        default=0.0,
+        help="finger-object friction in the twin (default 0, frictionless)",
+    )
+    parser.add_argument(
+        "--theta",
+        type=float,
+        default=0.0,
+        help="rotational range +-DEG to plan (default: the widest certified)",
+    )
     parser.add_argument("--steps", type=int, default=5, help="time steps N_T (default 5)")
-    parser.add_argument("--q0", default="", metavar="x1,x2,y1,y2,th1,th2",
-                        help="box of initial poses the plan must hold (m, deg)")
-    parser.add_argument("--time-limit", type=float, default=60.0,
-                        help="planner time limit per range (s, default 60)")
-    parser.add_argument("--plan-file", default=None,
-                        help="use this plan (re-verified by the planner node) instead of planning")
-    parser.add_argument("-o", "--out", required=True,
-                        help="output directory (must be new or empty)")
+    parser.add_argument(
+        "--q0",
+        default="",
+        metavar="x1,x2,y1,y2,th1,th2",
+        help="box of initial poses the plan must hold (m, deg)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        default=60.0,
+        help="planner time limit per range (s, default 60)",
+    )
+    parser.add_argument(
+        "--plan-file",
+        default=None,
+        help="use this plan (re-verified by the planner node) instead of planning",
+    )
+    parser.add_argument(
+        "-o", "--out", required=True, help="output directory (must be new or empty)"
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--timeout", type=float, default=900.0, help="give up after S seconds")
 
@@ -100,18 +125,29 @@ def main(args: argparse.Namespace) -> int:
     _PROGRESS["stream"] = sys.stderr if args.json else sys.stdout
     (out / "logs").mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    planner = {"object": args.object, "steps": str(args.steps),
-               "theta_range_deg": repr(float(args.theta)), "robot": args.robot,
-               "time_limit_s": repr(float(args.time_limit)),
-               "output_dir": str((out / "plans").resolve())}
+    planner = {
+        "object": args.object,
+        "steps": str(args.steps),
+        "theta_range_deg": repr(float(args.theta)),
+        "robot": args.robot,
+        "time_limit_s": repr(float(args.time_limit)),
+        "output_dir": str((out / "plans").resolve()),
+    }
     if args.q0:
         planner["q0_box"] = args.q0
     if args.plan_file:
         planner["plan_file"] = str(Path(args.plan_file).resolve())
     graph = NodeGraph(out / "logs")
-    graph.start("mock_hardware", config_path("mock_hardware.params.yaml"),
-                {"mode": "twin", "object": args.object, "friction": repr(float(args.friction)),
-                 "robot_config": args.robot})
+    graph.start(
+        "mock_hardware",
+        config_path("mock_hardware.params.yaml"),
+        {
+            "mode": "twin",
+            "object": args.object,
+            "friction": repr(float(args.friction)),
+            "robot_config": args.robot,
+        },
+    )
     graph.start("planner", config_path("planner.params.yaml"), planner)
     # the twin resets the joints between runs: a held final reference would undo that
     graph.start("executor", config_path("executor.params.yaml"), {"hold_stream": "false"})
@@ -136,11 +172,13 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
 
     client = GraphClient("certgrasp_experiment", time.monotonic() + args.timeout, graph.dead)
     try:
-        for msg_type, topic in ((DiagnosticArray, "/executor/status"),
-                                (DiagnosticArray, "/mock_hardware/twin"),
-                                (DiagnosticArray, "/object_placement"),
-                                (PoseStamped, "/mock_hardware/object_pose"),
-                                (Bool, "/object_in_q0")):
+        for msg_type, topic in (
+            (DiagnosticArray, "/executor/status"),
+            (DiagnosticArray, "/mock_hardware/twin"),
+            (DiagnosticArray, "/object_placement"),
+            (PoseStamped, "/mock_hardware/object_pose"),
+            (Bool, "/object_in_q0"),
+        ):
             client.keep(msg_type, topic)
         from certgrasp_ros.nodes.node_support import LATCHED_QOS
 
@@ -154,15 +192,21 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
         plan_path = Path(args.plan_file) if args.plan_file else _newest(out / "plans")
         plan = load_plan(plan_path)
         placement = PlacementPlan.from_plan(plan, _camera_box(client))
-        client.wait(lambda: client.status("/executor/status").get("certificate_matched") == "true",
-                    "the executor to hold the certified trajectory", timeout=30.0)
+        client.wait(
+            lambda: client.status("/executor/status").get("certificate_matched") == "true",
+            "the executor to hold the certified trajectory",
+            timeout=30.0,
+        )
         match = re.search(r"±([0-9.]+)°", planned.message)
         theta = float(match.group(1)) if match else (args.theta or None)  # None: a loaded plan
         import numpy as np
 
         rng = np.random.default_rng(args.seed)
-        poses = [("inside", q) for q in placement.inside(args.placements, rng)] if \
-            args.placements else []
+        poses = (
+            [("inside", q) for q in placement.inside(args.placements, rng)]
+            if args.placements
+            else []
+        )
         poses += [("outside", q) for q in placement.outside(args.outside)]
         runs = _placements(client, place_pub, placement, poses, out / "bags")
         result = summary(args.object, theta, args.friction, runs)
@@ -176,9 +220,15 @@ def _run(args: argparse.Namespace, graph, out: Path) -> dict:
         from certgrasp_ros.robot.config import load_robot_config
 
         cfg = load_robot_config(args.robot)
-        write_experiment_figure(out / "experiment.png", result, plan["object"]["pieces"],
-                                plan["waypoints"], float(plan["finger_radius"]),
-                                placement.goal, cfg.grasp_xyz[:2])
+        write_experiment_figure(
+            out / "experiment.png",
+            result,
+            plan["object"]["pieces"],
+            plan["waypoints"],
+            float(plan["finger_radius"]),
+            placement.goal,
+            cfg.grasp_xyz[:2],
+        )
         return result
     finally:
         client.close()
@@ -191,8 +241,9 @@ def _placements(client, place_pub, placement, poses: list, bags: Path) -> list[d
     runs = []
     recorder = BagRecorder(client.node, bags / "run_00", RUN_TOPICS)
     try:
-        client.wait(lambda: recorder.matched(RUN_TOPICS[:5]), "the recorder to connect",
-                    timeout=30.0)
+        client.wait(
+            lambda: recorder.matched(RUN_TOPICS[:5]), "the recorder to connect", timeout=30.0
+        )
         for i, (kind, q) in enumerate(poses):
             if i:
                 recorder.split(bags / f"run_{i:02d}")
@@ -211,8 +262,11 @@ def _camera_box(client):
     from certgrasp_ros.perception.q0_guidance import Q0Box
     from certgrasp_ros.ros_messages import CERTIFICATE_STATUS_NAME, status_values
 
-    msg, _ = client.wait(lambda: client.latest.get("/certified_grasp/certificate"),
-                         "the published certificate", timeout=30.0)
+    msg, _ = client.wait(
+        lambda: client.latest.get("/certified_grasp/certificate"),
+        "the published certificate",
+        timeout=30.0,
+    )
     return Q0Box.from_key_values(status_values(msg, CERTIFICATE_STATUS_NAME))
 
 
@@ -254,8 +308,11 @@ def _one_run(client, place_pub, placement, kind: str, q) -> dict:
 
     def placed():
         pose = _object_pose(client)
-        return pose is not None and pose[1] > requested and max(
-            abs(a - b) for a, b in zip(pose[0], start, strict=True)) < 1e-6
+        return (
+            pose is not None
+            and pose[1] > requested
+            and max(abs(a - b) for a, b in zip(pose[0], start, strict=True)) < 1e-6
+        )
 
     client.wait(placed, "the twin to place the object", timeout=30.0)
     placed_at = client.now_s()
@@ -266,28 +323,43 @@ def _one_run(client, place_pub, placement, kind: str, q) -> dict:
 
     seen = client.wait(verdict, "apriltag_pose's verdict on the new placement", timeout=60.0)
     camera = "inside" if seen["in_q0"] == "true" else "outside"
-    client.wait(lambda: client.latest.get("/object_in_q0", (None, 0))[1] > 0,
-                "/object_in_q0", timeout=10.0)
+    client.wait(
+        lambda: client.latest.get("/object_in_q0", (None, 0))[1] > 0, "/object_in_q0", timeout=10.0
+    )
     called = client.now_s()
     executed = client.call("/execute_grasp")
-    run = {"kind": kind, "start": [float(v) for v in start], "in_q0": placement.in_q0(q),
-           "camera_verdict": camera, "camera_message": seen.get("message", ""),
-           "executed": bool(executed.success), "executor_message": executed.message}
+    run = {
+        "kind": kind,
+        "start": [float(v) for v in start],
+        "in_q0": placement.in_q0(q),
+        "camera_verdict": camera,
+        "camera_message": seen.get("message", ""),
+        "executed": bool(executed.success),
+        "executor_message": executed.message,
+    }
     if executed.success:
+
         def ended():
             values, stamp = _status(client, "/executor/status")
             return values if stamp > called and values.get("state") in TERMINAL else None
 
         status = client.wait(ended, "the end of the stream", timeout=120.0)
         run["commands_sent"] = int(status.get("seq", 0))
-        run["execution"] = status["state"] + (f" ({status['reason']})"
-                                              if status.get("reason") else "")
+        run["execution"] = status["state"] + (
+            f" ({status['reason']})" if status.get("reason") else ""
+        )
         time.sleep(0.3)  # the held reference settles the object; a fresh pose arrives
     ended_at = client.now_s()
-    final = client.wait(lambda: (p := _object_pose(client)) and p[1] > ended_at and p,
-                        "the object's final pose", timeout=10.0)[0]
-    twin = client.wait(lambda: (st := _status(client, "/mock_hardware/twin"))[1] > ended_at
-                       and st[0], "the twin's status after the run", timeout=10.0)
+    final = client.wait(
+        lambda: (p := _object_pose(client)) and p[1] > ended_at and p,
+        "the object's final pose",
+        timeout=10.0,
+    )[0]
+    twin = client.wait(
+        lambda: (st := _status(client, "/mock_hardware/twin"))[1] > ended_at and st[0],
+        "the twin's status after the run",
+        timeout=10.0,
+    )
     run["final"] = [float(v) for v in final]
     run["max_penetration_mm"] = float(twin.get("max_penetration_mm", "nan"))
     if executed.success:
@@ -321,12 +393,16 @@ def _drain(recorder, sent: int, timeout: float = 10.0) -> None:
 
 def _run_line(i: int, n: int, run: dict) -> str:
     x, y, th = run["start"]
-    head = (f"  run {i + 1}/{n} {run['kind']:7s} start x {x * 1e3:+6.2f} mm y {y * 1e3:+6.2f} mm "
-            f"θ {math.degrees(th):+6.2f}°: camera {run['camera_verdict']}, ")
+    head = (
+        f"  run {i + 1}/{n} {run['kind']:7s} start x {x * 1e3:+6.2f} mm y {y * 1e3:+6.2f} mm "
+        f"θ {math.degrees(th):+6.2f}°: camera {run['camera_verdict']}, "
+    )
     if not run["executed"]:
         return head + f"refused ({run['executor_message']})"
-    return head + (f"{run['execution']}, error L1 {run['error_l1']:.3f} -> "
-                   + ("at the goal" if run["success"] else "NOT at the goal"))
+    return head + (
+        f"{run['execution']}, error L1 {run['error_l1']:.3f} -> "
+        + ("at the goal" if run["success"] else "NOT at the goal")
+    )
 
 
 _PROGRESS = {"stream": sys.stdout}  # stderr with --json: stdout is then the summary alone
@@ -347,8 +423,10 @@ def _report(summary: dict, out: Path, as_json: bool) -> None:
     median = summary["median_error_l1"]
     theta = summary["theta_deg"]
     where = f"at ±{theta:g}°" if theta else "(loaded plan)"
-    print(f"certgrasp experiment: {summary['object']} {where}, friction "
-          f"{summary['friction']:g}: {good}/{len(inside)} inside placements at the goal"
-          + (f" (median L1 {median:.3f})" if median is not None else "")
-          + f"; {summary['outside_refused']}/{summary['outside']} outside placements refused; "
-          f"{out / 'summary.json'}, {summary['figure']}")
+    print(
+        f"certgrasp experiment: {summary['object']} {where}, friction "
+        f"{summary['friction']:g}: {good}/{len(inside)} inside placements at the goal"
+        + (f" (median L1 {median:.3f})" if median is not None else "")
+        + f"; {summary['outside_refused']}/{summary['outside']} outside placements refused; "
+        f"{out / 'summary.json'}, {summary['figure']}"
+    )

@@ -32,24 +32,48 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("object", metavar="OBJECT", help="benchmark name (T, rpg01, ...) or file")
     parser.add_argument("--fingers", type=int, default=4, help="point fingers, 4 to 8 (default 4)")
     parser.add_argument("--steps", type=int, default=5, help="time steps N_T (default 5)")
-    parser.add_argument("--theta", type=float, default=None, metavar="DEG",
-                        help="certified rotation range +-DEG (default: the widest of "
-                             + ", ".join(f"{t:g}" for t in WIDEST_FIRST) + " that certifies)")
-    parser.add_argument("--finger-radius", type=float, default=None, metavar="M",
-                        help="finger radius in metres (default: the object's, else 0.004)")
-    parser.add_argument("--q0", default=None, metavar="x1,x2,y1,y2,th1,th2",
-                        help="initial poses to certify, a box (m, m, m, m, deg, deg): "
-                             "modelled in the MIP, and the verifier's Q0 must contain it")
+    parser.add_argument(
+        "--theta",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="certified rotation range +-DEG (default: the widest of "
+        + ", ".join(f"{t:g}" for t in WIDEST_FIRST)
+        + " that certifies)",
+    )
+    parser.add_argument(
+        "--finger-radius",
+        type=float,
+        default=None,
+        metavar="M",
+        help="finger radius in metres (default: the object's, else 0.004)",
+    )
+    parser.add_argument(
+        "--q0",
+        default=None,
+        metavar="x1,x2,y1,y2,th1,th2",
+        help="initial poses to certify, a box (m, m, m, m, deg, deg): "
+        "modelled in the MIP, and the verifier's Q0 must contain it",
+    )
     parser.add_argument("--solver", default="highs", choices=("highs", "gurobi", "bonmin"))
-    parser.add_argument("--time-limit", type=float, default=60.0, metavar="S",
-                        help="MIP search time per rotation range (default 60): no new MIP "
-                             "starts after S seconds, and MIPs still running then get up to "
-                             f"{OVERRUN_GRACE:g} s more to finish their solve and verification; "
-                             "without --theta each range tried has its own S; the robot's "
-                             "joint trajectory (--robot) comes after")
-    parser.add_argument("--robot", default=None, metavar="NAME",
-                        help="add the robot's gripper constraints (config/NAME.yaml) and "
-                             "compute its joint trajectory")
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="MIP search time per rotation range (default 60): no new MIP "
+        "starts after S seconds, and MIPs still running then get up to "
+        f"{OVERRUN_GRACE:g} s more to finish their solve and verification; "
+        "without --theta each range tried has its own S; the robot's "
+        "joint trajectory (--robot) comes after",
+    )
+    parser.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help="add the robot's gripper constraints (config/NAME.yaml) and "
+        "compute its joint trajectory",
+    )
     parser.add_argument("--out", default=None, metavar="PLAN.json", help="plan file to write")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
@@ -66,9 +90,14 @@ def main(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     obj = load_object(args.object)
     q0 = parse_q0_box(args.q0, WIDEST_FIRST[0] if args.theta is None else args.theta)
-    options = PlanOptions(fingers=args.fingers, steps=args.steps,
-                          finger_radius=args.finger_radius, solver=args.solver,
-                          time_limit=args.time_limit, q0_box=q0)
+    options = PlanOptions(
+        fingers=args.fingers,
+        steps=args.steps,
+        finger_radius=args.finger_radius,
+        solver=args.solver,
+        time_limit=args.time_limit,
+        q0_box=q0,
+    )
     outcome = api.plan(obj, options, theta_deg=args.theta, robot=args.robot)
     result, plan = outcome.result, outcome.plan
     certified, reason, theta = outcome.certified, outcome.reason, outcome.theta_deg
@@ -77,30 +106,52 @@ def main(args: argparse.Namespace) -> int:
     if args.out and result.waypoints is not None:
         out, write_error = _save(plan, args.out, obj.name)
     if args.json:
-        print(json.dumps({"certified": certified, "reason": reason, "theta_deg": theta,
-                          "wider_ranges_not_certified": outcome.wider_failures,
-                          "solver": result.solver, "certificate": result.certificate,
-                          "time_to_certified_s": elapsed if certified else None,
-                          "total_time_s": elapsed, "out": out,
-                          "attempts": [{"final_facets": list(a.candidate), "loop": list(a.loop),
-                                        "status": a.status, "reason": a.reason,
-                                        "time_s": round(a.solve_time_s, 3)}
-                                       for a in result.attempts]}, indent=2))
+        print(
+            json.dumps(
+                {
+                    "certified": certified,
+                    "reason": reason,
+                    "theta_deg": theta,
+                    "wider_ranges_not_certified": outcome.wider_failures,
+                    "solver": result.solver,
+                    "certificate": result.certificate,
+                    "time_to_certified_s": elapsed if certified else None,
+                    "total_time_s": elapsed,
+                    "out": out,
+                    "attempts": [
+                        {
+                            "final_facets": list(a.candidate),
+                            "loop": list(a.loop),
+                            "status": a.status,
+                            "reason": a.reason,
+                            "time_s": round(a.solve_time_s, 3),
+                        }
+                        for a in result.attempts
+                    ],
+                },
+                indent=2,
+            )
+        )
     elif certified:
         from certgrasp_ros.plan_file import q0_theta_text
 
-        print(f"{obj.name}: CERTIFIED at ±{theta:g}° in {elapsed:.2f} s "
-              f"(MIP {result.solver['solve_time_s']:.2f} s, {result.solver['binaries']} "
-              f"binaries, {result.solver['constraints']} constraints; cost "
-              f"{result.solver['cost']:.3e} m^2); {q0_theta_text(result.certificate['q0'])}"
-              + (f"; wrote {out}" if out else ""))
+        print(
+            f"{obj.name}: CERTIFIED at ±{theta:g}° in {elapsed:.2f} s "
+            f"(MIP {result.solver['solve_time_s']:.2f} s, {result.solver['binaries']} "
+            f"binaries, {result.solver['constraints']} constraints; cost "
+            f"{result.solver['cost']:.3e} m^2); {q0_theta_text(result.certificate['q0'])}"
+            + (f"; wrote {out}" if out else "")
+        )
         for failed in outcome.wider_failures:
             print(f"  not certified at ±{failed['theta_deg']:g}°: {failed['reason']}")
     if not certified:
         if not args.json:
             for failed in outcome.wider_failures:
-                print(f"certgrasp plan: not certified at ±{failed['theta_deg']:g}°: "
-                      f"{failed['reason']}", file=sys.stderr)
+                print(
+                    f"certgrasp plan: not certified at ±{failed['theta_deg']:g}°: "
+                    f"{failed['reason']}",
+                    file=sys.stderr,
+                )
             at = f" at ±{theta:g}°" if outcome.posed_a_mip else ""  # else no range was tried
             print(f"certgrasp plan: not certified{at}: {reason}", file=sys.stderr)
     if write_error:
@@ -128,8 +179,10 @@ def _save(plan: dict, path: str, name: str) -> tuple[str | None, str | None]:
         save_plan(plan, fallback)
     except (OSError, OutputWriteError):  # the temporary directory too: the plan to stdout
         print(json.dumps(plan, indent=2, default=_plain))
-        return None, f"{error}; the temporary directory is not writable either: the plan " \
-                     "is on stdout"
+        return (
+            None,
+            f"{error}; the temporary directory is not writable either: the plan is on stdout",
+        )
     return fallback, f"{error}; the plan is saved in {fallback} instead"
 
 

@@ -21,14 +21,23 @@ _COLOURS = ("tab:blue", "tab:orange")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robot", default="yumi", help="robot name (config/<robot>.yaml) or a "
-                        "robot YAML file (default: yumi)")
+    parser.add_argument(
+        "--robot",
+        default="yumi",
+        help="robot name (config/<robot>.yaml) or a robot YAML file (default: yumi)",
+    )
     parser.add_argument("-o", "--output", required=True, type=Path, help="PNG file to write")
-    parser.add_argument("--recompute", action="store_true",
-                        help="sample reachability again instead of using the cached regions")
-    parser.add_argument("--ship", action="store_true",
-                        help="with --recompute: also write the regions to the package's config/ "
-                        "file named by the robot config (the default shipped with the package)")
+    parser.add_argument(
+        "--recompute",
+        action="store_true",
+        help="sample reachability again instead of using the cached regions",
+    )
+    parser.add_argument(
+        "--ship",
+        action="store_true",
+        help="with --recompute: also write the regions to the package's config/ "
+        "file named by the robot config (the default shipped with the package)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -53,8 +62,9 @@ def main(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         regions = compute_reach_regions(cfg)
         seconds = time.perf_counter() - t0
-        write_reach_cache(cfg, regions, cache_dir() / f"reach_{cfg.name}_{cfg.fingerprint()}.json",
-                          seconds)
+        write_reach_cache(
+            cfg, regions, cache_dir() / f"reach_{cfg.name}_{cfg.fingerprint()}.json", seconds
+        )
         print(f"sampled reachability in {seconds:.1f} s")
         if args.ship:
             shipped = config_path(cfg.reach.cache)
@@ -66,8 +76,10 @@ def main(args: argparse.Namespace) -> int:
     for name, region in regions.items():
         x_lo, y_lo = region.vertices.min(axis=0)
         x_hi, y_hi = region.vertices.max(axis=0)
-        print(f"{name}: area {region.area:.4f} m^2, x {x_lo:+.3f}..{x_hi:+.3f} m, "
-              f"y {y_lo:+.3f}..{y_hi:+.3f} m, {len(region.b)} half-planes")
+        print(
+            f"{name}: area {region.area:.4f} m^2, x {x_lo:+.3f}..{x_hi:+.3f} m, "
+            f"y {y_lo:+.3f}..{y_hi:+.3f} m, {len(region.b)} half-planes"
+        )
     print(f"wrote {args.output}")
     return 0
 
@@ -86,11 +98,23 @@ def draw_reach(cfg, regions: dict, output: Path) -> None:
     for (name, region), colour in zip(regions.items(), _COLOURS, strict=False):
         gx, gy = np.meshgrid(region.grid_x, region.grid_y)
         ok = region.reachable
-        ax.scatter(gy[ok], gx[ok], s=5, color=colour, alpha=0.35, linewidths=0,
-                   label=f"{name}: reachable samples")
+        ax.scatter(
+            gy[ok],
+            gx[ok],
+            s=5,
+            color=colour,
+            alpha=0.35,
+            linewidths=0,
+            label=f"{name}: reachable samples",
+        )
         poly = np.vstack([region.vertices, region.vertices[:1]])
-        ax.plot(poly[:, 1], poly[:, 0], color=colour, lw=2,
-                label=f"{name}: convex region ({region.area:.3f} m²)")
+        ax.plot(
+            poly[:, 1],
+            poly[:, 0],
+            color=colour,
+            lw=2,
+            label=f"{name}: convex region ({region.area:.3f} m²)",
+        )
     xs = (cfg.reach.x[0], cfg.reach.x[1], cfg.reach.x[1], cfg.reach.x[0], cfg.reach.x[0])
     ys = (cfg.reach.y[0], cfg.reach.y[0], cfg.reach.y[1], cfg.reach.y[1], cfg.reach.y[0])
     ax.plot(ys, xs, "k--", lw=0.8, label="sampled box")
@@ -102,9 +126,11 @@ def draw_reach(cfg, regions: dict, output: Path) -> None:
     ax.invert_xaxis()
     ax.set_aspect("equal")
     ax.grid(True, lw=0.3)
-    ax.set_title(f"{cfg.name}: gripper-centre reach, fingers vertical, "
-                 f"{len(cfg.yaw_candidates)} yaws, 0 and {cfg.approach_height * 100:.0f} cm up",
-                 fontsize=9)
+    ax.set_title(
+        f"{cfg.name}: gripper-centre reach, fingers vertical, "
+        f"{len(cfg.yaw_candidates)} yaws, 0 and {cfg.approach_height * 100:.0f} cm up",
+        fontsize=9,
+    )
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
     output.parent.mkdir(parents=True, exist_ok=True)

@@ -28,12 +28,22 @@ from certgrasp_ros.plan_file import (
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("plan", help="plan JSON file")
     parser.add_argument("-o", "--output", required=True, help="image file to write (.png)")
-    parser.add_argument("--samples", type=int, default=40,
-                        help="certified initial poses to draw (default %(default)s)")
-    parser.add_argument("--dtheta", type=float, default=0.5, metavar="DEG",
-                        help="verifier orientation cell when it runs (default %(default)s)")
-    parser.add_argument("--reverify", action="store_true",
-                        help="accepted for old scripts: the verifier always runs")
+    parser.add_argument(
+        "--samples",
+        type=int,
+        default=40,
+        help="certified initial poses to draw (default %(default)s)",
+    )
+    parser.add_argument(
+        "--dtheta",
+        type=float,
+        default=0.5,
+        metavar="DEG",
+        help="verifier orientation cell when it runs (default %(default)s)",
+    )
+    parser.add_argument(
+        "--reverify", action="store_true", help="accepted for old scripts: the verifier always runs"
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -53,8 +63,15 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
-def draw_plan(plan: dict, pieces, radius: float, wp: np.ndarray, out: Path, n_samples: int,
-              dtheta_deg: float = 0.5) -> dict:
+def draw_plan(
+    plan: dict,
+    pieces,
+    radius: float,
+    wp: np.ndarray,
+    out: Path,
+    n_samples: int,
+    dtheta_deg: float = 0.5,
+) -> dict:
     """Draw `plan` to `out` with a fresh certificate; returns the certificate dict shown.
 
     The requested Q0 box of the stored certificate (`plan --q0`), if any, is checked again,
@@ -66,14 +83,17 @@ def draw_plan(plan: dict, pieces, radius: float, wp: np.ndarray, out: Path, n_sa
 
     rng = np.random.default_rng(0)
     layer_ranges = None
-    result = verify_plan(pieces, radius, wp, dtheta_deg=dtheta_deg,
-                         q0_box=requested_box(plan.get("certificate")))
+    result = verify_plan(
+        pieces, radius, wp, dtheta_deg=dtheta_deg, q0_box=requested_box(plan.get("certificate"))
+    )
     cert = result.to_dict()
     samples = result.sample_q0(n_samples, rng)
     if result.reach is not None:
         dth = math.radians(result.resolution["dtheta_deg"])
-        layer_ranges = [(lr.layer.ta + 1, lr.layer.tb + 1, lr.k_range[0] * dth,
-                         (lr.k_range[1] + 1) * dth) for lr in result.reach.layers]
+        layer_ranges = [
+            (lr.layer.ta + 1, lr.layer.tb + 1, lr.k_range[0] * dth, (lr.k_range[1] + 1) * dth)
+            for lr in result.reach.layers
+        ]
     ps = prepare_pieces(pieces, radius, math.radians(0.5), math.radians(15))
     obstacles = slice_obstacles(ps, wp[0], 0.0)
     cage = next((h for h in components(obstacles).holes if h.covers(_origin())), None)
@@ -82,9 +102,19 @@ def draw_plan(plan: dict, pieces, radius: float, wp: np.ndarray, out: Path, n_sa
         from certgrasp_ros.robot.footprint import plan_footprints
 
         footprints = plan_footprints(plan)
-    write_with(out, save_plan_figure, pieces, radius, wp, cert, samples, what="-o",
-               slice_data={"obstacles": obstacles, "cage": cage}, layer_ranges=layer_ranges,
-               footprints=footprints)
+    write_with(
+        out,
+        save_plan_figure,
+        pieces,
+        radius,
+        wp,
+        cert,
+        samples,
+        what="-o",
+        slice_data={"obstacles": obstacles, "cage": cage},
+        layer_ranges=layer_ranges,
+        footprints=footprints,
+    )
     return cert
 
 

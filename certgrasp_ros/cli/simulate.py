@@ -19,21 +19,41 @@ from certgrasp_ros.errors import InputError
 
 def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
     """Flags shared with `certgrasp compare`."""
-    parser.add_argument("--trials", type=int, default=100,
-                        help="initial poses sampled in Q0 (default 100)")
-    parser.add_argument("--friction", type=float, default=0.0, metavar="MU",
-                        help="finger-object friction coefficient (default 0: frictionless, "
-                             "as the certificates assume)")
+    parser.add_argument(
+        "--trials", type=int, default=100, help="initial poses sampled in Q0 (default 100)"
+    )
+    parser.add_argument(
+        "--friction",
+        type=float,
+        default=0.0,
+        metavar="MU",
+        help="finger-object friction coefficient (default 0: frictionless, "
+        "as the certificates assume)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--speed", type=float, default=10.0, metavar="MM_S",
-                        help="finger speed along the waypoints [mm/s] (default 10)")
-    parser.add_argument("--q0", choices=["verifier", "box"], default="verifier",
-                        help="sample the re-verified exact Q0 (default) or uniformly the "
-                             "plan certificate's stored box: a held --q0 box, else "
-                             "q0.inner_box (the paper's Q0 when it is a box; edited plans)")
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=10.0,
+        metavar="MM_S",
+        help="finger speed along the waypoints [mm/s] (default 10)",
+    )
+    parser.add_argument(
+        "--q0",
+        choices=["verifier", "box"],
+        default="verifier",
+        help="sample the re-verified exact Q0 (default) or uniformly the "
+        "plan certificate's stored box: a held --q0 box, else "
+        "q0.inner_box (the paper's Q0 when it is a box; edited plans)",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.add_argument("-o", "--output", metavar="FIG.png", default=None,
-                        help="write a figure (.png, .pdf or .svg)")
+    parser.add_argument(
+        "-o",
+        "--output",
+        metavar="FIG.png",
+        default=None,
+        help="write a figure (.png, .pdf or .svg)",
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,22 +105,46 @@ def main(args: argparse.Namespace) -> int:
 
     check_simulation_arguments(args)
     plan = load_plan(args.plan)
-    poses, outcome = simulate_plan(plan, args.trials, args.seed, friction=args.friction,
-                                   q0=args.q0, trial_options=trial_options(args))
+    poses, outcome = simulate_plan(
+        plan,
+        args.trials,
+        args.seed,
+        friction=args.friction,
+        q0=args.q0,
+        trial_options=trial_options(args),
+    )
     summary = outcome.summary()
     if args.output:
         from certgrasp_ros.simulation.figure import write_convergence_figure
 
-        write_figure(args.output, write_convergence_figure, plan.pieces, plan.finger_radius,
-                     poses, outcome, title=f"{plan.name}: {args.trials} initial poses in Q0")
+        write_figure(
+            args.output,
+            write_convergence_figure,
+            plan.pieces,
+            plan.finger_radius,
+            poses,
+            outcome,
+            title=f"{plan.name}: {args.trials} initial poses in Q0",
+        )
     if args.json:
-        json.dump({**summary, "plan": args.plan, "object": plan.name, "seed": args.seed,
-                   "q0_sampler": args.q0}, sys.stdout, indent=2)
+        json.dump(
+            {
+                **summary,
+                "plan": args.plan,
+                "object": plan.name,
+                "seed": args.seed,
+                "q0_sampler": args.q0,
+            },
+            sys.stdout,
+            indent=2,
+        )
         print()
     else:
         where = "the verifier's Q0" if args.q0 == "verifier" else "the certificate's Q0 box"
-        print(f"{plan.name}: {args.trials} initial poses from {where} (seed {args.seed}), "
-              f"fingers at {args.speed:g} mm/s")
+        print(
+            f"{plan.name}: {args.trials} initial poses from {where} (seed {args.seed}), "
+            f"fingers at {args.speed:g} mm/s"
+        )
         print(format_summary(summary))
         if args.output:
             print(f"figure: {args.output}")

@@ -13,8 +13,9 @@ import numpy as np
 from certgrasp_ros.simulation.figure import _draw_fingers, _draw_poses, _limits, _pyplot
 
 
-def write_experiment_figure(path: str | Path, summary: dict, pieces: list, waypoints,
-                            finger_radius: float, goal, base_xy) -> None:
+def write_experiment_figure(
+    path: str | Path, summary: dict, pieces: list, waypoints, finger_radius: float, goal, base_xy
+) -> None:
     """waypoints in the goal frame; placements' start/final in the grasp frame."""
     from certgrasp_ros.experiment.placements import compose
 
@@ -46,7 +47,8 @@ def write_experiment_figure(path: str | Path, summary: dict, pieces: list, waypo
     rate = summary.get("success_rate")
     inside = sum(1 for r in runs if r["kind"] == "inside")
     ax.set_title(
-        f"{summary['object']}" + (f", ±{summary['theta_deg']:g}°" if summary["theta_deg"] else "")
+        f"{summary['object']}"
+        + (f", ±{summary['theta_deg']:g}°" if summary["theta_deg"] else "")
         + f", μ = {summary['friction']:g}: "
         + (f"{round(rate * inside)}/{inside} at the goal" if rate is not None else "no runs")
         + f"; {summary['outside_refused']}/{summary['outside']} outside refused",

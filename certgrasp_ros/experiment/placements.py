@@ -79,8 +79,9 @@ class PlacementPlan:
                 raise NotCertifiedError("the certificate has no box of initial poses")
             arr = np.array([box["x"], box["y"], np.radians(box["theta_deg"])], dtype=float)
         if not cert.initial_set.holds_box((*arr[0], *arr[1], *arr[2])):
-            raise NotCertifiedError("the camera's box of initial poses is not inside the "
-                                    "verifier's Q0")
+            raise NotCertifiedError(
+                "the camera's box of initial poses is not inside the verifier's Q0"
+            )
         return cls(plan_goal(plan), arr, cert.initial_set)
 
     def in_q0(self, q) -> bool:
@@ -159,8 +160,7 @@ def summary(object_name: str, theta_deg: float | None, friction: float, runs: li
         "theta_deg": theta_deg,
         "friction": friction,
         "placements": runs,
-        "success_rate": (sum(bool(r["success"]) for r in inside) / len(inside)) if inside
-        else None,
+        "success_rate": (sum(bool(r["success"]) for r in inside) / len(inside)) if inside else None,
         "median_error_l1": float(np.median(errors)) if errors else None,
         "outside_refused": sum(1 for r in runs if r["kind"] == "outside" and not r["executed"]),
         "outside": sum(1 for r in runs if r["kind"] == "outside"),

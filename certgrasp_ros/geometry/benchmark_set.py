@@ -60,8 +60,9 @@ def benchmark_polygon(index: int) -> tuple[np.ndarray, dict]:
     return v, record
 
 
-def acceptable_polygon(rng: np.random.Generator, n_vertices: int, max_draws: int = 10_000
-                       ) -> tuple[np.ndarray | None, int]:
+def acceptable_polygon(
+    rng: np.random.Generator, n_vertices: int, max_draws: int = 10_000
+) -> tuple[np.ndarray | None, int]:
     """(centred polygon, draws rejected) with the benchmark set's parameters and filter, so
     a generated load test holds the same kind of shapes as the benchmark; None if every
     draw was rejected."""

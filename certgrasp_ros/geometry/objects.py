@@ -287,8 +287,10 @@ def _clean_ring(points, what: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{what}: non-finite coordinate (nan or inf)")
     if np.max(np.abs(arr)) > MAX_COORD:  # before any norm: 1e300 squared overflows
-        raise InputError(f"{what}: a vertex is more than {MAX_COORD:g} m from the object "
-                         "frame's origin (units are metres)")
+        raise InputError(
+            f"{what}: a vertex is more than {MAX_COORD:g} m from the object "
+            "frame's origin (units are metres)"
+        )
     ring = remove_duplicates(arr, tol=DUPLICATE_TOL)
     if len(ring) < 3:
         raise InputError(f"{what} has fewer than 3 distinct vertices ({len(ring)})")

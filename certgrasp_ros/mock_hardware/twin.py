@@ -48,18 +48,28 @@ class TwinSettings:
 class TwinHardware:
     """Mirrored joint state + the object's physics; thread-safe (commands, ticks, placing)."""
 
-    def __init__(self, robot, pieces: Sequence, settings: TwinSettings = TwinSettings(),
-                 mirror: MirrorHardware | None = None) -> None:
+    def __init__(
+        self,
+        robot,
+        pieces: Sequence,
+        settings: TwinSettings = TwinSettings(),
+        mirror: MirrorHardware | None = None,
+    ) -> None:
         if not settings.friction >= 0:
             raise InputError(f"twin friction must be >= 0, got {settings.friction}")
         self.robot = robot
         self.mirror = mirror or MirrorHardware()
         self.settings = settings
         self.n_fingers = sum(len(a.config.planner_fingers) for a in robot.arms.values())
-        options = SceneOptions(finger_friction=settings.friction, timestep=settings.timestep,
-                               height=settings.object_height, vertical_fingers=True)
-        self.scene: Scene = build_scene([np.asarray(p, float) for p in pieces],
-                                        robot.cfg.finger_radius, self.n_fingers, options)
+        options = SceneOptions(
+            finger_friction=settings.friction,
+            timestep=settings.timestep,
+            height=settings.object_height,
+            vertical_fingers=True,
+        )
+        self.scene: Scene = build_scene(
+            [np.asarray(p, float) for p in pieces], robot.cfg.finger_radius, self.n_fingers, options
+        )
         self._index = {name: k for k, name in enumerate(robot.joint_names())}
         self._q_idx = robot.joint_indices()
         self._lock = threading.Lock()

@@ -53,8 +53,9 @@ from certgrasp_ros.perception.q0_guidance import Q0Box, q0_of_plan_file
 from certgrasp_ros.ros_messages import CERTIFICATE_STATUS_NAME, status_msg, status_values
 
 STATUS_NAME = "certgrasp/object_placement"
-RELIABLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                          reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE
+)
 _CHANNELS = {"mono8": 1, "rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4}
 
 
@@ -73,8 +74,10 @@ def image_to_gray(msg: Image) -> np.ndarray:
     if channels == 1:
         return np.ascontiguousarray(pixels[:, :, 0])
     code = {
-        "rgb8": cv2.COLOR_RGB2GRAY, "bgr8": cv2.COLOR_BGR2GRAY,
-        "rgba8": cv2.COLOR_RGBA2GRAY, "bgra8": cv2.COLOR_BGRA2GRAY,
+        "rgb8": cv2.COLOR_RGB2GRAY,
+        "bgr8": cv2.COLOR_BGR2GRAY,
+        "rgba8": cv2.COLOR_RGBA2GRAY,
+        "bgra8": cv2.COLOR_BGRA2GRAY,
     }[msg.encoding]
     return cv2.cvtColor(pixels, code)
 
@@ -87,8 +90,9 @@ class AprilTagPoseNode(Node):
     def __init__(self) -> None:
         super().__init__("apriltag_pose")
         sources = declare_all(self, APRILTAG_POSE_SOURCES)
-        config = load_perception_config(sources["config_file"] or None,
-                                        robot_config=sources["robot_config"] or None)
+        config = load_perception_config(
+            sources["config_file"] or None, robot_config=sources["robot_config"] or None
+        )
         p = declare_all(self, APRILTAG_POSE_DETECTION, perception_defaults(config))
         if p["image_qos"] not in ("sensor_data", "reliable"):
             raise InputError(f"image_qos must be sensor_data or reliable, got {p['image_qos']!r}")
@@ -118,12 +122,19 @@ class AprilTagPoseNode(Node):
         work = MutuallyExclusiveCallbackGroup()  # detection: one frame at a time
         misc = MutuallyExclusiveCallbackGroup()
         qos = qos_profile_sensor_data if p["image_qos"] == "sensor_data" else RELIABLE_QOS
-        self.create_subscription(Image, "/camera/camera/color/image_raw", self._on_image,
-                                 qos, callback_group=work)
-        self.create_subscription(CameraInfo, "/camera/camera/color/camera_info", self._on_info,
-                                 qos, callback_group=work)
-        self.create_subscription(DiagnosticArray, "/certified_grasp/certificate",
-                                 self._on_certificate, LATCHED_QOS, callback_group=misc)
+        self.create_subscription(
+            Image, "/camera/camera/color/image_raw", self._on_image, qos, callback_group=work
+        )
+        self.create_subscription(
+            CameraInfo, "/camera/camera/color/camera_info", self._on_info, qos, callback_group=work
+        )
+        self.create_subscription(
+            DiagnosticArray,
+            "/certified_grasp/certificate",
+            self._on_certificate,
+            LATCHED_QOS,
+            callback_group=misc,
+        )
         self.pose_pub = self.create_publisher(PoseStamped, "/object_pose", 10)
         self.in_q0_pub = self.create_publisher(Bool, "/object_in_q0", 10)
         self.placement_pub = self.create_publisher(DiagnosticArray, "/object_placement", 10)
@@ -201,7 +212,8 @@ class AprilTagPoseNode(Node):
         now = time.monotonic()
         with self._lock:
             no_info = (
-                self._last_info is None and self._first_image is not None
+                self._last_info is None
+                and self._first_image is not None
                 and now - self._first_image > self.sync_timeout
                 and now - self._last_image < self.sync_timeout
             )
@@ -210,7 +222,8 @@ class AprilTagPoseNode(Node):
                 self._first_both = now
             recent_pair = self._last_pair is not None and now - self._last_pair < self.sync_timeout
             waiting = (
-                have_both and not recent_pair
+                have_both
+                and not recent_pair
                 and now - max(self._first_both, self._last_pair or 0.0) > self.sync_timeout
                 and now - min(self._last_image, self._last_info) < self.sync_timeout
             )
@@ -222,8 +235,12 @@ class AprilTagPoseNode(Node):
                 f"{self.resolve_topic_name('/camera/camera/color/camera_info')} remapped?"
             )
             self.get_logger().warning(text, throttle_duration_sec=5.0)
-            self._publish_status(DiagnosticStatus.ERROR, text, {"status": "no_camera_info"},
-                                 self.get_clock().now().to_msg())
+            self._publish_status(
+                DiagnosticStatus.ERROR,
+                text,
+                {"status": "no_camera_info"},
+                self.get_clock().now().to_msg(),
+            )
         elif waiting:
             text = (
                 "image and camera_info are not synchronised: no identical stamps for "
@@ -231,23 +248,38 @@ class AprilTagPoseNode(Node):
                 f"camera_info {_fmt_stamp(info_stamp)})"
             )
             self.get_logger().warning(text, throttle_duration_sec=5.0)
-            self._publish_status(DiagnosticStatus.ERROR, text, {"status": "not_synchronised"},
-                                 self.get_clock().now().to_msg())
+            self._publish_status(
+                DiagnosticStatus.ERROR,
+                text,
+                {"status": "not_synchronised"},
+                self.get_clock().now().to_msg(),
+            )
 
     # --- processing -----------------------------------------------------------------
 
     def _camera(self, info: CameraInfo) -> CameraModel:
-        key = (info.width, info.height, tuple(info.k), tuple(info.d), tuple(info.p),
-               info.distortion_model)
+        key = (
+            info.width,
+            info.height,
+            tuple(info.k),
+            tuple(info.d),
+            tuple(info.p),
+            info.distortion_model,
+        )
         if key != self._camera_key:
             camera = CameraModel.from_message_fields(
-                width=info.width, height=info.height, k=info.k, d=info.d, r=info.r, p=info.p,
+                width=info.width,
+                height=info.height,
+                k=info.k,
+                d=info.d,
+                r=info.r,
+                p=info.p,
                 distortion_model=info.distortion_model or "plumb_bob",
                 name=info.header.frame_id or "camera",
             )
-            self._perception = ObjectPerception(self.config, camera,
-                                                object_name=self.object_name,
-                                                rectified=self.rectified)
+            self._perception = ObjectPerception(
+                self.config, camera, object_name=self.object_name, rectified=self.rectified
+            )
             self._camera_key = key
         return self._perception.camera
 
@@ -271,8 +303,11 @@ class AprilTagPoseNode(Node):
     def _publish_result(self, result: PerceptionResult, stamp) -> None:
         loc = result.location
         values: dict[str, object] = {
-            "status": loc.status, "object": loc.object_name, "tag_id": loc.tag_id,
-            "seen_ids": list(loc.seen_ids), "q0": self.q0.describe() if self.q0 else "",
+            "status": loc.status,
+            "object": loc.object_name,
+            "tag_id": loc.tag_id,
+            "seen_ids": list(loc.seen_ids),
+            "q0": self.q0.describe() if self.q0 else "",
         }
         if loc.found:
             pose = PoseStamped()
@@ -281,16 +316,25 @@ class AprilTagPoseNode(Node):
             p = loc.base_T_object[:3, 3]
             q = quaternion_from_matrix(loc.base_T_object[:3, :3])
             pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in p)
-            (pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z,
-             pose.pose.orientation.w) = (float(v) for v in q)
+            (
+                pose.pose.orientation.x,
+                pose.pose.orientation.y,
+                pose.pose.orientation.z,
+                pose.pose.orientation.w,
+            ) = (float(v) for v in q)
             self.pose_pub.publish(pose)
             x, y, th = loc.planar
-            values.update({
-                "x": x, "y": y, "theta_deg": math.degrees(th), "height_m": loc.height_m,
-                "tilt_deg": math.degrees(loc.tilt_rad),
-                "reprojection_error_px": loc.reprojection_error_px,
-                "tag_size_px": loc.tag_size_px,
-            })
+            values.update(
+                {
+                    "x": x,
+                    "y": y,
+                    "theta_deg": math.degrees(th),
+                    "height_m": loc.height_m,
+                    "tilt_deg": math.degrees(loc.tilt_rad),
+                    "reprojection_error_px": loc.reprojection_error_px,
+                    "tag_size_px": loc.tag_size_px,
+                }
+            )
         if result.gamma is not None:
             values["gamma"] = result.gamma
             values["gamma_source"] = "estimated" if result.gamma_estimated else "configured"
@@ -300,8 +344,12 @@ class AprilTagPoseNode(Node):
             values["in_q0"] = inside
         if result.advice is not None:
             advice = result.advice.to_dict()
-            values.update({k: advice[k] for k in (
-                "move_forward_mm", "move_left_mm", "rotate_ccw_deg", "sentence")})
+            values.update(
+                {
+                    k: advice[k]
+                    for k in ("move_forward_mm", "move_left_mm", "rotate_ccw_deg", "sentence")
+                }
+            )
             level = DiagnosticStatus.OK if result.advice.inside else DiagnosticStatus.WARN
             message = result.advice.sentence
         elif loc.found:
@@ -321,13 +369,20 @@ def _with_parameters(config: PerceptionConfig, p: dict) -> PerceptionConfig:
     in place of its detector, tag table, camera pose and base frame."""
     family, size, gamma = p["family"], p["size"], p["gamma"]
     camera_xyz, camera_rpy, tag_frames = p["camera.xyz"], p["camera.rpy"], p["tag.frames"]
-    config.detector = DetectorSettings(family=family, max_hamming=p["max_hamming"],
-                                       refine=p["refine"], decimate=p["decimate"],
-                                       blur=p["blur"], gamma=gamma if gamma > 0.0 else None)
+    config.detector = DetectorSettings(
+        family=family,
+        max_hamming=p["max_hamming"],
+        refine=p["refine"],
+        decimate=p["decimate"],
+        blur=p["blur"],
+        gamma=gamma if gamma > 0.0 else None,
+    )
     config.tags = TagTable.from_lists(
-        default_size=size, ids=list(p["tag.ids"]),
+        default_size=size,
+        ids=list(p["tag.ids"]),
         frames=[f for f in tag_frames if f] if any(tag_frames) else [],
-        sizes=list(p["tag.sizes"]), family=family,
+        sizes=list(p["tag.sizes"]),
+        family=family,
     )
     if len(camera_xyz) != 3 or len(camera_rpy) != 3:
         raise InputError("camera.xyz and camera.rpy need 3 values each")
@@ -346,8 +401,15 @@ def _debug_image(gray: np.ndarray, result: PerceptionResult, header) -> Image:
         pts = np.round(tag.corners).astype(np.int32)
         cv2.polylines(canvas, [pts], True, (0, 255, 0) if tag.configured else (0, 0, 255), 2)
         cv2.circle(canvas, tuple(pts[0]), 4, (255, 0, 0), -1)  # first corner (top-left)
-        cv2.putText(canvas, str(tag.id), tuple(pts.mean(axis=0).astype(int)),
-                    cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 255, 255), 2)
+        cv2.putText(
+            canvas,
+            str(tag.id),
+            tuple(pts.mean(axis=0).astype(int)),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.7,
+            (0, 255, 255),
+            2,
+        )
     text = result.advice.sentence if result.advice else result.location.message
     cv2.putText(canvas, text[:110], (10, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 255, 255), 2)
     msg = Image()

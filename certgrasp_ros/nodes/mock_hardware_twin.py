@@ -75,10 +75,15 @@ class TwinPart:
         self._moving = False
         if self.object_param:
             self._build(self.object_param)
-        node.create_subscription(DiagnosticArray, "/certified_grasp/certificate",
-                                 self._on_certificate, LATCHED_QOS)
-        node.create_subscription(JointTrajectoryMsg, "/certified_grasp/joint_trajectory",
-                                 self._on_trajectory, LATCHED_QOS)
+        node.create_subscription(
+            DiagnosticArray, "/certified_grasp/certificate", self._on_certificate, LATCHED_QOS
+        )
+        node.create_subscription(
+            JointTrajectoryMsg,
+            "/certified_grasp/joint_trajectory",
+            self._on_trajectory,
+            LATCHED_QOS,
+        )
         node.create_subscription(PoseStamped, "/mock_hardware/set_object_pose", self._on_place, 10)
         node.create_service(Trigger, "/mock_hardware/reset", self._on_reset)
         self.pose_pub = node.create_publisher(PoseStamped, "/mock_hardware/object_pose", 10)
@@ -93,8 +98,9 @@ class TwinPart:
         from certgrasp_ros.geometry.objects import load_object
 
         obj = load_object(name)  # InputError: unknown object
-        twin = TwinHardware(self.robot, obj.pieces, TwinSettings(friction=self.friction),
-                            self.mirror)
+        twin = TwinHardware(
+            self.robot, obj.pieces, TwinSettings(friction=self.friction), self.mirror
+        )
         twin.place(self.start_pose)
         with self._lock:
             self.twin, self.object_name = twin, name
@@ -116,8 +122,10 @@ class TwinPart:
 
     @staticmethod
     def _pose_text(pose) -> str:
-        return (f"x {pose[0] * 1e3:+.2f} mm, y {pose[1] * 1e3:+.2f} mm, "
-                f"theta {math.degrees(pose[2]):+.2f} deg")
+        return (
+            f"x {pose[0] * 1e3:+.2f} mm, y {pose[1] * 1e3:+.2f} mm, "
+            f"theta {math.degrees(pose[2]):+.2f} deg"
+        )
 
     def _on_place(self, msg: PoseStamped) -> None:
         pose = (msg.pose.position.x, msg.pose.position.y, yaw_of(msg.pose.orientation))
@@ -173,16 +181,29 @@ class TwinPart:
 
     def publish_status(self) -> None:
         twin = self.twin
-        values: dict[str, object] = {"object": self.object_name, "placement": self.placement,
-                                     "friction": self.friction, "streaming": self._moving}
+        values: dict[str, object] = {
+            "object": self.object_name,
+            "placement": self.placement,
+            "friction": self.friction,
+            "streaming": self._moving,
+        }
         if twin is not None:
             x, y, th = twin.object_pose()
-            values.update({"x": float(x), "y": float(y), "theta_deg": math.degrees(th),
-                           "max_penetration_mm": twin.max_penetration * 1e3})
+            values.update(
+                {
+                    "x": float(x),
+                    "y": float(y),
+                    "theta_deg": math.degrees(th),
+                    "max_penetration_mm": twin.max_penetration * 1e3,
+                }
+            )
         level = DiagnosticStatus.OK if twin is not None else DiagnosticStatus.WARN
         message = self.placement if twin is not None else "waiting for an object"
-        self.status_pub.publish(status_msg(TWIN_STATUS_NAME, level, message, values,
-                                           self.node.get_clock().now().to_msg()))
+        self.status_pub.publish(
+            status_msg(
+                TWIN_STATUS_NAME, level, message, values, self.node.get_clock().now().to_msg()
+            )
+        )
 
     # --- camera ---------------------------------------------------------------------
     def _setup_camera(self) -> None:
@@ -192,9 +213,16 @@ class TwinPart:
         import subprocess
         import sys
 
-        args = [sys.executable, "-m", "certgrasp_ros.nodes.twin_camera_node", "--ros-args",
-                "-p", f"robot_config:={self.robot_config}",
-                "-p", f"rate_hz:={self.camera_rate!r}"]
+        args = [
+            sys.executable,
+            "-m",
+            "certgrasp_ros.nodes.twin_camera_node",
+            "--ros-args",
+            "-p",
+            f"robot_config:={self.robot_config}",
+            "-p",
+            f"rate_hz:={self.camera_rate!r}",
+        ]
         self._camera = subprocess.Popen(args)
 
     def close(self) -> None:

@@ -27,8 +27,9 @@ from certgrasp_ros.ros_messages import status_values
 
 # the RealSense wrapper's image QoS: reliable, keep last 5 (with best effort, one lost
 # fragment of a 2.7 MB frame loses the frame)
-IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                       reliability=ReliabilityPolicy.RELIABLE)
+IMAGE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE
+)
 TWIN_STATUS_NAME = "certgrasp/mock_hardware/twin"
 
 
@@ -46,15 +47,24 @@ def camera_setup(robot_config: str):
 
 def camera_msgs(rgb: np.ndarray, camera, stamp, frame_id: str) -> tuple[Image, CameraInfo]:
     """One colour frame and its camera_info, stamped alike (what image_proc pairs)."""
-    image = Image(height=rgb.shape[0], width=rgb.shape[1], encoding="rgb8", is_bigendian=0,
-                  step=rgb.shape[1] * 3, data=np.ascontiguousarray(rgb).tobytes())
-    info = CameraInfo(height=camera.height, width=camera.width,
-                      distortion_model=camera.distortion_model,
-                      d=[float(v) for v in np.ravel(camera.D)],
-                      k=[float(v) for v in np.ravel(camera.K)],
-                      r=[float(v) for v in np.ravel(camera.R)],
-                      p=[float(v) for v in np.ravel(camera.P)],
-                      roi=RegionOfInterest())
+    image = Image(
+        height=rgb.shape[0],
+        width=rgb.shape[1],
+        encoding="rgb8",
+        is_bigendian=0,
+        step=rgb.shape[1] * 3,
+        data=np.ascontiguousarray(rgb).tobytes(),
+    )
+    info = CameraInfo(
+        height=camera.height,
+        width=camera.width,
+        distortion_model=camera.distortion_model,
+        d=[float(v) for v in np.ravel(camera.D)],
+        k=[float(v) for v in np.ravel(camera.K)],
+        r=[float(v) for v in np.ravel(camera.R)],
+        p=[float(v) for v in np.ravel(camera.P)],
+        roi=RegionOfInterest(),
+    )
     for msg in (image, info):
         msg.header.stamp, msg.header.frame_id = stamp, frame_id
     return image, info
@@ -73,8 +83,9 @@ class TwinCameraNode(Node):
         self.create_subscription(DiagnosticArray, "/mock_hardware/twin", self._on_status, 10)
         self.create_subscription(PoseStamped, "/mock_hardware/object_pose", self._on_pose, 10)
         self.image_pub = self.create_publisher(Image, "/camera/camera/color/image_raw", IMAGE_QOS)
-        self.info_pub = self.create_publisher(CameraInfo, "/camera/camera/color/camera_info",
-                                              IMAGE_QOS)
+        self.info_pub = self.create_publisher(
+            CameraInfo, "/camera/camera/color/camera_info", IMAGE_QOS
+        )
         self.create_timer(1.0 / rate, self._frame)
         self._parent = os.getppid()
         self.create_timer(0.5, self._check_parent)
@@ -100,10 +111,12 @@ class TwinCameraNode(Node):
         if pose is None or not self.object_name or self.streaming:
             return
         planar = (pose.pose.position.x, pose.pose.position.y, yaw_of(pose.pose.orientation))
-        frame = render_object_frame(self.object_name, planar, config=self.perception,
-                                    camera=self.camera, rng=self.frames)
-        image, info = camera_msgs(frame.image, self.camera, pose.header.stamp,
-                                  self.perception.camera_frame)
+        frame = render_object_frame(
+            self.object_name, planar, config=self.perception, camera=self.camera, rng=self.frames
+        )
+        image, info = camera_msgs(
+            frame.image, self.camera, pose.header.stamp, self.perception.camera_frame
+        )
         self.image_pub.publish(image)
         self.info_pub.publish(info)
         self.frames += 1

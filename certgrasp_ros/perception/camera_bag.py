@@ -81,16 +81,30 @@ def _qos_yaml() -> list[Qos]:
     socket buffer).
     """
     infinite = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)
-    return [Qos(
-        history=QosHistory.KEEP_LAST, depth=5, reliability=QosReliability.RELIABLE,
-        durability=QosDurability.VOLATILE, deadline=infinite, lifespan=infinite,
-        liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=infinite,
-        avoid_ros_namespace_conventions=False,
-    )]
+    return [
+        Qos(
+            history=QosHistory.KEEP_LAST,
+            depth=5,
+            reliability=QosReliability.RELIABLE,
+            durability=QosDurability.VOLATILE,
+            deadline=infinite,
+            lifespan=infinite,
+            liveliness=QosLiveliness.AUTOMATIC,
+            liveliness_lease_duration=infinite,
+            avoid_ros_namespace_conventions=False,
+        )
+    ]
 
 
-def _shot_messages(store, shot: Shot, t_ns: int, camera: CameraModel,
-                   config: PerceptionConfig, by_tag: dict, rng: np.random.Generator):
+def _shot_messages(
+    store,
+    shot: Shot,
+    t_ns: int,
+    camera: CameraModel,
+    config: PerceptionConfig,
+    by_tag: dict,
+    rng: np.random.Generator,
+):
     """One shot rendered as an Image (mono8) and its CameraInfo, both stamped t_ns."""
     Image = store.types["sensor_msgs/msg/Image"]
     CameraInfo = store.types["sensor_msgs/msg/CameraInfo"]
@@ -101,22 +115,35 @@ def _shot_messages(store, shot: Shot, t_ns: int, camera: CameraModel,
     for tag_id, planar in shot.tags:
         spec = by_tag.get(tag_id)
         object_T_tag = spec.object_T_tag if spec else np.eye(4)
-        placed.append(object_tag(tag_id, config.tags.size_of(tag_id),
-                                 config.base_T_grasp, planar, object_T_tag))
+        placed.append(
+            object_tag(
+                tag_id, config.tags.size_of(tag_id), config.base_T_grasp, planar, object_T_tag
+            )
+        )
     frame = render_tags(camera, config.base_T_camera, placed, rng=rng)
     gray = cv2.cvtColor(frame.image, cv2.COLOR_RGB2GRAY)
-    header = Header(stamp=Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9),
-                    frame_id=OPTICAL_FRAME)
-    image = Image(header=header, height=camera.height, width=camera.width,
-                  encoding="mono8", is_bigendian=0, step=camera.width,
-                  data=gray.reshape(-1))
+    header = Header(stamp=Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id=OPTICAL_FRAME)
+    image = Image(
+        header=header,
+        height=camera.height,
+        width=camera.width,
+        encoding="mono8",
+        is_bigendian=0,
+        step=camera.width,
+        data=gray.reshape(-1),
+    )
     info = CameraInfo(
-        header=header, height=camera.height, width=camera.width,
-        distortion_model=camera.distortion_model, d=camera.D.astype(np.float64),
-        k=camera.K.reshape(-1), r=camera.R.reshape(-1), p=camera.P.reshape(-1),
-        binning_x=0, binning_y=0,
-        roi=RegionOfInterest(x_offset=0, y_offset=0, height=0, width=0,
-                             do_rectify=False),
+        header=header,
+        height=camera.height,
+        width=camera.width,
+        distortion_model=camera.distortion_model,
+        d=camera.D.astype(np.float64),
+        k=camera.K.reshape(-1),
+        r=camera.R.reshape(-1),
+        p=camera.P.reshape(-1),
+        binning_x=0,
+        binning_y=0,
+        roi=RegionOfInterest(x_offset=0, y_offset=0, height=0, width=0, do_rectify=False),
     )
     return image, info
 
@@ -145,11 +172,17 @@ def write_camera_bag(
     writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     with writer:
         image_conn = writer.add_connection(
-            IMAGE_TOPIC, Image.__msgtype__, typestore=store, serialization_format="cdr",
+            IMAGE_TOPIC,
+            Image.__msgtype__,
+            typestore=store,
+            serialization_format="cdr",
             offered_qos_profiles=_qos_yaml(),
         )
         info_conn = writer.add_connection(
-            INFO_TOPIC, CameraInfo.__msgtype__, typestore=store, serialization_format="cdr",
+            INFO_TOPIC,
+            CameraInfo.__msgtype__,
+            typestore=store,
+            serialization_format="cdr",
             offered_qos_profiles=_qos_yaml(),
         )
         for k, shot in enumerate(shots):
@@ -157,12 +190,21 @@ def write_camera_bag(
             image, info = _shot_messages(store, shot, t_ns, camera, config, by_tag, rng)
             writer.write(image_conn, t_ns, store.serialize_cdr(image, Image.__msgtype__))
             writer.write(info_conn, t_ns, store.serialize_cdr(info, CameraInfo.__msgtype__))
-            truth.append({
-                "label": shot.label, "stamp_ns": t_ns,
-                "base_T_grasp": config.base_T_grasp.tolist(),
-                "tags": [{"id": i, "object": by_tag[i].object_name if i in by_tag else None,
-                          "planar": list(p)} for i, p in shot.tags],
-            })
+            truth.append(
+                {
+                    "label": shot.label,
+                    "stamp_ns": t_ns,
+                    "base_T_grasp": config.base_T_grasp.tolist(),
+                    "tags": [
+                        {
+                            "id": i,
+                            "object": by_tag[i].object_name if i in by_tag else None,
+                            "planar": list(p),
+                        }
+                        for i, p in shot.tags
+                    ],
+                }
+            )
     return truth
 
 
@@ -172,36 +214,59 @@ def write_test_image(path: str | Path, shot: Shot, *, seed: int = 5) -> dict:
     config = load_perception_config(robot_config="none")
     by_tag = {o.tag_id: o for o in config.objects.values()}
     placed = [
-        object_tag(i, config.tags.size_of(i), config.base_T_grasp, p,
-                   by_tag[i].object_T_tag if i in by_tag else np.eye(4))
+        object_tag(
+            i,
+            config.tags.size_of(i),
+            config.base_T_grasp,
+            p,
+            by_tag[i].object_T_tag if i in by_tag else np.eye(4),
+        )
         for i, p in shot.tags
     ]
     frame = render_tags(camera, config.base_T_camera, placed, rng=seed)
-    if not cv2.imwrite(str(path), cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR),
-                       [cv2.IMWRITE_JPEG_QUALITY, 92]):
+    if not cv2.imwrite(
+        str(path), cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 92]
+    ):
         raise OSError(f"cannot write {path}")
     return {
         "label": shot.label,
         "base_T_grasp": config.base_T_grasp.tolist(),
-        "tags": [{"id": i, "planar": list(p),
-                  "camera_T_tag": frame.camera_T_tags[i].tolist(),
-                  "corners_px": frame.corners_px[i].tolist()} for i, p in shot.tags],
+        "tags": [
+            {
+                "id": i,
+                "planar": list(p),
+                "camera_T_tag": frame.camera_T_tags[i].tolist(),
+                "corners_px": frame.corners_px[i].tolist(),
+            }
+            for i, p in shot.tags
+        ],
     }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("path", help="bag directory to create (must not exist), or with "
-                        "--image an image file")
-    parser.add_argument("--image", action="store_true",
-                        help="write one image of object T (tag 0) instead of a bag")
-    parser.add_argument("--object", default=None,
-                        help="record this configured object (config/apriltag.yaml) at --pose "
-                        "instead of the shipped test shots")
-    parser.add_argument("--pose", nargs=3, type=float, action="append", default=None,
-                        metavar=("X", "Y", "THETA_DEG"),
-                        help="planar pose in the grasp frame (m, m, deg), one frame each; "
-                        "repeatable (default: 0 0 0)")
+    parser.add_argument(
+        "path", help="bag directory to create (must not exist), or with --image an image file"
+    )
+    parser.add_argument(
+        "--image", action="store_true", help="write one image of object T (tag 0) instead of a bag"
+    )
+    parser.add_argument(
+        "--object",
+        default=None,
+        help="record this configured object (config/apriltag.yaml) at --pose "
+        "instead of the shipped test shots",
+    )
+    parser.add_argument(
+        "--pose",
+        nargs=3,
+        type=float,
+        action="append",
+        default=None,
+        metavar=("X", "Y", "THETA_DEG"),
+        help="planar pose in the grasp frame (m, m, deg), one frame each; "
+        "repeatable (default: 0 0 0)",
+    )
     args = parser.parse_args()
     if args.image:
         shot = Shot("T", ((0, (0.012, -0.018, math.radians(25.0))),))

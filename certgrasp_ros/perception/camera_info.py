@@ -47,8 +47,9 @@ class CameraModel:
             P = np.asarray(self.P, dtype=float).reshape(3, 4)
         for label, matrix in (("K", K), ("D", D), ("R", R), ("P", P)):
             if not np.all(np.isfinite(matrix)):
-                raise InputError(f"camera {self.name!r}: {label} holds a non-finite value "
-                                 "(nan or inf)")
+                raise InputError(
+                    f"camera {self.name!r}: {label} holds a non-finite value (nan or inf)"
+                )
         if self.width <= 0 or self.height <= 0:
             raise InputError(f"camera {self.name!r}: image size {self.width}x{self.height}")
         if K[0, 0] <= 0 or K[1, 1] <= 0:

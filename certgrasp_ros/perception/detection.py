@@ -140,11 +140,16 @@ class TagDetector:
             if self.settings.refine == "apriltag":
                 out.append(TagCorners(int(tag_id), c - 0.5))
             elif self.settings.refine == "edge":
-                fit = refine_tag_corners(gray, c, self.white_cells(int(tag_id)),
-                                         camera=None if rectified else camera,
-                                         gamma=self.settings.gamma)
-                out.append(TagCorners(int(tag_id), fit.corners, fit.gamma,
-                                      fit.gamma_estimated, fit.reason))
+                fit = refine_tag_corners(
+                    gray,
+                    c,
+                    self.white_cells(int(tag_id)),
+                    camera=None if rectified else camera,
+                    gamma=self.settings.gamma,
+                )
+                out.append(
+                    TagCorners(int(tag_id), fit.corners, fit.gamma, fit.gamma_estimated, fit.reason)
+                )
             else:
                 out.append(TagCorners(int(tag_id), c))
         return out
@@ -247,9 +252,13 @@ class RejectedTag:
     configured: bool = True
 
     def to_dict(self) -> dict:
-        return {"id": self.id, "frame": self.frame, "configured": self.configured,
-                "reason": self.reason,
-                "corners": [[float(u), float(v)] for u, v in self.corners]}
+        return {
+            "id": self.id,
+            "frame": self.frame,
+            "configured": self.configured,
+            "reason": self.reason,
+            "corners": [[float(u), float(v)] for u, v in self.corners],
+        }
 
 
 def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
@@ -318,8 +327,10 @@ MIN_TAG_SIZE, MAX_TAG_SIZE = 0.001, 1.0
 
 def _check_tag_size(size: float, what: str) -> None:
     if not (math.isfinite(size) and MIN_TAG_SIZE <= size <= MAX_TAG_SIZE):
-        raise InputError(f"{what} {size:g} m is outside [{MIN_TAG_SIZE:g}, {MAX_TAG_SIZE:g}] m "
-                         "(the edge of the outer black square, in metres)")
+        raise InputError(
+            f"{what} {size:g} m is outside [{MIN_TAG_SIZE:g}, {MAX_TAG_SIZE:g}] m "
+            "(the edge of the outer black square, in metres)"
+        )
 
 
 @dataclass
@@ -409,8 +420,15 @@ def scan_tags(
     out, rejected = [], []
     for found in detector.detect_corners(gray, camera, rectified=rectified):
         if found.reason:
-            rejected.append(RejectedTag(found.id, found.corners, found.reason,
-                                        tags.frame_of(found.id), tags.is_configured(found.id)))
+            rejected.append(
+                RejectedTag(
+                    found.id,
+                    found.corners,
+                    found.reason,
+                    tags.frame_of(found.id),
+                    tags.is_configured(found.id),
+                )
+            )
             continue
         size = tags.size_of(found.id)
         R, t, err = estimate_tag_pose(found.corners, size, camera, rectified=rectified)

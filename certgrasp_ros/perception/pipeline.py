@@ -75,7 +75,10 @@ class ObjectPerception:
     ) -> PerceptionResult:
         """Detect, locate the object, and advise against Q0 when one is given."""
         tags, rejected = scan_tags(
-            image, camera or self.camera, self.config.tags, detector=self.detector,
+            image,
+            camera or self.camera,
+            self.config.tags,
+            detector=self.detector,
             rectified=self.rectified,
         )
         location = locate_object(tags, self.config, self.object_name, rejected)

@@ -278,8 +278,7 @@ class ObjectLocation:
         return d
 
 
-def _grasp_frame(doc: dict, source: str,
-                 robot_config: str | Path | None) -> tuple[np.ndarray, str]:
+def _grasp_frame(doc: dict, source: str, robot_config: str | Path | None) -> tuple[np.ndarray, str]:
     """base_T_grasp and the file it comes from: the robot config's grasp frame, else this
     file's (load_perception_config says when)."""
     skip_robot = robot_config is not None and str(robot_config).lower() in ("none", "")
@@ -339,8 +338,9 @@ def locate_object(
     return _located(mine[0], spec, frame, config, seen)
 
 
-def _object_in_view(detections: list, config: PerceptionConfig,
-                    seen: tuple[int, ...]) -> str | ObjectLocation:
+def _object_in_view(
+    detections: list, config: PerceptionConfig, seen: tuple[int, ...]
+) -> str | ObjectLocation:
     """The one configured object whose tag is in view, or the no-pose answer saying why
     there is none or more than one."""
     by_tag = {o.tag_id: o for o in config.objects.values()}
@@ -352,23 +352,31 @@ def _object_in_view(detections: list, config: PerceptionConfig,
     if not in_view:
         ids = ", ".join(str(i) for i in seen)
         return ObjectLocation(
-            WRONG_TAG, f"tag(s) {ids} seen but none marks a configured object", "", -1,
+            WRONG_TAG,
+            f"tag(s) {ids} seen but none marks a configured object",
+            "",
+            -1,
             seen_ids=seen,
         )
     return ObjectLocation(
         SEVERAL_TAGS,
         f"tags of several objects seen ({', '.join(in_view)}): name the object",
-        "", -1, seen_ids=seen,
+        "",
+        -1,
+        seen_ids=seen,
     )
 
 
-def _tag_problem(detections: list, mine: list, spec, frame: str,
-                 seen: tuple[int, ...]) -> ObjectLocation | None:
+def _tag_problem(
+    detections: list, mine: list, spec, frame: str, seen: tuple[int, ...]
+) -> ObjectLocation | None:
     """The no-pose answer when the object's tag is not seen exactly once and located; None
     when it is."""
     if not detections:
         return ObjectLocation(
-            NO_TAG, f"no tag seen (object {spec.object_name!r} is {frame})", spec.object_name,
+            NO_TAG,
+            f"no tag seen (object {spec.object_name!r} is {frame})",
+            spec.object_name,
             spec.tag_id,
         )
     if not mine:
@@ -383,8 +391,9 @@ def _tag_problem(detections: list, mine: list, spec, frame: str,
             seen_ids=seen,
         )
     if len(mine) > 1:
-        where = "; ".join(f"({d.corners.mean(axis=0)[0]:.0f}, {d.corners.mean(axis=0)[1]:.0f}) px"
-                          for d in mine)
+        where = "; ".join(
+            f"({d.corners.mean(axis=0)[0]:.0f}, {d.corners.mean(axis=0)[1]:.0f}) px" for d in mine
+        )
         return ObjectLocation(
             SEVERAL_TAGS,
             f"{frame} seen {len(mine)} times (at {where}): cannot tell which one is "
@@ -404,8 +413,9 @@ def _tag_problem(detections: list, mine: list, spec, frame: str,
     return None
 
 
-def _located(tag, spec, frame: str, config: PerceptionConfig,
-             seen: tuple[int, ...]) -> ObjectLocation:
+def _located(
+    tag, spec, frame: str, config: PerceptionConfig, seen: tuple[int, ...]
+) -> ObjectLocation:
     """The object's pose from its one located tag."""
     base_T_object = config.base_T_camera @ tag.transform @ invert(spec.object_T_tag)
     grasp_T_object = invert(config.base_T_grasp) @ base_T_object

@@ -124,8 +124,9 @@ class Q0Box:
         )
 
 
-def q0_of_plan_file(path: str, object_name: str | None = None
-                    ) -> tuple[Q0Box, tuple[float, float, float], str | None]:
+def q0_of_plan_file(
+    path: str, object_name: str | None = None
+) -> tuple[Q0Box, tuple[float, float, float], str | None]:
     """(Q0 box, goal, object name) of a plan file, from the independent verifier run now.
 
     The certificate stored in the file is not trusted (it is text anyone can edit): the
@@ -149,8 +150,12 @@ def q0_of_plan_file(path: str, object_name: str | None = None
     name = None if name is None else str(name)
     if object_name is not None and name is not None and name != object_name:
         raise InputError(f"plan {path} is for object {name!r}, not {object_name!r}")
-    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
-                       q0_box=requested_box(plan.get("certificate")))
+    cert = verify_plan(
+        plan_pieces(plan),
+        plan_finger_radius(plan),
+        plan_waypoints(plan),
+        q0_box=requested_box(plan.get("certificate")),
+    )
     if not cert.certified:
         why = cert.reasons[0] if cert.reasons else "no reason given"
         raise NotCertifiedError(f"plan {path} is not certified by the verifier: {why}")

@@ -90,8 +90,9 @@ def _background(
     xx = np.linspace(-0.5, 0.5, w, dtype=np.float32)[None, :]
     yy = np.linspace(-0.5, 0.5, h, dtype=np.float32)[:, None]
     grad = 1.0 + 0.08 * xx + 0.05 * yy
-    low = cv2.resize(rng.normal(0.0, 1.0, (9, 16)).astype(np.float32), (w, h),
-                     interpolation=cv2.INTER_CUBIC)
+    low = cv2.resize(
+        rng.normal(0.0, 1.0, (9, 16)).astype(np.float32), (w, h), interpolation=cv2.INTER_CUBIC
+    )
     return (settings.table_level * grad + 4.0 * low) / 255.0
 
 
@@ -105,14 +106,18 @@ def project(camera: CameraModel, camera_T_points: np.ndarray, points: np.ndarray
     """Distorted pixel coordinates of points given in a frame `camera_T_points`."""
     rvec, _ = cv2.Rodrigues(camera_T_points[:3, :3])
     px, _ = cv2.projectPoints(
-        np.asarray(points, dtype=np.float64).reshape(-1, 3), rvec, camera_T_points[:3, 3],
-        camera.K, camera.dist_coeffs,
+        np.asarray(points, dtype=np.float64).reshape(-1, 3),
+        rvec,
+        camera_T_points[:3, 3],
+        camera.K,
+        camera.dist_coeffs,
     )
     return px.reshape(-1, 2)
 
 
-def _pixel_box(camera: CameraModel, camera_T_tag: np.ndarray,
-               half: float) -> tuple[int, int, int, int] | None:
+def _pixel_box(
+    camera: CameraModel, camera_T_tag: np.ndarray, half: float
+) -> tuple[int, int, int, int] | None:
     """The pixels [u0, u1) x [v0, v1) the printed square may cover, with a margin; None when
     the tag is not visible (its back, behind the camera, or out of the image)."""
     # Only the printed side, facing the camera, is visible.
@@ -121,8 +126,12 @@ def _pixel_box(camera: CameraModel, camera_T_tag: np.ndarray,
     # Outline of the printed square, densely sampled so the distorted bbox is safe.
     s = np.linspace(-half, half, 9)
     outline = np.concatenate(
-        [np.c_[s, np.full(9, half)], np.c_[s, np.full(9, -half)],
-         np.c_[np.full(9, half), s], np.c_[np.full(9, -half), s]]
+        [
+            np.c_[s, np.full(9, half)],
+            np.c_[s, np.full(9, -half)],
+            np.c_[np.full(9, half), s],
+            np.c_[np.full(9, -half), s],
+        ]
     )
     outline = np.c_[outline, np.zeros(len(outline))]
     in_cam = outline @ camera_T_tag[:3, :3].T + camera_T_tag[:3, 3]
@@ -172,10 +181,17 @@ def _render_tag(
     res = texture.shape[0] / (2 * half)  # texture px per metre
     map_x = ((X + half) * res - 0.5).astype(np.float32).reshape(uu.shape)
     map_y = ((half - Y) * res - 0.5).astype(np.float32).reshape(uu.shape)
-    albedo = cv2.remap(texture, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                       borderValue=0.0)
-    alpha = cv2.remap(np.ones_like(texture), map_x, map_y, cv2.INTER_LINEAR,
-                      borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+    albedo = cv2.remap(
+        texture, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0
+    )
+    alpha = cv2.remap(
+        np.ones_like(texture),
+        map_x,
+        map_y,
+        cv2.INTER_LINEAR,
+        borderMode=cv2.BORDER_CONSTANT,
+        borderValue=0.0,
+    )
     # Area integration over each pixel's sub-samples, then paint over what is below.
     hh, ww = v1 - v0, u1 - u0
     cov = alpha.reshape(hh, ss, ww, ss).mean(axis=(1, 3))
@@ -201,8 +217,9 @@ def render_tags(
     shade = np.zeros((h, w), np.float32)
     coverage = np.zeros_like(shade)
     camera_T_base = invert(base_T_camera)
-    frame = SyntheticFrame(image=np.empty(0), camera=camera, base_T_camera=base_T_camera,
-                           tags=list(tags))
+    frame = SyntheticFrame(
+        image=np.empty(0), camera=camera, base_T_camera=base_T_camera, tags=list(tags)
+    )
     for tag in tags:
         camera_T_tag = camera_T_base @ tag.base_T_tag
         _render_tag(coverage, shade, camera, camera_T_tag, tag, settings)
@@ -270,6 +287,11 @@ def render_object_frame(
     config = config or load_perception_config()
     spec = config.object_tag(object_name)
     camera = camera or load_camera_info(config_path(config.camera_info_file or "camera_d415.yaml"))
-    tag = object_tag(spec.tag_id, config.tags.size_of(spec.tag_id), config.base_T_grasp, planar,
-                     spec.object_T_tag)
+    tag = object_tag(
+        spec.tag_id,
+        config.tags.size_of(spec.tag_id),
+        config.base_T_grasp,
+        planar,
+        spec.object_T_tag,
+    )
     return render_tags(camera, config.base_T_camera, [tag], settings=settings, rng=rng)

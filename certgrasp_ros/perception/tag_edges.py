@@ -96,17 +96,25 @@ def _sites(cells_white: bytes, cells: int) -> _Sites:
         along, out = _ALONG[k], _OUT[k]
         pts = outer_pos[:, None] * along + half * out
         n = len(outer_pos)
-        outer.append((pts, np.tile(along, (n, 1)), np.tile(out, (n, 1)), np.full(n, k),
-                      outer_pos))
+        outer.append((pts, np.tile(along, (n, 1)), np.tile(out, (n, 1)), np.full(n, k), outer_pos))
         pts = inner_pos[:, None] * along + (half - 1.0) * out
         row_centre = pts - 0.5 * out  # centre line of the data row next to the border
-        keep = np.logical_and.reduce([is_white(row_centre + t * along)
-                                      for t in (-margin, 0.0, margin)])
+        keep = np.logical_and.reduce(
+            [is_white(row_centre + t * along) for t in (-margin, 0.0, margin)]
+        )
         n = int(keep.sum())
-        inner.append((pts[keep], np.tile(along, (n, 1)), np.tile(-out, (n, 1)),
-                      np.full(n, k), inner_pos[keep]))
-    point, along, to_white, side, position = (np.concatenate(c)
-                                              for c in zip(*outer, *inner, strict=True))
+        inner.append(
+            (
+                pts[keep],
+                np.tile(along, (n, 1)),
+                np.tile(-out, (n, 1)),
+                np.full(n, k),
+                inner_pos[keep],
+            )
+        )
+    point, along, to_white, side, position = (
+        np.concatenate(c) for c in zip(*outer, *inner, strict=True)
+    )
     return _Sites(point, along, to_white, side, position, len(outer_pos))
 
 
@@ -120,7 +128,9 @@ def _undistort(points: np.ndarray, camera: CameraModel | None) -> np.ndarray:
     if camera is None or not camera.has_distortion:
         return points
     return cv2.undistortImagePoints(
-        points.reshape(-1, 1, 2).astype(np.float64), camera.K, camera.dist_coeffs,
+        points.reshape(-1, 1, 2).astype(np.float64),
+        camera.K,
+        camera.dist_coeffs,
         criteria=UNDISTORT_CRITERIA,
     ).reshape(points.shape)
 
@@ -167,12 +177,13 @@ def _robust_lines(t: np.ndarray, y: np.ndarray, valid: np.ndarray) -> tuple:
     (a, b are NaN for a row without valid samples)."""
     # slope from the medians of the two halves (samples are ordered along the side)
     half = t.shape[1] // 2
-    halves = np.concatenate([y[:, :half], y[:, half:2 * half]])
-    masks = np.concatenate([valid[:, :half], valid[:, half:2 * half]])
+    halves = np.concatenate([y[:, :half], y[:, half : 2 * half]])
+    masks = np.concatenate([valid[:, :half], valid[:, half : 2 * half]])
     ends = _row_median(halves, masks)
     w = masks.astype(float)
-    t_mid = (np.concatenate([t[:, :half], t[:, half:2 * half]]) * w).sum(1) / np.maximum(
-        w.sum(1), 1.0)
+    t_mid = (np.concatenate([t[:, :half], t[:, half : 2 * half]]) * w).sum(1) / np.maximum(
+        w.sum(1), 1.0
+    )
     span = t_mid[4:] - t_mid[:4]
     b = (ends[4:] - ends[:4]) / np.where(np.abs(span) > 1e-9, span, 1.0)
     b = np.where(np.isfinite(b), b, 0.0)
@@ -209,8 +220,14 @@ def _intersections(normals: np.ndarray, offsets: np.ndarray) -> np.ndarray | Non
 class _Profiles:
     """Intensity profiles across every site's edge for one set of corners."""
 
-    def __init__(self, roi: np.ndarray, origin: np.ndarray, sites: _Sites, H: np.ndarray,
-                 camera: CameraModel | None) -> None:
+    def __init__(
+        self,
+        roi: np.ndarray,
+        origin: np.ndarray,
+        sites: _Sites,
+        H: np.ndarray,
+        camera: CameraModel | None,
+    ) -> None:
         self.sites, self.roi = sites, roi
         p, J = _map(H, sites.point)
         d = np.einsum("nij,nj->ni", J, sites.along)
@@ -251,8 +268,9 @@ class _Profiles:
         else:
             lut = (255.0 * (np.arange(256) / 255.0) ** gamma).astype(np.float32)
             image = lut[self.roi]
-        return cv2.remap(image, self.map_x, self.map_y, cv2.INTER_LINEAR,
-                         borderMode=cv2.BORDER_REPLICATE)
+        return cv2.remap(
+            image, self.map_x, self.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
 
     def crossings(self, gamma: float | None) -> tuple[np.ndarray, np.ndarray]:
         """Offset (px, towards white) of each edge from the site's predicted point, and
@@ -274,8 +292,9 @@ class _Profiles:
     def side_lines(self, offset: np.ndarray, ok: np.ndarray) -> tuple:
         """Robust line of the outer edge offsets along each side: a, b, samples kept."""
         n_outer = self.sites.outer
-        return _robust_lines(self.t_outer, offset[:n_outer].reshape(4, -1),
-                             ok[:n_outer].reshape(4, -1))
+        return _robust_lines(
+            self.t_outer, offset[:n_outer].reshape(4, -1), ok[:n_outer].reshape(4, -1)
+        )
 
     def border_mismatch(self, gamma: float | None) -> tuple[float, int]:
         """Measured minus predicted border width (px) over the inner sites, and how many
@@ -289,15 +308,16 @@ class _Profiles:
         if self._kept is None:  # which outer samples are on their lines: fixed per pass
             self._kept = self.side_lines(offset, ok)[2]
         n_outer = self.sites.outer
-        a, b = _weighted_lines(self.t_outer, offset[:n_outer].reshape(4, -1),
-                               self._kept & ok[:n_outer].reshape(4, -1))
-        inner_ok = ok[self.sites.outer:] & np.isfinite(a[self.inner_side])
+        a, b = _weighted_lines(
+            self.t_outer, offset[:n_outer].reshape(4, -1), self._kept & ok[:n_outer].reshape(4, -1)
+        )
+        inner_ok = ok[self.sites.outer :] & np.isfinite(a[self.inner_side])
         k = self.inner_side[inner_ok]
         if len(k) == 0:
             return math.nan, 0
-        width = np.sort(offset[self.sites.outer:][inner_ok] + a[k] + b[k] * self.t_inner[inner_ok])
+        width = np.sort(offset[self.sites.outer :][inner_ok] + a[k] + b[k] * self.t_inner[inner_ok])
         cut = len(width) // 5
-        return float(width[cut:len(width) - cut].mean()), len(k)
+        return float(width[cut : len(width) - cut].mean()), len(k)
 
     def corners(self, offset: np.ndarray, ok: np.ndarray) -> tuple:
         """Corners in the ideal image from the four edge lines, and per side the share of
@@ -338,8 +358,13 @@ def refine_tag_corners(
     sites = sites_for(white_cells)
     side_px = float(np.mean(np.linalg.norm(start - np.roll(start, -1, axis=0), axis=1)))
     if side_px < 2.0 * cells:
-        return EdgeFit(start, gamma, gamma is None, math.nan,
-                       f"tag too small ({side_px:.0f} px) to locate its edges")
+        return EdgeFit(
+            start,
+            gamma,
+            gamma is None,
+            math.nan,
+            f"tag too small ({side_px:.0f} px) to locate its edges",
+        )
     pad = int(np.ceil(0.3 * side_px)) + 6
     x0 = max(0, int(np.floor(start[:, 0].min())) - pad)
     y0 = max(0, int(np.floor(start[:, 1].min())) - pad)
@@ -356,9 +381,13 @@ def refine_tag_corners(
         if gamma is None and i > 0:
             current_gamma, mismatch, slope = _solve_gamma(prof, current_gamma, slope)
             if not math.isfinite(current_gamma):
-                return EdgeFit(start, None, True, mismatch,
-                               "too few white cells along the border with contrast to "
-                               "estimate the gamma")
+                return EdgeFit(
+                    start,
+                    None,
+                    True,
+                    mismatch,
+                    "too few white cells along the border with contrast to estimate the gamma",
+                )
         elif gamma is not None:
             mismatch = prof.border_mismatch(gamma)[0]
         offset, ok = prof.crossings(current_gamma)
@@ -366,18 +395,28 @@ def refine_tag_corners(
         use = ok[:n_outer].reshape(4, m)
         short = np.flatnonzero(use.sum(axis=1) < max(4, m // 2))
         if len(short):
-            return EdgeFit(start, None if gamma is None else gamma, gamma is None, math.nan,
-                           f"side {int(short[0]) + 1} of 4 has too little contrast "
-                           "(occluded or out of the image)")
+            return EdgeFit(
+                start,
+                None if gamma is None else gamma,
+                gamma is None,
+                math.nan,
+                f"side {int(short[0]) + 1} of 4 has too little contrast "
+                "(occluded or out of the image)",
+            )
         new, on_line = prof.corners(offset, ok)
         if new is None or not np.all(np.isfinite(new)):
             return EdgeFit(start, gamma, gamma is None, math.nan, "edge lines do not meet")
         bent = np.flatnonzero(on_line < _MIN_ON_LINE)
         if len(bent) and i > 0:
             k = int(bent[0])
-            return EdgeFit(start, None if gamma is None else gamma, gamma is None, math.nan,
-                           f"side {k + 1} of 4 is not straight ({100 * (1 - on_line[k]):.0f} % "
-                           "of its edge off the line: partly occluded?)")
+            return EdgeFit(
+                start,
+                None if gamma is None else gamma,
+                gamma is None,
+                math.nan,
+                f"side {k + 1} of 4 is not straight ({100 * (1 - on_line[k]):.0f} % "
+                "of its edge off the line: partly occluded?)",
+            )
         moved = float(np.max(np.abs(new - ideal)))
         ideal = new
         if moved < tolerance_px and i >= (1 if gamma is not None else 2):
@@ -385,8 +424,13 @@ def refine_tag_corners(
     refined = _distort(ideal, camera)
     cell = side_px / cells
     if np.max(np.linalg.norm(refined - start, axis=1)) > max(2.5, 0.6 * cell):
-        return EdgeFit(start, current_gamma, gamma is None, mismatch,
-                       "refined corners wandered off the detected square")
+        return EdgeFit(
+            start,
+            current_gamma,
+            gamma is None,
+            mismatch,
+            "refined corners wandered off the detected square",
+        )
     return EdgeFit(refined, current_gamma, gamma is None, mismatch)
 
 

@@ -34,27 +34,50 @@ class Attempt:
     loop: tuple[int, ...] = ()
 
 
-def run_attempt(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ...], level: int,
-                settings: dict, schedule_settings: dict, variant: dict, options: PlanOptions,
-                radius: float, time_limit: float):
+def run_attempt(
+    obj,
+    om: ObjectModel,
+    cand: GraspCandidate,
+    loop: tuple[int, ...],
+    level: int,
+    settings: dict,
+    schedule_settings: dict,
+    variant: dict,
+    options: PlanOptions,
+    radius: float,
+    time_limit: float,
+):
     """One (final grasp, loop order, level, variant) attempt: MILP, QP polish, verifier.
     `settings` and `schedule_settings` are the level's model and schedule options (levels.py).
     Returns (Attempt, (waypoints, certificate, solver stats) or None, limit orientations,
     level)."""
     schedule = make_schedule(options.theta, options.steps, **schedule_settings)
-    box_cm = None if options.q0_box is None else tuple(
-        v * CM for v in options.q0_box[:4]) + tuple(math.radians(t) for t in options.q0_box[4:])
+    box_cm = (
+        None
+        if options.q0_box is None
+        else tuple(v * CM for v in options.q0_box[:4])
+        + tuple(math.radians(t) for t in options.q0_box[4:])
+    )
     model_options = ModelOptions(fingers=options.fingers, q0_box=box_cm, **settings, **variant)
-    attempt, result = try_candidate(obj, om, schedule, cand, loop, options, time_limit,
-                                    radius, model_options)
+    attempt, result = try_candidate(
+        obj, om, schedule, cand, loop, options, time_limit, radius, model_options
+    )
     if result is not None:
         result[2].update(variant, level=level + 1)
     return attempt, result, schedule.limit_orientations(), level
 
 
-def try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate,
-                  loop: tuple[int, ...], options: PlanOptions, time_limit: float,
-                  radius: float, model_options: ModelOptions):
+def try_candidate(
+    obj,
+    om: ObjectModel,
+    schedule: Schedule,
+    cand: GraspCandidate,
+    loop: tuple[int, ...],
+    options: PlanOptions,
+    time_limit: float,
+    radius: float,
+    model_options: ModelOptions,
+):
     """The MILP, its QP polish and the verifier for one model; (Attempt, None) when the MILP
     has no answer."""
     t0 = time.perf_counter()
@@ -68,13 +91,18 @@ def try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate
     prog = model.program
     milp = solve(prog, solver=options.solver, time_limit=max(time_limit - 0.3, 0.5))
     if not milp.success:
-        return Attempt(cand.facets, milp.status, f"MILP {milp.status}",
-                       time.perf_counter() - t0, False, loop), None
-    fixed = {int(i): float(milp.x[i]) for b in prog.blocks.values() if b.binary
-             for i in b.indices}
+        return Attempt(
+            cand.facets, milp.status, f"MILP {milp.status}", time.perf_counter() - t0, False, loop
+        ), None
+    fixed = {int(i): float(milp.x[i]) for b in prog.blocks.values() if b.binary for i in b.indices}
     qp_solver = "highs" if options.solver == "bonmin" else options.solver
-    qp = solve(prog, solver=qp_solver, time_limit=max(time_limit - milp.solve_time_s, 1.0),
-               fixed=fixed, quadratic=True)
+    qp = solve(
+        prog,
+        solver=qp_solver,
+        time_limit=max(time_limit - milp.solve_time_s, 1.0),
+        fixed=fixed,
+        quadratic=True,
+    )
     waypoints = model.waypoints_cm(qp.x if qp.success else milp.x) / CM
     stats = _solver_stats(options, milp, qp, qp_solver, prog, waypoints, cand, loop)
     certificate = None
@@ -95,24 +123,41 @@ def try_candidate(obj, om: ObjectModel, schedule: Schedule, cand: GraspCandidate
                 stats.update(cost=trajectory_cost(raw), trajectory="milp")
         if not certified:
             reason = "verifier rejected the plan: " + "; ".join(
-                certificate.get("reasons") or ["no reason given"])
+                certificate.get("reasons") or ["no reason given"]
+            )
     elapsed = time.perf_counter() - t0
-    return (Attempt(cand.facets, milp.status, reason, elapsed, certified, loop),
-            (waypoints, certificate, stats))
+    return (
+        Attempt(cand.facets, milp.status, reason, elapsed, certified, loop),
+        (waypoints, certificate, stats),
+    )
 
 
-def _solver_stats(options: PlanOptions, milp, qp, qp_solver: str, prog, waypoints: np.ndarray,
-                  cand: GraspCandidate, loop: tuple[int, ...]) -> dict:
+def _solver_stats(
+    options: PlanOptions,
+    milp,
+    qp,
+    qp_solver: str,
+    prog,
+    waypoints: np.ndarray,
+    cand: GraspCandidate,
+    loop: tuple[int, ...],
+) -> dict:
     """The plan file's `solver` record of one answered attempt."""
     return {
-        "solver": options.solver, "status": milp.status,
-        "qp_solver": qp.stats.get("polish_solver", qp_solver), "qp_status": qp.status,
+        "solver": options.solver,
+        "status": milp.status,
+        "qp_solver": qp.stats.get("polish_solver", qp_solver),
+        "qp_status": qp.status,
         "solve_time_s": round(milp.solve_time_s + qp.solve_time_s, 4),
-        "milp_time_s": round(milp.solve_time_s, 4), "qp_time_s": round(qp.solve_time_s, 4),
-        "binaries": prog.num_binaries, "constraints": prog.num_constraints,
-        "variables": prog.num_variables, "cost": trajectory_cost(waypoints),
+        "milp_time_s": round(milp.solve_time_s, 4),
+        "qp_time_s": round(qp.solve_time_s, 4),
+        "binaries": prog.num_binaries,
+        "constraints": prog.num_constraints,
+        "variables": prog.num_variables,
+        "cost": trajectory_cost(waypoints),
         "trajectory": "qp" if qp.success else "milp",
-        "final_facets": list(cand.facets), "loop_order": list(loop),
+        "final_facets": list(cand.facets),
+        "loop_order": list(loop),
         "form_closure_lp_margin_cm": cand.margin,
     }
 
@@ -127,6 +172,11 @@ def trajectory_cost(waypoints: np.ndarray) -> float:
 def _verify(obj, radius, waypoints, options) -> dict:
     from certgrasp_ros.verifier import verify_plan
 
-    cert = verify_plan([np.asarray(p) for p in obj.pieces], radius, waypoints.tolist(),
-                       q0_box=options.q0_box, **options.verify_options)
+    cert = verify_plan(
+        [np.asarray(p) for p in obj.pieces],
+        radius,
+        waypoints.tolist(),
+        q0_box=options.q0_box,
+        **options.verify_options,
+    )
     return cert.to_dict()

@@ -88,8 +88,13 @@ def torque_rows(facet: ContactFacet) -> tuple[float, float]:
     return t0, t1
 
 
-def best_margin(facets: list[ContactFacet], tup: tuple[int, ...], pos: np.ndarray,
-                neg: np.ndarray, gap_cm: float) -> tuple[float, np.ndarray] | None:
+def best_margin(
+    facets: list[ContactFacet],
+    tup: tuple[int, ...],
+    pos: np.ndarray,
+    neg: np.ndarray,
+    gap_cm: float,
+) -> tuple[float, np.ndarray] | None:
     """max m s.t. tau . pos >= m, tau . neg <= -m over contact parameters rho (an LP)."""
     n = len(tup)
     t0 = np.array([torque_rows(facets[j])[0] for j in tup])
@@ -116,9 +121,13 @@ def best_margin(facets: list[ContactFacet], tup: tuple[int, ...], pos: np.ndarra
     return float(res.x[-1]), res.x[:n]
 
 
-def grasp_candidates(facets: list[ContactFacet], fingers: int, gap_cm: float,
-                     min_margin: float = 0.05, deadline: float | None = None
-                     ) -> list[GraspCandidate]:
+def grasp_candidates(
+    facets: list[ContactFacet],
+    fingers: int,
+    gap_cm: float,
+    min_margin: float = 0.05,
+    deadline: float | None = None,
+) -> list[GraspCandidate]:
     """All cyclic facet tuples admitting first-order form closure, best margin first.
 
     Past `deadline` (time.perf_counter) the enumeration stops with what it has: the T with

@@ -89,11 +89,15 @@ class _RhoLP:
         c = np.zeros(self.n + 1)
         c[-1] = -1.0
         bounds = [(CONTACT_END_MARGIN, 1.0 - CONTACT_END_MARGIN)] * self.n + [(None, MARGIN_CAP)]
-        res = linprog(c, A_ub=np.array(self.rows) if self.rows else None,
-                      b_ub=np.array(self.rhs) if self.rows else None,
-                      A_eq=np.array(self.eq_rows) if self.eq_rows else None,
-                      b_eq=np.array(self.eq_rhs) if self.eq_rows else None,
-                      bounds=bounds, method="highs")
+        res = linprog(
+            c,
+            A_ub=np.array(self.rows) if self.rows else None,
+            b_ub=np.array(self.rhs) if self.rows else None,
+            A_eq=np.array(self.eq_rows) if self.eq_rows else None,
+            b_eq=np.array(self.eq_rhs) if self.eq_rows else None,
+            bounds=bounds,
+            method="highs",
+        )
         if res.status != 0:
             return None
         return float(res.x[-1]), np.asarray(res.x[: self.n])
@@ -111,8 +115,9 @@ def _add_gripper(lp: _RhoLP, g: Gripper, sector: int) -> None:
         lp.le({a: 0.5 * row, b: 0.5 * row}, float(rhs))
 
 
-def _add_hand_distance(lp: _RhoLP, gc: GripperConstraints, direction: int,
-                       sectors: tuple[int, int]) -> None:
+def _add_hand_distance(
+    lp: _RhoLP, gc: GripperConstraints, direction: int, sectors: tuple[int, int]
+) -> None:
     """u_k . (c_2 - c_1) >= the footprints' separation along u_k (as the MIP has it)."""
     (a1, b1), (a2, b2) = (g.fingers for g in gc.grippers)
     ang = separating_directions(gc)[direction]
@@ -120,8 +125,14 @@ def _add_hand_distance(lp: _RhoLP, gc: GripperConstraints, direction: int,
     lp.le({a2: -u, b2: -u, a1: u, b1: u}, -required_separation(gc, ang, sectors) * CM)
 
 
-def _tau_and_spacing(lp: _RhoLP, facets: list[ContactFacet], tup: tuple[int, ...],
-                     pos: np.ndarray, neg: np.ndarray, gap_cm: float) -> None:
+def _tau_and_spacing(
+    lp: _RhoLP,
+    facets: list[ContactFacet],
+    tup: tuple[int, ...],
+    pos: np.ndarray,
+    neg: np.ndarray,
+    gap_cm: float,
+) -> None:
     """The form-closure margin rows (tau . pos >= m, tau . neg <= -m) and finger spacing."""
     t0 = np.array([torque_rows(facets[j])[0] for j in tup])
     t1 = np.array([torque_rows(facets[j])[1] for j in tup])
@@ -153,8 +164,12 @@ def rotations(tup: tuple[int, ...]) -> list[tuple[int, ...]]:
 
 def contacts(facets: list[ContactFacet], tup: tuple[int, ...], rho: np.ndarray) -> np.ndarray:
     """Final contact points (N, 2) cm, as the MIP places them."""
-    return np.array([facets[j].point(r) + CONTACT_CLEARANCE * facets[j].normal
-                     for j, r in zip(tup, rho, strict=True)])
+    return np.array(
+        [
+            facets[j].point(r) + CONTACT_CLEARANCE * facets[j].normal
+            for j, r in zip(tup, rho, strict=True)
+        ]
+    )
 
 
 def gripper_violation(points_cm: np.ndarray, gc: GripperConstraints) -> float:
@@ -167,8 +182,10 @@ def gripper_violation(points_cm: np.ndarray, gc: GripperConstraints) -> float:
         a, b = g.fingers
         d = points_cm[b] - points_cm[a]
         stroke = max(float(r @ d) - ub * CM for r, ub in g.stroke_rows())
-        per_sector = [max(lb * CM - float(r @ d) for r, lb in g.sector_rows(k))
-                      for k in range(len(g.yaw_candidates))]
+        per_sector = [
+            max(lb * CM - float(r @ d) for r, lb in g.sector_rows(k))
+            for k in range(len(g.yaw_candidates))
+        ]
         best = min(per_sector)
         c = 0.5 * (points_cm[a] + points_cm[b])
         reach = np.asarray(g.reach_A, float) @ c - np.asarray(g.reach_b, float) * CM
@@ -177,10 +194,12 @@ def gripper_violation(points_cm: np.ndarray, gc: GripperConstraints) -> float:
         sectors.append([k for k, v in enumerate(per_sector) if v <= best + 1e-9])
     if hands_apart(gc):
         diff = centres[1] - centres[0]
-        short = min(required_separation(gc, a, pair) * CM
-                    - float(np.array([math.cos(a), math.sin(a)]) @ diff)
-                    for a in separating_directions(gc)
-                    for pair in itertools.product(*sectors))
+        short = min(
+            required_separation(gc, a, pair) * CM
+            - float(np.array([math.cos(a), math.sin(a)]) @ diff)
+            for a in separating_directions(gc)
+            for pair in itertools.product(*sectors)
+        )
         worst = max(worst, short)
     return worst
 
@@ -194,8 +213,9 @@ def _gripper_alone_feasible(facets, tup, g: Gripper, sector: int) -> bool:
     return lp.solve() is not None
 
 
-def _best_for_rotation(facets, tup, gc: GripperConstraints, gap_cm: float,
-                       min_margin: float) -> GripperGraspCandidate | None:
+def _best_for_rotation(
+    facets, tup, gc: GripperConstraints, gap_cm: float, min_margin: float
+) -> GripperGraspCandidate | None:
     rays = extreme_rays(np.array([-facets[j].normal for j in tup]).T)
     if len(rays) < 2:
         return None
@@ -229,27 +249,35 @@ def _best_for_rotation(facets, tup, gc: GripperConstraints, gap_cm: float,
                         continue
                     direction = held
                 if got[0] >= min_margin and (best is None or got[0] > best.margin + 1e-9):
-                    best = GripperGraspCandidate(tup, rays[jp], rays[jn], got[0], got[1],
-                                                 tuple(yaws), direction)
+                    best = GripperGraspCandidate(
+                        tup, rays[jp], rays[jn], got[0], got[1], tuple(yaws), direction
+                    )
                 break
     return best
 
 
-def _separating(points_cm: np.ndarray, gc: GripperConstraints,
-                sectors: tuple[int, int]) -> int | None:
+def _separating(
+    points_cm: np.ndarray, gc: GripperConstraints, sectors: tuple[int, int]
+) -> int | None:
     """A separating direction k that keeps the footprints apart at these contacts, or None."""
     (a1, b1), (a2, b2) = (g.fingers for g in gc.grippers)
     diff = 0.5 * (points_cm[a2] + points_cm[b2] - points_cm[a1] - points_cm[b1])
     for k, ang in enumerate(separating_directions(gc)):
-        if (math.cos(ang) * diff[0] + math.sin(ang) * diff[1]
-                >= required_separation(gc, ang, sectors) * CM - 1e-9):
+        if (
+            math.cos(ang) * diff[0] + math.sin(ang) * diff[1]
+            >= required_separation(gc, ang, sectors) * CM - 1e-9
+        ):
             return k
     return None
 
 
-def gripper_grasp_candidates(om: ObjectModel, candidates: list[GraspCandidate],
-                             gc: GripperConstraints, gap_cm: float,
-                             min_margin: float = 0.05) -> list[GripperGraspCandidate]:
+def gripper_grasp_candidates(
+    om: ObjectModel,
+    candidates: list[GraspCandidate],
+    gc: GripperConstraints,
+    gap_cm: float,
+    min_margin: float = 0.05,
+) -> list[GripperGraspCandidate]:
     """Robot-holdable final grasps from the free-finger `candidates`, best margin first.
 
     Every rotation of every candidate's facet tuple is tried with all yaw / separating

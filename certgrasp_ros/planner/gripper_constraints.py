@@ -69,9 +69,7 @@ class Gripper:
         """Rows (r, lb) with r . d >= lb (m) that put d in yaw sector k, at least the least
         opening long along the sector's centre."""
         phi, w = self.yaw_candidates[k], self.yaw_half_width
-        return [(_unit(phi), self.opening[0]),
-                (_normal(phi - w), 0.0),
-                (-_normal(phi + w), 0.0)]
+        return [(_unit(phi), self.opening[0]), (_normal(phi - w), 0.0), (-_normal(phi + w), 0.0)]
 
     def stroke_rows(self) -> list[tuple[np.ndarray, float]]:
         """Rows (r, ub) with r . d <= ub (m) keeping |d| within the stroke."""
@@ -106,8 +104,11 @@ class GripperConstraints:
     grippers: tuple[Gripper, ...]
     hand_clearance: float = 0.0  # m, between the two grippers' footprints
     # rad, goal frame: axes u along which c_2 - c_1 may separate the hands
-    directions: tuple[float, ...] = field(default_factory=lambda: tuple(
-        2 * math.pi * k / SEPARATING_DIRECTIONS for k in range(SEPARATING_DIRECTIONS)))
+    directions: tuple[float, ...] = field(
+        default_factory=lambda: tuple(
+            2 * math.pi * k / SEPARATING_DIRECTIONS for k in range(SEPARATING_DIRECTIONS)
+        )
+    )
 
 
 def separating_directions(gc: GripperConstraints) -> list[float]:
@@ -118,16 +119,17 @@ def separating_directions(gc: GripperConstraints) -> list[float]:
 def hands_apart(gc: GripperConstraints) -> bool:
     """Whether the two-hand separation applies (two grippers with a footprint)."""
     return len(gc.grippers) == 2 and (
-        gc.hand_clearance > 0 or any(len(g.footprint) > 0 for g in gc.grippers))
+        gc.hand_clearance > 0 or any(len(g.footprint) > 0 for g in gc.grippers)
+    )
 
 
-def required_separation(gc: GripperConstraints, direction: float,
-                        sectors: tuple[int, int]) -> float:
+def required_separation(
+    gc: GripperConstraints, direction: float, sectors: tuple[int, int]
+) -> float:
     """Least u . (c_2 - c_1) (m) along `direction` that keeps the footprints, at any yaws of
     these sectors, `hand_clearance` apart."""
     g1, g2 = gc.grippers
-    return g1.support(direction, sectors[0]) + g2.support(direction, sectors[1]) \
-        + gc.hand_clearance
+    return g1.support(direction, sectors[0]) + g2.support(direction, sectors[1]) + gc.hand_clearance
 
 
 def check_gripper_constraints(gc: GripperConstraints, fingers: int) -> None:
@@ -137,8 +139,10 @@ def check_gripper_constraints(gc: GripperConstraints, fingers: int) -> None:
     used: set[int] = set()
     for g in gc.grippers:
         if len(g.fingers) != 2 or any(not 0 <= f < fingers for f in g.fingers):
-            raise InputError(f"gripper '{g.name}': fingers {g.fingers} are not two of the "
-                             f"{fingers} planner fingers")
+            raise InputError(
+                f"gripper '{g.name}': fingers {g.fingers} are not two of the "
+                f"{fingers} planner fingers"
+            )
         if used & set(g.fingers):
             raise InputError(f"gripper '{g.name}': finger used by two grippers")
         used |= set(g.fingers)
@@ -158,8 +162,9 @@ def check_gripper_constraints(gc: GripperConstraints, fingers: int) -> None:
         raise InputError("no separating directions for the two hands")
 
 
-def near_sectors(gc: GripperConstraints, final: tuple[int, ...], reach: int = 1
-                 ) -> GripperConstraints:
+def near_sectors(
+    gc: GripperConstraints, final: tuple[int, ...], reach: int = 1
+) -> GripperConstraints:
     """`gc` with each gripper's sectors cut to those within `reach` sectors of its sector at
     the final grasp: the yaw then stays within (reach + 1/2) sector widths of the final one
     over the whole plan, and the MIP has a third of the sector binaries."""
@@ -192,8 +197,9 @@ def add_gripper_constraints(model, gc: GripperConstraints) -> None:
         chosen = []
         for s, ends in enumerate(segments):
             sector = prog.binary(f"robot.yaw_sector[{gi},{s}]", len(g.yaw_candidates))
-            prog.add_eq("robot.one_sector",
-                        total([sector[k, 0] for k in range(len(g.yaw_candidates))]), 1.0)
+            prog.add_eq(
+                "robot.one_sector", total([sector[k, 0] for k in range(len(g.yaw_candidates))]), 1.0
+            )
             for k in range(len(g.yaw_candidates)):
                 off = big * (1 - sector[k, 0])
                 for r, lb in g.sector_rows(k):
@@ -215,25 +221,34 @@ def add_gripper_constraints(model, gc: GripperConstraints) -> None:
         _add_hands_apart(prog, gc, centres, sectors, segments, big)
 
 
-def _add_hands_apart(prog, gc: GripperConstraints, centres, sectors, segments,
-                     big: float) -> None:
+def _add_hands_apart(prog, gc: GripperConstraints, centres, sectors, segments, big: float) -> None:
     """Per segment one separating axis u_j, at both of its ends (see the module notes)."""
     g1, g2 = gc.grippers
     dirs = separating_directions(gc)
     # big-M: the required separation is at most the footprints' radii + clearance
-    most = (sum(max((math.hypot(*v) for v in g.footprint), default=0.0) for g in gc.grippers)
-            + gc.hand_clearance) * CM
+    most = (
+        sum(max((math.hypot(*v) for v in g.footprint), default=0.0) for g in gc.grippers)
+        + gc.hand_clearance
+    ) * CM
     for s, ends in enumerate(segments):
         axis = prog.binary(f"robot.hand_separation[{s}]", len(dirs))
         prog.add_eq("robot.one_direction", total([axis[j, 0] for j in range(len(dirs))]), 1.0)
         for j, ang in enumerate(dirs):
             u = _unit(ang)[None, :]
-            need = total([sectors[0][s][k, 0] * (g1.support(ang, k) * CM)
-                          for k in range(len(g1.yaw_candidates))]
-                         + [sectors[1][s][k, 0] * (g2.support(ang, k) * CM)
-                            for k in range(len(g2.yaw_candidates))])
+            need = total(
+                [
+                    sectors[0][s][k, 0] * (g1.support(ang, k) * CM)
+                    for k in range(len(g1.yaw_candidates))
+                ]
+                + [
+                    sectors[1][s][k, 0] * (g2.support(ang, k) * CM)
+                    for k in range(len(g2.yaw_candidates))
+                ]
+            )
             for t in sorted(set(ends)):
                 diff = centres[1][t] - centres[0][t]
-                prog.add("robot.hand_distance",
-                         u @ diff - need + (big + most) * (1 - axis[j, 0]),
-                         lb=gc.hand_clearance * CM)
+                prog.add(
+                    "robot.hand_distance",
+                    u @ diff - need + (big + most) * (1 - axis[j, 0]),
+                    lb=gc.hand_clearance * CM,
+                )

@@ -43,18 +43,45 @@ JUNCTION_ATTEMPT_TIME = 70.0
 # 3. loose caps, every nearby free region, more sector layouts and cap hubs.
 _TIGHT = {"cap_factor": 1.25, "cap_extra": math.radians(3.0)}
 _LOOSE = {"cap_factor": 1.0, "cap_extra": math.radians(12.0)}
-_JUNCTION_MODEL = {"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 4,
-                   "final_approach": 1.0, "junctions": True}
+_JUNCTION_MODEL = {
+    "region_radius": 0.0,
+    "layout_variants": 1,
+    "cap_hubs": 4,
+    "final_approach": 1.0,
+    "junctions": True,
+}
 # Levels 1-2 offer the caps every triangulation of the loop as a cover, not only one fan
 # (loops of 6+ nodes only; see `cap_covers`): no fan caps the thin bar's 6-finger cage, a
 # triangulation across the bar's diagonal does.
 LEVELS = (
-    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 50.0,
-      "last_segment_cage": False, "every_cover": True}, _TIGHT, 0.1),
-    ({"region_radius": 0.0, "layout_variants": 1, "cap_hubs": 1, "final_approach": 1.0,
-      "every_cover": True}, _LOOSE, 0.1),
-    ({"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2, "final_approach": 1.0},
-     _LOOSE, 0.4),
+    (
+        {
+            "region_radius": 0.0,
+            "layout_variants": 1,
+            "cap_hubs": 1,
+            "final_approach": 50.0,
+            "last_segment_cage": False,
+            "every_cover": True,
+        },
+        _TIGHT,
+        0.1,
+    ),
+    (
+        {
+            "region_radius": 0.0,
+            "layout_variants": 1,
+            "cap_hubs": 1,
+            "final_approach": 1.0,
+            "every_cover": True,
+        },
+        _LOOSE,
+        0.1,
+    ),
+    (
+        {"region_radius": 2.5, "layout_variants": 3, "cap_hubs": 2, "final_approach": 1.0},
+        _LOOSE,
+        0.4,
+    ),
     # 4-5. multi-piece objects only: junction loops (a loop may pass through two convex
     # pieces of one C-obstacle). The T at +-15 deg has no single-piece loop beyond ~10 deg
     # of rotation, so levels 1-3 are infeasible for every grasp, while the hand-made
@@ -74,19 +101,41 @@ SHARED_LEVELS = 2
 ESCALATE_TO = 2  # level index a pair jumps to when a cheaper level runs out of time
 
 
-def attempt_args(obj, om: ObjectModel, cand: GraspCandidate, loop: tuple[int, ...],
-                 level: int, variant: dict, options: PlanOptions, radius: float,
-                 t_start: float):
+def attempt_args(
+    obj,
+    om: ObjectModel,
+    cand: GraspCandidate,
+    loop: tuple[int, ...],
+    level: int,
+    variant: dict,
+    options: PlanOptions,
+    radius: float,
+    t_start: float,
+):
     """The arguments of one attempt (attempt.run_attempt) with its level's settings and its
     share of the time left (None: no time left)."""
     remaining = options.time_limit - (time.perf_counter() - t_start)
     if remaining <= 0.5:
         return None
     settings, schedule_settings, share = LEVELS[level]
-    floor = (JUNCTION_ATTEMPT_TIME if settings.get("junctions")
-             else MIN_ATTEMPT_TIME * max(1.0, options.fingers / 4))
-    return (obj, om, cand, loop, level, settings, schedule_settings, variant, options, radius,
-            min(remaining, max(share * remaining, floor)))
+    floor = (
+        JUNCTION_ATTEMPT_TIME
+        if settings.get("junctions")
+        else MIN_ATTEMPT_TIME * max(1.0, options.fingers / 4)
+    )
+    return (
+        obj,
+        om,
+        cand,
+        loop,
+        level,
+        settings,
+        schedule_settings,
+        variant,
+        options,
+        radius,
+        min(remaining, max(share * remaining, floor)),
+    )
 
 
 class Lanes:
@@ -145,8 +194,9 @@ class Lanes:
         return None
 
 
-def attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions,
-                  t_start: float) -> list[list[tuple]]:
+def attempt_lanes(
+    om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions, t_start: float
+) -> list[list[tuple]]:
     """The attempts, (final grasp, loop order, level, model-option variant), in two lanes.
 
     The (grasp, loop) pairs best first (`_ranked_pairs`). Lane 0: the cheap levels 1-2 pair
@@ -163,19 +213,26 @@ def attempt_lanes(om: ObjectModel, candidates: list[GraspCandidate], options: Pl
     # the cheap levels pair by pair (both levels of the best pair first), then the others
     # level by level
     lanes: list[list[tuple]] = [
-        [(cand, loop, level, {}) for cand, loop in pairs for level in range(SHARED_LEVELS)], []]
+        [(cand, loop, level, {}) for cand, loop in pairs for level in range(SHARED_LEVELS)],
+        [],
+    ]
     for level, (settings, _, _) in enumerate(LEVELS):
         if level < SHARED_LEVELS or (settings.get("junctions") and not multi):
             continue
-        variants = ([{"junction_fingers": (f,)} for f in range(options.fingers)]
-                    if level == ONE_JUNCTION_LEVEL else [{}])
+        variants = (
+            [{"junction_fingers": (f,)} for f in range(options.fingers)]
+            if level == ONE_JUNCTION_LEVEL
+            else [{}]
+        )
         lanes[1 if settings.get("junctions") else 0] += [
-            (cand, loop, level, variant) for cand, loop in pairs for variant in variants]
+            (cand, loop, level, variant) for cand, loop in pairs for variant in variants
+        ]
     return [lane for lane in lanes if lane]
 
 
-def _ranked_pairs(om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions,
-                  t_start: float) -> list[tuple[GraspCandidate, tuple[int, ...]]]:
+def _ranked_pairs(
+    om: ObjectModel, candidates: list[GraspCandidate], options: PlanOptions, t_start: float
+) -> list[tuple[GraspCandidate, tuple[int, ...]]]:
     """The (final grasp, loop order) pairs to try, best first, at most max_candidates; none
     when the time limit passes while they are ranked. A grasp whose C-obstacles form no
     enclosing loop near its LP contacts is skipped, unless no grasp has one (then each
@@ -194,8 +251,10 @@ def _ranked_pairs(om: ObjectModel, candidates: list[GraspCandidate], options: Pl
         # The loop test looks at the candidate LP's contacts only (often at the facets'
         # ends), and the MIP may move them: with no passing order for any grasp, the finger
         # order is still tried, rather than no MIP at all.
-        pairs = [(-math.inf, -cand.margin, 0, cand, tuple(range(options.fingers)))
-                 for cand in candidates[: options.max_candidates]]
+        pairs = [
+            (-math.inf, -cand.margin, 0, cand, tuple(range(options.fingers)))
+            for cand in candidates[: options.max_candidates]
+        ]
     # deepest loop near the final grasp first: the cage there has the most room to open up
     pairs = [(c, lp) for _, _, _, c, lp in sorted(pairs, key=lambda q: (-q[0], q[1], q[2]))]
     return pairs[: options.max_candidates]

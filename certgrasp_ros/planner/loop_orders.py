@@ -23,8 +23,9 @@ from certgrasp_ros.planner.object_model import ObjectModel
 BACKOFFS = (0.1, 0.3)  # cm along the contact normals
 
 
-def deepest_common_point(om: ObjectModel, pi: np.ndarray, pj: np.ndarray,
-                         theta: float = 0.0) -> tuple[float, np.ndarray]:
+def deepest_common_point(
+    om: ObjectModel, pi: np.ndarray, pj: np.ndarray, theta: float = 0.0
+) -> tuple[float, np.ndarray]:
     """max t and w with p_i - w, p_j - w inside R(theta) pieces shrunk by t (best pair)."""
     c, s = math.cos(theta), math.sin(theta)
     rt = np.array([[c, s], [-s, c]])  # R^T
@@ -32,11 +33,20 @@ def deepest_common_point(om: ObjectModel, pi: np.ndarray, pj: np.ndarray,
     for pa in om.obstacle_pieces:
         for pb in om.obstacle_pieces:
             aa, ab = pa.A @ rt, pb.A @ rt
-            a_ub = np.vstack([np.hstack([-aa, np.ones((len(pa.b), 1))]),
-                              np.hstack([-ab, np.ones((len(pb.b), 1))])])
+            a_ub = np.vstack(
+                [
+                    np.hstack([-aa, np.ones((len(pa.b), 1))]),
+                    np.hstack([-ab, np.ones((len(pb.b), 1))]),
+                ]
+            )
             b_ub = np.concatenate([pa.b - aa @ pi, pb.b - ab @ pj])
-            res = linprog([0, 0, -1], A_ub=a_ub, b_ub=b_ub,
-                          bounds=[(None, None), (None, None), (-50.0, 50.0)], method="highs")
+            res = linprog(
+                [0, 0, -1],
+                A_ub=a_ub,
+                b_ub=b_ub,
+                bounds=[(None, None), (None, None), (-50.0, 50.0)],
+                method="highs",
+            )
             if res.status == 0 and -res.fun > best:
                 best, point = -res.fun, res.x[:2]
     return best, point
@@ -55,8 +65,13 @@ def cyclic_orders(n: int):
         yield (0, *perm)
 
 
-def loop_orders(om: ObjectModel, contacts: np.ndarray, normals: np.ndarray,
-                min_depth: float = 0.05, with_depth: bool = False) -> list:
+def loop_orders(
+    om: ObjectModel,
+    contacts: np.ndarray,
+    normals: np.ndarray,
+    min_depth: float = 0.05,
+    with_depth: bool = False,
+) -> list:
     """Cyclic finger orders whose C-obstacle loop encloses the goal near the final grasp,
     deepest first (the finger order 0..N-1 first among equals)."""
     n = len(contacts)

@@ -113,8 +113,16 @@ def big_m(a_rot: np.ndarray, rhs: np.ndarray, radius: float) -> np.ndarray:
     return np.maximum(radius * np.linalg.norm(a_rot, axis=1) - rhs, 0.0) + 1e-3
 
 
-def member(prog: LinearProgram, name: str, piece: Piece, theta: float, x: Affine,
-           margin: float, choice: Affine | None = None, radius: float = 0.0) -> None:
+def member(
+    prog: LinearProgram,
+    name: str,
+    piece: Piece,
+    theta: float,
+    x: Affine,
+    margin: float,
+    choice: Affine | None = None,
+    radius: float = 0.0,
+) -> None:
     """x ∈ R(theta) piece shrunk by `margin`: A R^T x <= b - margin (if `choice` = 1)."""
     a_rot = piece.A @ rot(theta).T
     rhs = piece.b - margin
@@ -152,16 +160,24 @@ def interpolation_margin(slices, object_radius: float) -> float:
     return sagitta_margin(object_radius, delta) + delta / 4.0 * math.sqrt(2.0) * WITNESS_STEP
 
 
-def build_miqp1(om: ObjectModel, schedule: Schedule, candidate: GraspCandidate,
-                options: ModelOptions, loop: tuple[int, ...] | None = None) -> Miqp1:
+def build_miqp1(
+    om: ObjectModel,
+    schedule: Schedule,
+    candidate: GraspCandidate,
+    options: ModelOptions,
+    loop: tuple[int, ...] | None = None,
+) -> Miqp1:
     """Variables, then each certificate's constraint groups, then the cost (paper order)."""
     prog = LinearProgram()
     n, steps = options.fingers, schedule.steps
     x0, y0, x1, y1 = om.box
-    p = [prog.variable(f"p[{t}]", (2, n), lb=np.tile([x0, y0], n), ub=np.tile([x1, y1], n))
-         for t in range(steps)]
-    model = Miqp1(prog, p, schedule, om, candidate,
-                  tuple(loop) if loop is not None else tuple(range(n)))
+    p = [
+        prog.variable(f"p[{t}]", (2, n), lb=np.tile([x0, y0], n), ub=np.tile([x1, y1], n))
+        for t in range(steps)
+    ]
+    model = Miqp1(
+        prog, p, schedule, om, candidate, tuple(loop) if loop is not None else tuple(range(n))
+    )
     add_observability(model, options)
     model.pieces = add_invariance(model, options)
     add_convergence(model, options)
@@ -173,8 +189,9 @@ def build_miqp1(om: ObjectModel, schedule: Schedule, candidate: GraspCandidate,
 
 def final_contacts_guess(om: ObjectModel, candidate: GraspCandidate) -> np.ndarray:
     """The candidate LP's contact points (N, 2) cm."""
-    return np.array([om.facets[j].point(r) for j, r in zip(candidate.facets, candidate.rho,
-                                                            strict=True)])
+    return np.array(
+        [om.facets[j].point(r) for j, r in zip(candidate.facets, candidate.rho, strict=True)]
+    )
 
 
 # -- observability (t = N_T) -------------------------------------------------------------------
@@ -182,14 +199,16 @@ def add_observability(model: Miqp1, options: ModelOptions) -> None:
     """Contacts on the candidate's facets at the goal, first-order form closure (linear)."""
     prog, om, cand = model.program, model.om, model.candidate
     n = options.fingers
-    rho = prog.variable("observability.rho", n, lb=CONTACT_END_MARGIN,
-                        ub=1.0 - CONTACT_END_MARGIN)
+    rho = prog.variable("observability.rho", n, lb=CONTACT_END_MARGIN, ub=1.0 - CONTACT_END_MARGIN)
     final = model.p[-1]
     tau = []
     for i, j in enumerate(cand.facets):
         f = om.facets[j]
-        prog.add_eq("observability.contact", final.col(i),
-                    scaled(f.end - f.start, rho[i, 0]) + f.start + CONTACT_CLEARANCE * f.normal)
+        prog.add_eq(
+            "observability.contact",
+            final.col(i),
+            scaled(f.end - f.start, rho[i, 0]) + f.start + CONTACT_CLEARANCE * f.normal,
+        )
         force = -f.normal
         tau.append(final[0, i] * force[1] - final[1, i] * force[0])
     gap = 2.0 * om.finger_radius * CM + 0.2
@@ -236,8 +255,11 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
         y_in = y_out = None
         if multi:
             y_in = _piece_choice(prog, f"invariance.piece[{k}]", len(pieces), n)
-            y_out = (_piece_choice(prog, f"invariance.exit_piece[{k}]", len(pieces), n)
-                     if junctions else y_in)
+            y_out = (
+                _piece_choice(prog, f"invariance.exit_piece[{k}]", len(pieces), n)
+                if junctions
+                else y_in
+            )
             if junctions and options.junction_fingers is not None:
                 for i in set(range(n)) - set(options.junction_fingers):
                     for a in range(len(pieces)):
@@ -250,17 +272,27 @@ def add_invariance(model: Miqp1, options: ModelOptions) -> list:
             pt = model.p[k + e]
             prev = None
             for s, theta in enumerate(slices):
-                w = prog.variable(f"invariance.witness[{k},{e},{s}]", (2, m), lb=-radius,
-                                  ub=radius)
+                w = prog.variable(f"invariance.witness[{k},{e},{s}]", (2, m), lb=-radius, ub=radius)
                 for c in range(m):
                     for finger, y in (nodes[c], nodes[(c + 1) % m]):
                         for a, piece in enumerate(pieces):
-                            member(prog, "invariance.loop_overlap", piece, theta,
-                                   pt.col(finger) - w.col(c), margin,
-                                   None if y is None else y[a, finger], 2 * radius)
+                            member(
+                                prog,
+                                "invariance.loop_overlap",
+                                piece,
+                                theta,
+                                pt.col(finger) - w.col(c),
+                                margin,
+                                None if y is None else y[a, finger],
+                                2 * radius,
+                            )
                 if prev is not None:
-                    prog.add("invariance.witness_step", w.vec() - prev.vec(),
-                             lb=-WITNESS_STEP, ub=WITNESS_STEP)
+                    prog.add(
+                        "invariance.witness_step",
+                        w.vec() - prev.vec(),
+                        lb=-WITNESS_STEP,
+                        ub=WITNESS_STEP,
+                    )
                 prev = w
                 if abs(theta) < 1e-12:
                     add_enclosure(prog, f"[{k},{e}]", w, n, radius, layouts, junctions)
@@ -280,8 +312,9 @@ def _spread(variants: int) -> list[float]:
     return [0.5] if variants == 1 else [float(f) for f in np.linspace(0.25, 0.75, variants)]
 
 
-def equal_sector_layouts(n: int, variants: int, angles: np.ndarray | None = None
-                         ) -> list[np.ndarray]:
+def equal_sector_layouts(
+    n: int, variants: int, angles: np.ndarray | None = None
+) -> list[np.ndarray]:
     """Equal sectors of 360°/N (N >= 5: consecutive witnesses then differ by < 180°).
 
     With witness angle estimates (CCW) the rotations are spread over those that put every
@@ -297,8 +330,7 @@ def equal_sector_layouts(n: int, variants: int, angles: np.ndarray | None = None
             lo = float(np.max(a - (np.arange(n) + 1) * width))
             hi = float(np.min(a - np.arange(n) * width))
             if hi > lo:
-                return [lo + f * (hi - lo) + np.arange(n) * width
-                        for f in _spread(variants)]
+                return [lo + f * (hi - lo) + np.arange(n) * width for f in _spread(variants)]
     return [o * width / variants + np.arange(n) * width for o in range(n * variants)]
 
 
@@ -327,8 +359,15 @@ def two_line_layouts(angles: np.ndarray, variants: int = 3) -> list[np.ndarray] 
     return out
 
 
-def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radius: float,
-                  layouts: list[np.ndarray], junctions: bool = False) -> None:
+def add_enclosure(
+    prog: LinearProgram,
+    tag: str,
+    w: VariableMatrix,
+    n: int,
+    radius: float,
+    layouts: list[np.ndarray],
+    junctions: bool = False,
+) -> None:
     """The loop polygon w_1..w_N winds exactly once around the goal.
 
     Witness i lies strictly inside sector [beta_i, beta_{i+1}] of one of the `layouts`
@@ -347,15 +386,18 @@ def add_enclosure(prog: LinearProgram, tag: str, w: VariableMatrix, n: int, radi
             hi = beta[(i + 1) % n] + (2 * math.pi if i == n - 1 else 0.0)
             cones = [(i, beta[i], hi)]
             if junctions:
-                cones = [(2 * i + 1, beta[i], hi),
-                         (2 * i, beta[i - 1] - (2 * math.pi if i == 0 else 0.0), hi)]
+                cones = [
+                    (2 * i + 1, beta[i], hi),
+                    (2 * i, beta[i - 1] - (2 * math.pi if i == 0 else 0.0), hi),
+                ]
             for col, lo, hi in cones:
                 # u_lo x w >= c and w x u_hi >= c (c: clearance from the lines)
-                rows = np.array([[-math.sin(lo), math.cos(lo)],
-                                 [math.sin(hi), -math.cos(hi)]])
-                prog.add("invariance.sector",
-                         rows @ w.col(col) - scaled([big, big], sigma[o, 0]) + big,
-                         lb=SECTOR_CLEARANCE)
+                rows = np.array([[-math.sin(lo), math.cos(lo)], [math.sin(hi), -math.cos(hi)]])
+                prog.add(
+                    "invariance.sector",
+                    rows @ w.col(col) - scaled([big, big], sigma[o, 0]) + big,
+                    lb=SECTOR_CLEARANCE,
+                )
 
 
 def sector_layouts_for(model: Miqp1, n: int, variants: int = 3) -> list[np.ndarray]:
@@ -391,8 +433,9 @@ def _triangulations(nodes: tuple[int, ...]):
                 yield left + right + ((nodes[0], nodes[k], nodes[-1]),)
 
 
-def cap_covers(n: int, paired: bool = False, hubs: int = 2, every: bool = False
-               ) -> list[list[tuple[int, int, int]]]:
+def cap_covers(
+    n: int, paired: bool = False, hubs: int = 2, every: bool = False
+) -> list[list[tuple[int, int, int]]]:
     """Triangulations of a cycle of n loop nodes the caps may use: the fans of the first
     `hubs` hubs (hub h: triangles (h, j, j+1)); with `every` and 6+ nodes, every
     triangulation (the fans first).
@@ -416,8 +459,11 @@ def cap_covers(n: int, paired: bool = False, hubs: int = 2, every: bool = False
     if not every or n < 6:
         return fans[: max(1, hubs)]
     known = {frozenset(frozenset(t) for t in fan) for fan in fans}
-    return fans + [list(tri) for tri in _triangulations(tuple(range(n)))
-                   if frozenset(frozenset(t) for t in tri) not in known]
+    return fans + [
+        list(tri)
+        for tri in _triangulations(tuple(range(n)))
+        if frozenset(frozenset(t) for t in tri) not in known
+    ]
 
 
 def add_convergence(model: Miqp1, options: ModelOptions) -> None:
@@ -461,19 +507,27 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
                 tag = f"[{k},{sign},{e}]"
                 if hub is None or not tied:
                     hub = prog.binary(f"convergence.cap_hub{tag}", len(covers))
-                    prog.add_eq("convergence.one_hub",
-                                total([hub[h, 0] for h in range(len(covers))]), 1.0)
+                    prog.add_eq(
+                        "convergence.one_hub", total([hub[h, 0] for h in range(len(covers))]), 1.0
+                    )
                 pt = model.p[k + e]
                 for j, (tri, users) in enumerate(triangles.values()):
                     # one cap point per triangle, wanted when a cover holding it is chosen
                     chosen = total([hub[h, 0] for h in users])
-                    c = prog.variable(f"convergence.cap_point{tag}[{j}]", 2, lb=-radius,
-                                      ub=radius)
+                    c = prog.variable(f"convergence.cap_point{tag}[{j}]", 2, lb=-radius, ub=radius)
                     for finger, y in (nodes[q] for q in tri):
                         for a, piece in enumerate(om.obstacle_pieces):
                             act = chosen if y is None else chosen + y[a, finger] - 1.0
-                            member(prog, "convergence.cap_cover", piece, sign * cap,
-                                   pt.col(finger) - c.col(0), CAP_MARGIN, act, 2 * radius)
+                            member(
+                                prog,
+                                "convergence.cap_cover",
+                                piece,
+                                sign * cap,
+                                pt.col(finger) - c.col(0),
+                                CAP_MARGIN,
+                                act,
+                                2 * radius,
+                            )
 
 
 def add_final_approach(model: Miqp1, options: ModelOptions) -> None:
@@ -502,8 +556,9 @@ def allowed_regions(model: Miqp1, options: ModelOptions) -> list[list[int]]:
     polys = [Polygon(reg.vertices) for reg in om.regions]
     out = []
     for q in final_contacts_guess(om, model.candidate):
-        near = [r for r, poly in enumerate(polys)
-                if poly.distance(Point(q)) <= options.region_radius]
+        near = [
+            r for r, poly in enumerate(polys) if poly.distance(Point(q)) <= options.region_radius
+        ]
         out.append(near or everything)
     return out
 
@@ -518,8 +573,7 @@ def add_non_penetration(model: Miqp1, options: ModelOptions) -> None:
     for k in range(sch.steps - 1):
         z = prog.binary(f"non_penetration.region[{k}]", (len(regions), n))
         for i in range(n):
-            prog.add_eq("non_penetration.one_region",
-                        total([z[r, i] for r in allowed[i]]), 1.0)
+            prog.add_eq("non_penetration.one_region", total([z[r, i] for r in allowed[i]]), 1.0)
             for r in set(range(len(regions))) - set(allowed[i]):
                 prog.add_eq("non_penetration.one_region", z[r, i], 0.0)
         for e in (0, 1):
@@ -528,22 +582,29 @@ def add_non_penetration(model: Miqp1, options: ModelOptions) -> None:
             if t == 0:
                 slices |= set(sch.start_slices)
             slices = sorted(slices)
-            delta = max((b - a for a, b in zip(slices[:-1], slices[1:], strict=False)),
-                        default=0.0)
+            delta = max((b - a for a, b in zip(slices[:-1], slices[1:], strict=False)), default=0.0)
             for theta in slices:
                 is_contact = t == sch.steps - 1 and abs(theta) < 1e-12
                 margin = 0.0 if is_contact else sagitta_margin(radius, delta)
                 for i in range(n):
                     for r in allowed[i]:
-                        member(prog, "non_penetration.free_region", regions[r], theta,
-                               model.p[t].col(i), margin,
-                               z[r, i] if len(allowed[i]) > 1 else None, radius)
+                        member(
+                            prog,
+                            "non_penetration.free_region",
+                            regions[r],
+                            theta,
+                            model.p[t].col(i),
+                            margin,
+                            z[r, i] if len(allowed[i]) > 1 else None,
+                            radius,
+                        )
         if k == 0 and options.q0_box is not None:
             add_initial_box(model, options.q0_box, z, allowed)
 
 
-def add_initial_box(model: Miqp1, box: tuple[float, ...], z: VariableMatrix,
-                    allowed: list[list[int]]) -> None:
+def add_initial_box(
+    model: Miqp1, box: tuple[float, ...], z: VariableMatrix, allowed: list[list[int]]
+) -> None:
     """The paper's robust inner box: the object at every pose of [x1,x2]x[y1,y2]x[th1,th2]
     (cm, rad) misses every finger at t = 1, each finger in its first segment's free region.
 
@@ -567,9 +628,16 @@ def add_initial_box(model: Miqp1, box: tuple[float, ...], z: VariableMatrix,
         for theta in slices:
             for i in range(model.p[0].cols):
                 for r in allowed[i]:
-                    member(prog, "initial_box.free_region", om.regions[r], float(theta),
-                           model.p[0].col(i) - np.asarray(c), margin,
-                           z[r, i] if len(allowed[i]) > 1 else None, reach)
+                    member(
+                        prog,
+                        "initial_box.free_region",
+                        om.regions[r],
+                        float(theta),
+                        model.p[0].col(i) - np.asarray(c),
+                        margin,
+                        z[r, i] if len(allowed[i]) > 1 else None,
+                        reach,
+                    )
 
 
 # -- smoothness and cost -----------------------------------------------------------------------

@@ -80,8 +80,7 @@ def _piece(vertices_cm: np.ndarray) -> Piece:
     return Piece(np.asarray(vertices_cm, float), np.asarray(a, float), np.asarray(b, float))
 
 
-def build_object_model(obj, finger_radius: float,
-                       margin: float = WORKSPACE_MARGIN) -> ObjectModel:
+def build_object_model(obj, finger_radius: float, margin: float = WORKSPACE_MARGIN) -> ObjectModel:
     """Everything the MIQP needs from a PlanarObject, in centimetres."""
     from certgrasp_ros.geometry.decomposition import piece_adjacency
 
@@ -97,12 +96,19 @@ def build_object_model(obj, finger_radius: float,
         if n_ext is not None and order >= _exterior_count(obj):
             break
         shift = r * np.asarray(f.normal)
-        facets.append(ContactFacet(
-            index=f.index, start=(np.asarray(f.start) + shift) * CM,
-            end=(np.asarray(f.end) + shift) * CM, normal=np.asarray(f.normal, float),
-            length=float(f.length) * CM, ring_order=order))
+        facets.append(
+            ContactFacet(
+                index=f.index,
+                start=(np.asarray(f.start) + shift) * CM,
+                end=(np.asarray(f.end) + shift) * CM,
+                normal=np.asarray(f.normal, float),
+                length=float(f.length) * CM,
+                ring_order=order,
+            )
+        )
     return ObjectModel(
-        name=obj.name, finger_radius=r,
+        name=obj.name,
+        finger_radius=r,
         obstacle_pieces=[_piece(p * CM) for p in inner],
         regions=[_piece(reg.vertices * CM) for reg in cover],
         facets=facets,

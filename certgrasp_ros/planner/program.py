@@ -191,10 +191,22 @@ class LinearProgram:
             raise ValueError(f"variable block '{name}' defined twice")
         block = VariableMatrix(name, self._size, rows, cols, binary)
         n = block.size
-        self._lb.append(np.broadcast_to(np.asarray(0.0 if binary else lb, float).ravel()
-                                        if np.ndim(lb) else (0.0 if binary else lb), (n,)).copy())
-        self._ub.append(np.broadcast_to(np.asarray(1.0 if binary else ub, float).ravel()
-                                        if np.ndim(ub) else (1.0 if binary else ub), (n,)).copy())
+        self._lb.append(
+            np.broadcast_to(
+                np.asarray(0.0 if binary else lb, float).ravel()
+                if np.ndim(lb)
+                else (0.0 if binary else lb),
+                (n,),
+            ).copy()
+        )
+        self._ub.append(
+            np.broadcast_to(
+                np.asarray(1.0 if binary else ub, float).ravel()
+                if np.ndim(ub)
+                else (1.0 if binary else ub),
+                (n,),
+            ).copy()
+        )
         self.blocks[name] = block
         self._size += n
         return block
@@ -268,8 +280,10 @@ class LinearProgram:
             lb.append(g.lb - g.expr.c0)
             ub.append(g.ub - g.expr.c0)
             offset += m
-        a_mat = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                              shape=(offset, self._size))
+        a_mat = sp.csc_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(offset, self._size),
+        )
         a_mat.eliminate_zeros()
         grad = np.zeros(self._size)
         if self.linear_cost is not None:
@@ -278,13 +292,19 @@ class LinearProgram:
         for term in self.squares:
             block = 2.0 * term.C.T @ term.C
             ii, jj = np.meshgrid(term.idx, term.idx, indexing="ij")
-            hess = hess + sp.csc_matrix((block.ravel(), (ii.ravel(), jj.ravel())),
-                                        shape=hess.shape)
+            hess = hess + sp.csc_matrix((block.ravel(), (ii.ravel(), jj.ravel())), shape=hess.shape)
             np.add.at(grad, term.idx, 2.0 * term.C.T @ term.c0)
         discrete = np.concatenate([[b.binary] * b.size for b in self.blocks.values()])
-        return {"A": a_mat, "lba": np.concatenate(lb), "uba": np.concatenate(ub),
-                "lbx": np.concatenate(self._lb), "ubx": np.concatenate(self._ub),
-                "g": grad, "H": hess, "discrete": discrete.astype(bool)}
+        return {
+            "A": a_mat,
+            "lba": np.concatenate(lb),
+            "uba": np.concatenate(ub),
+            "lbx": np.concatenate(self._lb),
+            "ubx": np.concatenate(self._ub),
+            "g": grad,
+            "H": hess,
+            "discrete": discrete.astype(bool),
+        }
 
     def quadratic_value(self, x: np.ndarray) -> float:
         return float(sum(np.sum(t.value(x) ** 2) for t in self.squares))
@@ -297,9 +317,15 @@ def _dm(mat: sp.spmatrix) -> ca.DM:
     return ca.DM(spars, mat.data.tolist())
 
 
-def solve(program: LinearProgram, *, solver: str = "highs", time_limit: float = 60.0,
-          fixed: dict[int, float] | None = None, quadratic: bool = False,
-          verbose: bool = False) -> SolveResult:
+def solve(
+    program: LinearProgram,
+    *,
+    solver: str = "highs",
+    time_limit: float = 60.0,
+    fixed: dict[int, float] | None = None,
+    quadratic: bool = False,
+    verbose: bool = False,
+) -> SolveResult:
     """Solve the MILP (zero cost unless a linear cost is set), or with `quadratic` the QP.
 
     `fixed` pins variables (index -> value): the QP polish fixes every binary this way. The
@@ -339,14 +365,26 @@ def solve(program: LinearProgram, *, solver: str = "highs", time_limit: float = 
     a_dm = _dm(a_mat)
     t0 = time.perf_counter()
     if solver == "bonmin":
-        res = _solve_bonmin(a_dm, lba, uba, grad, hess if has_h else None, lbx, ubx,
-                            discrete, time_limit, t0)
+        res = _solve_bonmin(
+            a_dm, lba, uba, grad, hess if has_h else None, lbx, ubx, discrete, time_limit, t0
+        )
     elif solver == "highs" and has_h and not discrete.any():
-        res = _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbose,
-                            t0)
+        res = _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbose, t0)
     else:
-        res = _solve_conic(solver, a_dm, lba, uba, grad, hess if has_h else None, lbx, ubx,
-                           discrete, time_limit, verbose, t0)
+        res = _solve_conic(
+            solver,
+            a_dm,
+            lba,
+            uba,
+            grad,
+            hess if has_h else None,
+            lbx,
+            ubx,
+            discrete,
+            time_limit,
+            verbose,
+            t0,
+        )
     if res.x is not None:
         full = x_fixed.copy()
         full[keep] = res.x
@@ -355,15 +393,21 @@ def solve(program: LinearProgram, *, solver: str = "highs", time_limit: float = 
     return res
 
 
-def _solve_conic(solver, a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_limit,
-                 verbose, t0) -> SolveResult:
+def _solve_conic(
+    solver, a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_limit, verbose, t0
+) -> SolveResult:
     if solver == "gurobi" and not ca.has_conic("gurobi"):
-        raise InputError("solver 'gurobi': CasADi's Gurobi plugin could not load a licensed "
-                         "libgurobi (set GUROBI_VERSION and the library path) - use highs")
+        raise InputError(
+            "solver 'gurobi': CasADi's Gurobi plugin could not load a licensed "
+            "libgurobi (set GUROBI_VERSION and the library path) - use highs"
+        )
     opts: dict = {"error_on_fail": False}
     if solver == "highs":
-        opts["highs"] = {"time_limit": float(time_limit), "output_flag": bool(verbose),
-                         "threads": 1}
+        opts["highs"] = {
+            "time_limit": float(time_limit),
+            "output_flag": bool(verbose),
+            "threads": 1,
+        }
     elif solver == "proxqp":
         opts["proxqp"] = {"eps_abs": 1e-9, "max_iter": 20000}
     elif solver == "gurobi":
@@ -387,13 +431,19 @@ def _solve_conic(solver, a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_li
     res = conic(**args)
     stats = conic.stats()
     success = bool(stats.get("success", False))
-    return SolveResult(str(stats.get("return_status", "unknown")), success,
-                       np.array(res["x"]).ravel() if success else None,
-                       float(res["cost"]) if success else None, time.perf_counter() - t0, stats)
+    return SolveResult(
+        str(stats.get("return_status", "unknown")),
+        success,
+        np.array(res["x"]).ravel() if success else None,
+        float(res["cost"]) if success else None,
+        time.perf_counter() - t0,
+        stats,
+    )
 
 
-def _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbose,
-                  t0) -> SolveResult:
+def _solve_polish(
+    a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbose, t0
+) -> SolveResult:
     """The convex polish QP: HiGHS for at most POLISH_HIGHS_TIME, then ProxQP.
 
     Neither solver is fast on every polish QP: HiGHS's active-set method can stall for the
@@ -406,22 +456,43 @@ def _solve_polish(a_mat, a_dm, lba, uba, grad, hess, lbx, ubx, time_limit, verbo
     """
     no_int = np.zeros(len(lbx), bool)
     highs_time = POLISH_HIGHS_TIME * max(1.0, a_mat.shape[0] / POLISH_HIGHS_ROWS) ** 2
-    res = _solve_conic("highs", a_dm, lba, uba, grad, hess, lbx, ubx, no_int,
-                       min(highs_time, time_limit), verbose, t0)
+    res = _solve_conic(
+        "highs",
+        a_dm,
+        lba,
+        uba,
+        grad,
+        hess,
+        lbx,
+        ubx,
+        no_int,
+        min(highs_time, time_limit),
+        verbose,
+        t0,
+    )
     if res.success:
         res.stats = {**res.stats, "polish_solver": "highs", "polish_rows": a_mat.shape[0]}
         return res
-    res = _solve_conic("proxqp", a_dm, lba, uba, grad, hess, lbx, ubx, no_int,
-                       time_limit, verbose, t0)
+    res = _solve_conic(
+        "proxqp", a_dm, lba, uba, grad, hess, lbx, ubx, no_int, time_limit, verbose, t0
+    )
     violation = float("inf")
     if res.success and res.x is not None:
         ax = a_mat @ res.x
-        violation = max(np.max(lba - ax, initial=0.0), np.max(ax - uba, initial=0.0),
-                        np.max(lbx - res.x, initial=0.0), np.max(res.x - ubx, initial=0.0))
+        violation = max(
+            np.max(lba - ax, initial=0.0),
+            np.max(ax - uba, initial=0.0),
+            np.max(lbx - res.x, initial=0.0),
+            np.max(res.x - ubx, initial=0.0),
+        )
     if violation > POLISH_FEASIBILITY_TOL:
         res.success, res.x = False, None
-    res.stats = {**res.stats, "polish_solver": "proxqp", "violation": violation,
-                 "polish_rows": a_mat.shape[0]}
+    res.stats = {
+        **res.stats,
+        "polish_solver": "proxqp",
+        "violation": violation,
+        "polish_rows": a_mat.shape[0],
+    }
     return res
 
 
@@ -431,12 +502,21 @@ def _solve_bonmin(a_dm, lba, uba, grad, hess, lbx, ubx, discrete, time_limit, t0
     if hess is not None:
         cost = cost + 0.5 * ca.dot(xs, ca.mtimes(_dm(hess), xs))
     nlp = {"x": xs, "f": cost, "g": ca.mtimes(a_dm, xs)}
-    opts = {"discrete": discrete.tolist(), "error_on_fail": False, "print_time": False,
-            "bonmin": {"time_limit": float(time_limit), "print_level": 0}}
+    opts = {
+        "discrete": discrete.tolist(),
+        "error_on_fail": False,
+        "print_time": False,
+        "bonmin": {"time_limit": float(time_limit), "print_level": 0},
+    }
     sol = ca.nlpsol("miqp1_bonmin", "bonmin", nlp, opts)
     res = sol(lbx=lbx, ubx=ubx, lbg=lba, ubg=uba, x0=np.clip(np.zeros(len(lbx)), lbx, ubx))
     stats = sol.stats()
     success = bool(stats.get("success", False))
-    return SolveResult(str(stats.get("return_status", "unknown")), success,
-                       np.array(res["x"]).ravel() if success else None,
-                       float(res["f"]) if success else None, time.perf_counter() - t0, stats)
+    return SolveResult(
+        str(stats.get("return_status", "unknown")),
+        success,
+        np.array(res["x"]).ravel() if success else None,
+        float(res["f"]) if success else None,
+        time.perf_counter() - t0,
+        stats,
+    )

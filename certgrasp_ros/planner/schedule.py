@@ -54,10 +54,16 @@ def _grid(limit: float, max_step: float, minimum: int = 3) -> tuple[float, ...]:
     return tuple(float(v) for v in np.linspace(-limit, limit, n))
 
 
-def make_schedule(theta: float, steps: int, *, loop_slices: int = 5,
-                  free_step: float = math.radians(8.0), cap_factor: float = 1.0,
-                  cap_extra: float = math.radians(12.0),
-                  last_cap: float | None = None) -> Schedule:
+def make_schedule(
+    theta: float,
+    steps: int,
+    *,
+    loop_slices: int = 5,
+    free_step: float = math.radians(8.0),
+    cap_factor: float = 1.0,
+    cap_extra: float = math.radians(12.0),
+    last_cap: float | None = None,
+) -> Schedule:
     """The schedule for a requested range +-theta (rad) and N_T = steps waypoints."""
     if steps == len(REFERENCE_RATIOS):
         ratios = REFERENCE_RATIOS
@@ -72,5 +78,10 @@ def make_schedule(theta: float, steps: int, *, loop_slices: int = 5,
         n = loop_slices if loop_slices % 2 else loop_slices + 1
         loops.append(tuple(float(v) for v in np.linspace(-c, c, n)))
     free_sl = tuple(_grid(free[k + 1], free_step) for k in range(steps - 1))
-    return Schedule(free=free, cap=tuple(cap), loop_slices=tuple(loops), free_slices=free_sl,
-                    start_slices=_grid(free[0], free_step))
+    return Schedule(
+        free=free,
+        cap=tuple(cap),
+        loop_slices=tuple(loops),
+        free_slices=free_sl,
+        start_slices=_grid(free[0], free_step),
+    )

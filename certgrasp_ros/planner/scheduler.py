@@ -20,8 +20,9 @@ import time
 from collections.abc import Callable, Iterator
 
 
-def completed_attempts(jobs, workers: int, run: Callable, deadline: float | None = None
-                       ) -> Iterator[tuple[tuple[int, int], object, list[tuple[int, int]]]]:
+def completed_attempts(
+    jobs, workers: int, run: Callable, deadline: float | None = None
+) -> Iterator[tuple[tuple[int, int], object, list[tuple[int, int]]]]:
     """Run `run(*args)` for each job, up to `workers` at a time; yields (ticket, outcome,
     tickets of the attempts still running) as they finish. Past `deadline` (perf_counter)
     the workers' attempts still running are stopped and yielded with outcome None: an
@@ -49,6 +50,7 @@ def _in_workers(jobs, workers: int, run: Callable, deadline: float | None, first
         return [slot[1][0] for slot in slots if slot[1] is not None]
 
     try:
+
         def fill() -> None:
             for slot in slots:
                 if slot[1] is None and not jobs.done:

@@ -36,8 +36,17 @@ MAX_FINGERS = 8
 # are stopped.
 OVERRUN_GRACE = 5.0
 
-__all__ = ["DEFAULT_FINGER_RADIUS", "MAX_FINGERS", "MIN_FINGERS", "OVERRUN_GRACE", "Attempt",
-           "PlanOptions", "PlanResult", "check_request", "plan_grasp"]
+__all__ = [
+    "DEFAULT_FINGER_RADIUS",
+    "MAX_FINGERS",
+    "MIN_FINGERS",
+    "OVERRUN_GRACE",
+    "Attempt",
+    "PlanOptions",
+    "PlanResult",
+    "check_request",
+    "plan_grasp",
+]
 
 
 @dataclass
@@ -74,10 +83,13 @@ def check_request(obj, options: PlanOptions) -> float:
     if options.fingers < MIN_FINGERS:
         raise InputError(
             "first-order form closure in the plane needs at least 4 fingers "
-            f"(asked for {options.fingers})")
+            f"(asked for {options.fingers})"
+        )
     if options.fingers > MAX_FINGERS:
-        raise InputError(f"--fingers must be at most {MAX_FINGERS} (got {options.fingers}): "
-                         "the caging-loop orders are enumerated outside the MIP")
+        raise InputError(
+            f"--fingers must be at most {MAX_FINGERS} (got {options.fingers}): "
+            "the caging-loop orders are enumerated outside the MIP"
+        )
     if options.steps < 3:
         raise InputError(f"--steps must be >= 3 (got {options.steps})")
     if not (0.0 < options.theta < math.radians(60.0)):
@@ -92,8 +104,9 @@ def check_request(obj, options: PlanOptions) -> float:
     if radius is None:
         radius = obj.finger_radius if obj.finger_radius is not None else DEFAULT_FINGER_RADIUS
     if not (math.isfinite(radius) and 0.0 <= radius <= MAX_FINGER_RADIUS):
-        raise InputError(f"--finger-radius {radius} must be in [0, {MAX_FINGER_RADIUS:g}] m "
-                         "(units are metres)")
+        raise InputError(
+            f"--finger-radius {radius} must be in [0, {MAX_FINGER_RADIUS:g}] m (units are metres)"
+        )
     return float(radius)
 
 
@@ -108,36 +121,59 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         return _failed(str(exc), [], t_start, options, None)
     om = build_object_model(obj, radius)
     gap = 2.0 * radius * CM + 0.2
-    candidates = grasp_candidates(om.facets, options.fingers, gap,
-                                  deadline=t_start + options.time_limit)
+    candidates = grasp_candidates(
+        om.facets, options.fingers, gap, deadline=t_start + options.time_limit
+    )
     if options.gripper_constraints is not None and candidates:  # grasps the grippers can hold
         from certgrasp_ros.planner.gripper_candidates import gripper_grasp_candidates
 
         candidates = gripper_grasp_candidates(om, candidates, options.gripper_constraints, gap)
         if not candidates:
-            return _failed("no final grasp in first-order form closure that the robot's "
-                           "grippers can hold (stroke, reach, the two hands' footprints)", [],
-                           t_start, options, radius)
+            return _failed(
+                "no final grasp in first-order form closure that the robot's "
+                "grippers can hold (stroke, reach, the two hands' footprints)",
+                [],
+                t_start,
+                options,
+                radius,
+            )
     if not candidates:
-        return _failed("no final grasp in first-order form closure exists on this object's "
-                       "facets for the finger radius (contacts do not fit)", [], t_start,
-                       options, radius)
+        return _failed(
+            "no final grasp in first-order form closure exists on this object's "
+            "facets for the finger radius (contacts do not fit)",
+            [],
+            t_start,
+            options,
+            radius,
+        )
     attempts: list[Attempt] = []
     last_solver: dict = {}
-    jobs = Lanes(attempt_lanes(om, candidates, options, t_start),
-                 lambda cand, loop, level, variant: attempt_args(
-                     obj, om, cand, loop, level, variant, options, radius, t_start))
+    jobs = Lanes(
+        attempt_lanes(om, candidates, options, t_start),
+        lambda cand, loop, level, variant: attempt_args(
+            obj, om, cand, loop, level, variant, options, radius, t_start
+        ),
+    )
     # The answer is the lane's first job in order that certifies, as with one worker: a
     # certified attempt waits for the attempts of its lane that were started before it, so
     # the same request gives the same plan however the solves interleave.
     best = None  # (ticket, attempt, result, limits, level)
     deadline = t_start + options.time_limit + OVERRUN_GRACE
-    for ticket, outcome, running in completed_attempts(jobs, options.workers, run_attempt,
-                                                       deadline):
+    for ticket, outcome, running in completed_attempts(
+        jobs, options.workers, run_attempt, deadline
+    ):
         if outcome is None:  # still running at the deadline: stopped
             facets, loop = jobs.describe(ticket)
-            attempts.append(Attempt(facets, "Time limit reached",
-                                    "stopped at the planning time limit", 0.0, False, loop))
+            attempts.append(
+                Attempt(
+                    facets,
+                    "Time limit reached",
+                    "stopped at the planning time limit",
+                    0.0,
+                    False,
+                    loop,
+                )
+            )
             continue
         attempt, result, limits, level = outcome
         attempts.append(attempt)
@@ -145,7 +181,8 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         if result is not None:
             last_solver = result[2]
             if (attempt.certified or not options.verify) and (
-                    best is None or (ticket[0] == best[0][0] and ticket < best[0])):
+                best is None or (ticket[0] == best[0][0] and ticket < best[0])
+            ):
                 best = (ticket, attempt, result, limits, level)
                 jobs.done = True  # start nothing new
         if best is not None and not any(r[0] == best[0][0] and r < best[0] for r in running):
@@ -161,9 +198,18 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
 def _answer(best, attempts: list[Attempt], t_start: float, radius: float) -> PlanResult:
     _, attempt, (waypoints, certificate, solver_stats), limits, _ = best
     now = time.perf_counter() - t_start
-    return PlanResult(attempt.certified, waypoints, limits, certificate, solver_stats,
-                      attempts, "" if attempt.certified else attempt.reason,
-                      now if attempt.certified else None, now, radius)
+    return PlanResult(
+        attempt.certified,
+        waypoints,
+        limits,
+        certificate,
+        solver_stats,
+        attempts,
+        "" if attempt.certified else attempt.reason,
+        now if attempt.certified else None,
+        now,
+        radius,
+    )
 
 
 def _summary(attempts: list[Attempt], options: PlanOptions, elapsed: float) -> str:
@@ -172,13 +218,17 @@ def _summary(attempts: list[Attempt], options: PlanOptions, elapsed: float) -> s
     rejected = [a for a in attempts if a.reason.startswith("verifier")]
     infeasible = [a for a in attempts if a.status.lower().startswith("infeasible")]
     grasps = len({a.candidate for a in attempts})
-    parts = [f"{len(attempts)} MIPs over {grasps} final grasp{'s' if grasps > 1 else ''} "
-             f"tried in {elapsed:.1f} s"]
+    parts = [
+        f"{len(attempts)} MIPs over {grasps} final grasp{'s' if grasps > 1 else ''} "
+        f"tried in {elapsed:.1f} s"
+    ]
     if len(infeasible) == len(attempts):
         # Every model level is a sound MIQP1: a smaller range or a box is a smaller demand.
         what = "Q0 box or " if options.q0_box is not None else ""
-        parts.append(f"all infeasible: a smaller {what}rotation range than "
-                     f"±{math.degrees(options.theta):g}° may be feasible")
+        parts.append(
+            f"all infeasible: a smaller {what}rotation range than "
+            f"±{math.degrees(options.theta):g}° may be feasible"
+        )
     elif infeasible:
         parts.append(f"{len(infeasible)} MIPs infeasible")
     if rejected:
@@ -190,5 +240,15 @@ def _summary(attempts: list[Attempt], options: PlanOptions, elapsed: float) -> s
 
 
 def _failed(reason, attempts, t_start, options, radius) -> PlanResult:
-    return PlanResult(False, None, [], None, {}, attempts, reason, None,
-                      time.perf_counter() - t_start, radius if radius is not None else 0.0)
+    return PlanResult(
+        False,
+        None,
+        [],
+        None,
+        {},
+        attempts,
+        reason,
+        None,
+        time.perf_counter() - t_start,
+        radius if radius is not None else 0.0,
+    )

@@ -15,10 +15,16 @@ import numpy as np
 from certgrasp_ros.plan_file import certified_box
 
 
-def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.ndarray,
-                cert: dict, samples: np.ndarray, slice_data: dict | None = None,
-                layer_ranges: list[tuple[float, float, float, float]] | None = None,
-                footprints: list[list[np.ndarray]] | None = None):
+def plan_figure(
+    pieces: list[np.ndarray],
+    finger_radius: float,
+    waypoints: np.ndarray,
+    cert: dict,
+    samples: np.ndarray,
+    slice_data: dict | None = None,
+    layer_ranges: list[tuple[float, float, float, float]] | None = None,
+    footprints: list[list[np.ndarray]] | None = None,
+):
     """Build the figure. cert: Certificate.to_dict()-like; samples: (n,3) poses of Q0;
     slice_data: {"obstacles": shapely geometry, "cage": shapely polygon or None};
     layer_ranges: (t_a, t_b, θ_lo, θ_hi) per time cell (radians, t from 1); footprints: per
@@ -29,21 +35,29 @@ def plan_figure(pieces: list[np.ndarray], finger_radius: float, waypoints: np.nd
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), gridspec_kw={"width_ratios": [1.2, 1, 1]})
-    _workspace_panel(axes[0], pieces, finger_radius, np.asarray(waypoints, float), samples,
-                     footprints)
+    _workspace_panel(
+        axes[0], pieces, finger_radius, np.asarray(waypoints, float), samples, footprints
+    )
     _slice_panel(axes[1], cert, slice_data)
     _orientation_panel(axes[2], cert, layer_ranges)
     verdict = "CERTIFIED" if cert.get("certified") else "NOT CERTIFIED"
     reasons = cert.get("reasons") or []
     why = reasons[0] if reasons else _certified_line(cert)
-    fig.suptitle(f"{verdict}: {why}", fontsize=11, color="#1a7f37" if cert.get("certified")
-                 else "#b42318")
+    fig.suptitle(
+        f"{verdict}: {why}", fontsize=11, color="#1a7f37" if cert.get("certified") else "#b42318"
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     return fig
 
 
-def _workspace_panel(ax, pieces: list[np.ndarray], finger_radius: float, wp: np.ndarray,
-                     samples: np.ndarray, footprints: list[list[np.ndarray]] | None) -> None:
+def _workspace_panel(
+    ax,
+    pieces: list[np.ndarray],
+    finger_radius: float,
+    wp: np.ndarray,
+    samples: np.ndarray,
+    footprints: list[list[np.ndarray]] | None,
+) -> None:
     """Left: the object at the goal over its Q0 samples, the gripper footprints and the
     finger paths coloured by time."""
     import matplotlib.pyplot as plt
@@ -64,18 +78,24 @@ def _workspace_panel(ax, pieces: list[np.ndarray], finger_radius: float, wp: np.
     for t, hands in enumerate(footprints or []):
         for k, poly in enumerate(hands):
             ring = np.vstack([poly, poly[:1]])
-            ax.plot(ring[:, 0], ring[:, 1], color=("#c05621", "#2f855a")[k % 2],
-                    lw=1.6 if t == len(footprints) - 1 else 0.6, alpha=0.9, zorder=3)
+            ax.plot(
+                ring[:, 0],
+                ring[:, 1],
+                color=("#c05621", "#2f855a")[k % 2],
+                lw=1.6 if t == len(footprints) - 1 else 0.6,
+                alpha=0.9,
+                zorder=3,
+            )
     for i in range(n_f):
         pts = wp[:, i, :]
         if n_t > 1:
             segs = np.stack([pts[:-1], pts[1:]], axis=1)
-            lc = LineCollection(segs, cmap=cmap, norm=plt.Normalize(0, n_t - 1), lw=2.0,
-                                zorder=4)
+            lc = LineCollection(segs, cmap=cmap, norm=plt.Normalize(0, n_t - 1), lw=2.0, zorder=4)
             lc.set_array(np.arange(n_t - 1) + 0.5)
             ax.add_collection(lc)
-        ax.scatter(pts[:, 0], pts[:, 1], c=np.arange(n_t), cmap=cmap, vmin=0, vmax=n_t - 1,
-                   s=14, zorder=5)
+        ax.scatter(
+            pts[:, 0], pts[:, 1], c=np.arange(n_t), cmap=cmap, vmin=0, vmax=n_t - 1, s=14, zorder=5
+        )
         end = pts[-1]
         if finger_radius > 0:
             ax.add_patch(Circle(end, finger_radius, fc="#2b6cb0", ec="k", lw=0.8, zorder=6))
@@ -84,9 +104,15 @@ def _workspace_panel(ax, pieces: list[np.ndarray], finger_radius: float, wp: np.
         ax.annotate(str(i + 1), end, textcoords="offset points", xytext=(6, 6), fontsize=9)
     ax.set_aspect("equal")
     ax.autoscale_view()
-    ax.set_title("workspace: goal (bold), Q0 samples (grey), finger paths (colour = time)"
-                 + (",\ngripper footprints at every waypoint (orange right, green left)"
-                    if footprints else ""), fontsize=9)
+    ax.set_title(
+        "workspace: goal (bold), Q0 samples (grey), finger paths (colour = time)"
+        + (
+            ",\ngripper footprints at every waypoint (orange right, green left)"
+            if footprints
+            else ""
+        ),
+        fontsize=9,
+    )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
 
@@ -105,25 +131,33 @@ def _slice_panel(ax, cert: dict, slice_data: dict | None) -> None:
         box = certified_box(cert)
         if box:
             (bx0, bx1), (by0, by1) = box["x"], box["y"]
-            ax.plot([bx0, bx1, bx1, bx0, bx0], [by0, by0, by1, by1, by0], "k--", lw=1,
-                    label=f"Q0 box, θ ∈ [{box['theta_deg'][0]:.1f}°, {box['theta_deg'][1]:.1f}°]")
+            ax.plot(
+                [bx0, bx1, bx1, bx0, bx0],
+                [by0, by0, by1, by1, by0],
+                "k--",
+                lw=1,
+                label=f"Q0 box, θ ∈ [{box['theta_deg'][0]:.1f}°, {box['theta_deg'][1]:.1f}°]",
+            )
             ax.legend(loc="upper right", fontsize=8)
     ax.plot(0, 0, "k*", ms=10)
     ax.annotate("q*", (0, 0), textcoords="offset points", xytext=(5, -12))
     ax.set_aspect("equal")
-    ax.set_title("C-space slice t = 1, θ = 0: C-obstacles (grey), q*'s component (pink)",
-                 fontsize=9)
+    ax.set_title(
+        "C-space slice t = 1, θ = 0: C-obstacles (grey), q*'s component (pink)", fontsize=9
+    )
     ax.set_xlabel("object x [m]")
     ax.set_ylabel("object y [m]")
 
 
-def _orientation_panel(ax, cert: dict,
-                       layer_ranges: list[tuple[float, float, float, float]] | None) -> None:
+def _orientation_panel(
+    ax, cert: dict, layer_ranges: list[tuple[float, float, float, float]] | None
+) -> None:
     """Right: the verifier's reachable orientations per time cell and per waypoint."""
     if layer_ranges:
         for ta, tb, lo, hi in layer_ranges:
-            ax.fill_between([ta, tb], math.degrees(lo), math.degrees(hi), color="#e05d9a",
-                            alpha=0.35, lw=0)
+            ax.fill_between(
+                [ta, tb], math.degrees(lo), math.degrees(hi), color="#e05d9a", alpha=0.35, lw=0
+            )
     lims = cert.get("limit_orientations_deg") or []
     ts = [w + 1 for w, x in enumerate(lims) if x is not None]
     if ts:
@@ -133,8 +167,15 @@ def _orientation_panel(ax, cert: dict,
         ax.plot(ts, hi, "s-", color="#7a1f5c", label="θ_u")
         ax.legend(fontsize=8)
     if not ts and not layer_ranges:
-        ax.text(0.5, 0.5, "no caging component to follow", ha="center", va="center",
-                transform=ax.transAxes, color="#b42318")
+        ax.text(
+            0.5,
+            0.5,
+            "no caging component to follow",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+            color="#b42318",
+        )
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel("t (waypoint)")
     ax.set_ylabel("reachable θ [deg]")
@@ -153,8 +194,10 @@ def _certified_line(cert: dict) -> str:
     q0 = cert.get("q0") or {}
     lo, hi = q0.get("theta_range_deg", [0, 0])
     margin = cert.get("form_closure_margin", 0.0)
-    return (f"caged at t = 1 for θ ∈ [{lo:.1f}°, {hi:.1f}°], converges to q*, "
-            f"form-closure margin {margin:.2f}")
+    return (
+        f"caged at t = 1 for θ ∈ [{lo:.1f}°, {hi:.1f}°], converges to q*, "
+        f"form-closure margin {margin:.2f}"
+    )
 
 
 def _outline(ax, pieces, **style):

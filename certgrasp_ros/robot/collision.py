@@ -45,19 +45,28 @@ class CollisionChecker:
         self.robot = robot
         self.clearance = settings.clearance
         self.geom = pin.GeometryModel()
-        urdf_geom = pin.buildGeomFromUrdf(robot.model, str(robot.cfg.urdf),
-                                          pin.GeometryType.COLLISION)
+        urdf_geom = pin.buildGeomFromUrdf(
+            robot.model, str(robot.cfg.urdf), pin.GeometryType.COLLISION
+        )
         hulls = load_hulls(settings.hulls)
         groups: dict[str, list[int]] = {}
         for arm, shapes in settings.links.items():
-            ids = [self._add_hull(f"{link}:{shape}", link, hulls, shape)
-                   for shape, link in shapes.items()]
+            ids = [
+                self._add_hull(f"{link}:{shape}", link, hulls, shape)
+                for shape, link in shapes.items()
+            ]
             ids += [self._add_urdf(urdf_geom, link) for link in settings.urdf_links.get(arm, ())]
             groups[arm] = [i for sub in ids for i in (sub if isinstance(sub, list) else [sub])]
         static = [i for link in settings.static for i in self._add_urdf(urdf_geom, link)]
-        table = self.geom.addGeometryObject(pin.GeometryObject(
-            TABLE, 0, 0, pin.SE3.Identity(),
-            coal.Halfspace(np.array([0.0, 0.0, 1.0]), float(robot.cfg.table_z))))
+        table = self.geom.addGeometryObject(
+            pin.GeometryObject(
+                TABLE,
+                0,
+                0,
+                pin.SE3.Identity(),
+                coal.Halfspace(np.array([0.0, 0.0, 1.0]), float(robot.cfg.table_z)),
+            )
+        )
         arms = list(groups.values())
         if len(arms) != 2:
             raise InputError("collision.links must name both arms")
@@ -85,8 +94,9 @@ class CollisionChecker:
         for p in hulls[shape]:
             points.append(p)
         hull = coal.Convex.convexHull(points, False, "")
-        return self.geom.addGeometryObject(pin.GeometryObject(
-            name, frame.parentJoint, self._frame(link), frame.placement, hull))
+        return self.geom.addGeometryObject(
+            pin.GeometryObject(name, frame.parentJoint, self._frame(link), frame.placement, hull)
+        )
 
     def _add_urdf(self, urdf_geom: pin.GeometryModel, link: str) -> list[int]:
         frame_id = self._frame(link)

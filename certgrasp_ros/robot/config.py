@@ -142,9 +142,12 @@ class RobotConfig:
         """Hash of the URDF text and of every setting reachability depends on: the key of
         cached reach regions (editing e.g. velocity limits does not invalidate them)."""
         relevant = {
-            "base_frame": self.base_frame, "grasp": [self.grasp_xyz, self.grasp_rpy],
-            "approach_height": self.approach_height, "yaw_candidates": self.yaw_candidates,
-            "arms": [asdict(a) for a in self.arms], "locked": self.locked_joints,
+            "base_frame": self.base_frame,
+            "grasp": [self.grasp_xyz, self.grasp_rpy],
+            "approach_height": self.approach_height,
+            "yaw_candidates": self.yaw_candidates,
+            "arms": [asdict(a) for a in self.arms],
+            "locked": self.locked_joints,
             "reach": None if self.reach is None else asdict(self.reach),
             "ik": None if self.ik is None else asdict(self.ik),
         }
@@ -177,7 +180,7 @@ def resolve_urdf(spec: str, relative_to: Path | None = None) -> Path:
     """A URDF path from a config entry: `example-robot-data://<rel>`, a package URDF name,
     or a path (relative to the config file's directory)."""
     if spec.startswith(_ERD_SCHEME):
-        rel = spec[len(_ERD_SCHEME):]
+        rel = spec[len(_ERD_SCHEME) :]
         for root in example_robot_data_dirs():
             if (root / rel).is_file():
                 return root / rel
@@ -269,10 +272,12 @@ def _collision(raw, where: Path) -> CollisionSettings | None:
     return CollisionSettings(
         hulls=hulls,
         links={str(arm): {str(k): str(v) for k, v in m.items()} for arm, m in links.items()},
-        urdf_links={str(arm): tuple(str(x) for x in v)
-                    for arm, v in (raw.get("urdf_links") or {}).items()},
+        urdf_links={
+            str(arm): tuple(str(x) for x in v) for arm, v in (raw.get("urdf_links") or {}).items()
+        },
         static=tuple(str(s) for s in raw.get("static", [])),
-        clearance=clearance)
+        clearance=clearance,
+    )
 
 
 def _arms(raw: dict, where: Path) -> tuple[ArmConfig, ...]:
@@ -283,8 +288,9 @@ def _arms(raw: dict, where: Path) -> tuple[ArmConfig, ...]:
     arms = [_arm(arm_name, a, where) for arm_name, a in raw_arms.items()]
     used = sorted(i for arm in arms for i in arm.planner_fingers)
     if used != list(range(len(used))):
-        raise InputError(f"{where}: planner_fingers of both arms must be 0..{len(used) - 1}, "
-                         "each once")
+        raise InputError(
+            f"{where}: planner_fingers of both arms must be 0..{len(used) - 1}, each once"
+        )
     return tuple(arms)
 
 
@@ -293,8 +299,9 @@ def _arm(arm_name, a: dict, where: Path) -> ArmConfig:
     tips = tuple(str(t) for t in _get(a, "jaw_tips", where))
     fingers = tuple(int(i) for i in _get(a, "planner_fingers", where))
     if len(tips) != 2 or len(fingers) != 2:
-        raise InputError(f"{where}: arm {arm_name}: jaw_tips and planner_fingers need "
-                         "2 entries each")
+        raise InputError(
+            f"{where}: arm {arm_name}: jaw_tips and planner_fingers need 2 entries each"
+        )
     return ArmConfig(
         name=str(arm_name),
         joints=joints,
@@ -302,11 +309,13 @@ def _arm(arm_name, a: dict, where: Path) -> ArmConfig:
         gripper_frame=str(_get(a, "gripper_frame", where)),
         jaw_tips=(tips[0], tips[1]),
         planner_fingers=(fingers[0], fingers[1]),
-        finger_direction=_floats(a.get("finger_direction", [0, 0, 1]), 3, "finger_direction",
-                                 where),
+        finger_direction=_floats(
+            a.get("finger_direction", [0, 0, 1]), 3, "finger_direction", where
+        ),
         seed=_floats(_get(a, "seed", where), len(joints), f"arm {arm_name} seed", where),
-        preferred=_floats(a.get("preferred", a["seed"]), len(joints),
-                          f"arm {arm_name} preferred", where),
+        preferred=_floats(
+            a.get("preferred", a["seed"]), len(joints), f"arm {arm_name} preferred", where
+        ),
         reach_x=_floats(a["reach_x"], 2, "reach_x", where) if "reach_x" in a else None,
         reach_y=_floats(a["reach_y"], 2, "reach_y", where) if "reach_y" in a else None,
     )
@@ -365,9 +374,12 @@ def _parse(raw: dict, where: Path) -> RobotConfig:
         hand_clearance=float(_get(raw, "hand_clearance", where)),
         yaw_candidates=_floats(_get(raw, "yaw_candidates", where), None, "yaw_candidates", where),
         yaw_half_width=math.radians(float(raw.get("yaw_sector_half_width_deg", 0.0))),
-        hand_separation=None if raw.get("hand_separation_deg") is None else tuple(
-            math.radians(v) for v in _floats(raw["hand_separation_deg"], None,
-                                             "hand_separation_deg", where)),
+        hand_separation=None
+        if raw.get("hand_separation_deg") is None
+        else tuple(
+            math.radians(v)
+            for v in _floats(raw["hand_separation_deg"], None, "hand_separation_deg", where)
+        ),
         opening_margin=float(raw.get("opening_margin", 0.0)),
         arms=arms,
         locked_joints={str(k): float(v) for k, v in (raw.get("locked_joints") or {}).items()},
@@ -379,9 +391,11 @@ def _parse(raw: dict, where: Path) -> RobotConfig:
     )
     if not cfg.yaw_candidates:
         raise InputError(f"{where}: yaw_candidates must not be empty")
-    for value, what in ((cfg.finger_radius, "finger_radius"),
-                        (cfg.velocity_scale, "velocity_scale"),
-                        (cfg.stream_rate_hz, "stream_rate_hz")):
+    for value, what in (
+        (cfg.finger_radius, "finger_radius"),
+        (cfg.velocity_scale, "velocity_scale"),
+        (cfg.stream_rate_hz, "stream_rate_hz"),
+    ):
         if value <= 0:
             raise InputError(f"{where}: {what} must be positive")
     if not cfg.velocity_scale <= 1.0:

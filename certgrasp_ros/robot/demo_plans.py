@@ -6,9 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 
-def squeeze_plan(*, finger_radius: float, steps: int = 5, gap: tuple[float, float] = (0.07, 0.045),
-                 half_opening: tuple[float, float] = (0.022, 0.018), rotation: float = 0.0,
-                 offset: tuple[float, float] = (0.0, 0.0)) -> dict:
+def squeeze_plan(
+    *,
+    finger_radius: float,
+    steps: int = 5,
+    gap: tuple[float, float] = (0.07, 0.045),
+    half_opening: tuple[float, float] = (0.022, 0.018),
+    rotation: float = 0.0,
+    offset: tuple[float, float] = (0.0, 0.0),
+) -> dict:
     """Two grippers facing each other across the goal origin and closing in.
 
     Fingers in cyclic (counter-clockwise) order: 0 = (-w, -g), 1 = (w, -g), 2 = (w, g),
@@ -24,12 +30,21 @@ def squeeze_plan(*, finger_radius: float, steps: int = 5, gap: tuple[float, floa
         w = (1 - t) * half_opening[0] + t * half_opening[1]
         pts = np.array([[-w, -g], [w, -g], [w, g], [-w, g]]) @ rot.T + np.asarray(offset)
         waypoints.append(pts.tolist())
-    return {"format": "certgrasp-plan/1", "finger_radius": finger_radius, "goal": [0.0, 0.0, 0.0],
-            "waypoints": waypoints}
+    return {
+        "format": "certgrasp-plan/1",
+        "finger_radius": finger_radius,
+        "goal": [0.0, 0.0, 0.0],
+        "waypoints": waypoints,
+    }
 
 
-def pinwheel_plan(*, half_size: float, finger_radius: float, along: float,
-                  gaps: tuple[float, ...] = (0.004, 0.003, 0.002, 0.001, 0.0)) -> dict:
+def pinwheel_plan(
+    *,
+    half_size: float,
+    finger_radius: float,
+    along: float,
+    gaps: tuple[float, ...] = (0.004, 0.003, 0.002, 0.001, 0.0),
+) -> dict:
     """A square of side 2 * half_size squeezed by a pinwheel of four fingers.
 
     Finger k touches facet k (bottom, right, top, left: counter-clockwise) `along` from the
@@ -44,5 +59,10 @@ def pinwheel_plan(*, half_size: float, finger_radius: float, along: float,
         waypoints.append([[along, -d], [d, -along], [-along, d], [-d, along]])
     h = half_size
     square = [[-h, -h], [h, -h], [h, h], [-h, h]]
-    return {"format": "certgrasp-plan/1", "object": {"name": "square", "pieces": [square]},
-            "finger_radius": finger_radius, "goal": [0.0, 0.0, 0.0], "waypoints": waypoints}
+    return {
+        "format": "certgrasp-plan/1",
+        "object": {"name": "square", "pieces": [square]},
+        "finger_radius": finger_radius,
+        "goal": [0.0, 0.0, 0.0],
+        "waypoints": waypoints,
+    }

@@ -64,7 +64,14 @@ def plan_footprints(plan: dict) -> list[list[np.ndarray]]:
     polygon = footprint_polygon(robot)
     out = []
     for fingers in np.asarray(plan["waypoints"], float):
-        out.append([placed_footprint(fingers[arm.config.planner_fingers[0]],
-                                     fingers[arm.config.planner_fingers[1]], polygon)
-                    for arm in robot.arms.values()])
+        out.append(
+            [
+                placed_footprint(
+                    fingers[arm.config.planner_fingers[0]],
+                    fingers[arm.config.planner_fingers[1]],
+                    polygon,
+                )
+                for arm in robot.arms.values()
+            ]
+        )
     return out

@@ -36,8 +36,9 @@ class IKResult:
     message: str
 
 
-def _tool_error(robot: RobotModel, arm: ArmKinematics, q: np.ndarray,
-                oMtarget: pin.SE3) -> tuple[np.ndarray, pin.SE3]:
+def _tool_error(
+    robot: RobotModel, arm: ArmKinematics, q: np.ndarray, oMtarget: pin.SE3
+) -> tuple[np.ndarray, pin.SE3]:
     m, d = robot.model, robot.data
     pin.computeJointJacobians(m, d, q)
     pin.updateFramePlacement(m, d, arm.tool_frame)
@@ -45,8 +46,14 @@ def _tool_error(robot: RobotModel, arm: ArmKinematics, q: np.ndarray,
     return pin.log6(iMd).vector, iMd
 
 
-def _posture_pull(posture_gain: float, size: float, q_pref: np.ndarray, q_now: np.ndarray,
-                  lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def _posture_pull(
+    posture_gain: float,
+    size: float,
+    q_pref: np.ndarray,
+    q_now: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+) -> np.ndarray:
     """The null-space motion of one IK step: towards the preferred posture, away from the
     joint limits, capped. `size`: the squared task error."""
     # Posture pull only while the task error is large: near the target its second-order
@@ -67,9 +74,15 @@ def _posture_pull(posture_gain: float, size: float, q_pref: np.ndarray, q_now: n
     return posture
 
 
-def solve_arm_ik(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3, q_seed: np.ndarray,
-                 *, settings: IKSettings | None = None,
-                 preferred: np.ndarray | None = None) -> IKResult:
+def solve_arm_ik(
+    robot: RobotModel,
+    arm: ArmKinematics,
+    oMtarget: pin.SE3,
+    q_seed: np.ndarray,
+    *,
+    settings: IKSettings | None = None,
+    preferred: np.ndarray | None = None,
+) -> IKResult:
     """Joint positions of `arm` placing its tool frame at `oMtarget`, starting at `q_seed`."""
     s = settings or robot.cfg.ik
     m, d = robot.model, robot.data
@@ -91,8 +104,9 @@ def solve_arm_ik(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3, q_see
         if size < 0.98 * best:
             best, best_it = size, it
         elif it - best_it >= _STALL_ITERATIONS:
-            return _failure(arm, q, lo, hi, it, pos_err, rot_err,
-                            f"IK stalled after {it} iterations")
+            return _failure(
+                arm, q, lo, hi, it, pos_err, rot_err, f"IK stalled after {it} iterations"
+            )
         jac = pin.getFrameJacobian(m, d, arm.tool_frame, pin.ReferenceFrame.LOCAL)[:, arm.v_idx]
         jac_err = -pin.Jlog6(iMd.inverse()) @ jac
         # Levenberg-style damping grows with the error: big steps far away, exact near the goal.
@@ -119,24 +133,52 @@ def solve_arm_ik(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3, q_see
         if biggest > s.max_step:
             dq *= s.max_step / biggest
         q[arm.q_idx] = np.clip(q_arm + dq, lo, hi)
-    return _failure(arm, q, lo, hi, s.max_iterations, pos_err, rot_err,
-                    f"IK did not converge in {s.max_iterations} iterations")
+    return _failure(
+        arm,
+        q,
+        lo,
+        hi,
+        s.max_iterations,
+        pos_err,
+        rot_err,
+        f"IK did not converge in {s.max_iterations} iterations",
+    )
 
 
-def _failure(arm: ArmKinematics, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, iterations: int,
-             pos_err: float, rot_err: float, what: str) -> IKResult:
+def _failure(
+    arm: ArmKinematics,
+    q: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    iterations: int,
+    pos_err: float,
+    rot_err: float,
+    what: str,
+) -> IKResult:
     q_arm = q[arm.q_idx]
     at_limit = np.flatnonzero((q_arm <= lo + 1e-9) | (q_arm >= hi - 1e-9))
     names = [arm.config.joints[i] for i in at_limit]
     why = f"; at joint limits: {', '.join(names)}" if names else ""
-    return IKResult(q, False, iterations, pos_err, rot_err,
-                    f"{what}: position error {pos_err * 1e3:.2f} mm, rotation error "
-                    f"{np.rad2deg(rot_err):.2f} deg{why}")
+    return IKResult(
+        q,
+        False,
+        iterations,
+        pos_err,
+        rot_err,
+        f"{what}: position error {pos_err * 1e3:.2f} mm, rotation error "
+        f"{np.rad2deg(rot_err):.2f} deg{why}",
+    )
 
 
-def solve_arm_ik_seeds(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3,
-                       seeds: Iterable[np.ndarray], *, best_margin: bool = False,
-                       **kwargs) -> IKResult:
+def solve_arm_ik_seeds(
+    robot: RobotModel,
+    arm: ArmKinematics,
+    oMtarget: pin.SE3,
+    seeds: Iterable[np.ndarray],
+    *,
+    best_margin: bool = False,
+    **kwargs,
+) -> IKResult:
     """Try seeds in order; the first converged result (or, with best_margin, the converged one
     farthest from its joint limits, relative to each range), else the closest failure."""
     best: IKResult | None = None
@@ -148,8 +190,9 @@ def solve_arm_ik_seeds(robot: RobotModel, arm: ArmKinematics, oMtarget: pin.SE3,
             if not best_margin:
                 return result
             q_arm = result.q[arm.q_idx]
-            margin = float(np.min(np.minimum(q_arm - arm.lower, arm.upper - q_arm)
-                                  / (arm.upper - arm.lower)))
+            margin = float(
+                np.min(np.minimum(q_arm - arm.lower, arm.upper - q_arm) / (arm.upper - arm.lower))
+            )
             if margin > chosen_margin:
                 chosen, chosen_margin = result, margin
         elif best is None or result.position_error < best.position_error:
@@ -168,8 +211,9 @@ def tool_yaw(robot: RobotModel, arm: ArmKinematics, q: np.ndarray) -> float:
     return float(np.arctan2(x_axis[1], x_axis[0]))
 
 
-def yaw_adjusted(robot: RobotModel, arm: ArmKinematics, q: np.ndarray, yaw: float,
-                 margin: float = 0.0) -> list[np.ndarray]:
+def yaw_adjusted(
+    robot: RobotModel, arm: ArmKinematics, q: np.ndarray, yaw: float, margin: float = 0.0
+) -> list[np.ndarray]:
     """Copies of q whose last arm joint is turned so the closing axis points at `yaw`.
 
     Local IK cannot wrap the wrist through a joint limit; turning the last joint (whose axis is
@@ -200,8 +244,9 @@ def _wrap(angle: float) -> float:
     return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
 
 
-def arm_seeds(robot: RobotModel, arm: ArmKinematics, q: np.ndarray,
-              yaw: float | None = None) -> list[np.ndarray]:
+def arm_seeds(
+    robot: RobotModel, arm: ArmKinematics, q: np.ndarray, yaw: float | None = None
+) -> list[np.ndarray]:
     """Seeds for a solve: the given configuration, then the arm's configured seed and preferred
     posture (changing only this arm's joints); with `yaw`, each also wrist-turned to it."""
     bases = [np.array(q, float)]

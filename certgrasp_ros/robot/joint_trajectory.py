@@ -65,8 +65,9 @@ def _waypoints(plan: dict, n_fingers: int) -> np.ndarray:
     if wp.ndim != 3 or wp.shape[2] != 2 or wp.shape[0] < 1:
         raise InputError(f"plan waypoints must have shape (time steps, fingers, 2), got {wp.shape}")
     if wp.shape[1] != n_fingers:
-        raise InputError(f"plan has {wp.shape[1]} fingers but the robot's grippers hold "
-                         f"{n_fingers}")
+        raise InputError(
+            f"plan has {wp.shape[1]} fingers but the robot's grippers hold {n_fingers}"
+        )
     if not np.all(np.isfinite(wp)):
         raise InputError("plan waypoints must be finite")
     x, y, yaw = plan_goal(plan)
@@ -105,8 +106,9 @@ def _gripper_pose(fingers: np.ndarray, pair: tuple[int, int]) -> tuple[np.ndarra
     return 0.5 * (pi + pj), float(np.arctan2(d[1], d[0])), float(np.linalg.norm(d))
 
 
-def _solve_sample(robot: RobotModel, sample: _Sample, q_prev: np.ndarray, fresh: bool
-                  ) -> np.ndarray:
+def _solve_sample(
+    robot: RobotModel, sample: _Sample, q_prev: np.ndarray, fresh: bool
+) -> np.ndarray:
     q = q_prev.copy()
     for arm in robot.arms.values():
         centre, yaw, opening = _gripper_pose(sample.fingers, arm.config.planner_fingers)
@@ -115,13 +117,16 @@ def _solve_sample(robot: RobotModel, sample: _Sample, q_prev: np.ndarray, fresh:
             i, j = arm.config.planner_fingers
             raise KinematicsError(
                 f"{sample.label}: fingers {i} and {j} are {opening * 1e3:.1f} mm apart, outside "
-                f"the {arm.name} gripper's range {lo * 1e3:.1f}..{hi * 1e3:.1f} mm")
-        q[arm.gripper_q_idx] = np.clip(arm.gripper_value(opening), arm.gripper_lower,
-                                       arm.gripper_upper)
+                f"the {arm.name} gripper's range {lo * 1e3:.1f}..{hi * 1e3:.1f} mm"
+            )
+        q[arm.gripper_q_idx] = np.clip(
+            arm.gripper_value(opening), arm.gripper_lower, arm.gripper_upper
+        )
         target = robot.tool_target(centre[:2], yaw, float(centre[2]))
         if fresh:  # the first point: of all seeds, the solution farthest from the limits
-            result = solve_arm_ik_seeds(robot, arm, target, arm_seeds(robot, arm, q, yaw),
-                                        best_margin=True)
+            result = solve_arm_ik_seeds(
+                robot, arm, target, arm_seeds(robot, arm, q, yaw), best_margin=True
+            )
         else:
             result = solve_arm_ik(robot, arm, target, q)
             if not result.converged:
@@ -132,18 +137,22 @@ def _solve_sample(robot: RobotModel, sample: _Sample, q_prev: np.ndarray, fresh:
                         name = arm.config.joints[int(np.argmax(jump))]
                         raise KinematicsError(
                             f"{sample.label}: {arm.name} arm must switch IK branch ({name} "
-                            f"would jump {np.max(jump):.2f} rad): {result.message}")
+                            f"would jump {np.max(jump):.2f} rad): {result.message}"
+                        )
                 result = retry
         if not result.converged:
-            raise KinematicsError(f"{sample.label}: {arm.name} arm cannot reach gripper centre "
-                                  f"({centre[0]:.3f}, {centre[1]:.3f}) m, yaw "
-                                  f"{np.rad2deg(yaw):.0f} deg: {result.message}")
+            raise KinematicsError(
+                f"{sample.label}: {arm.name} arm cannot reach gripper centre "
+                f"({centre[0]:.3f}, {centre[1]:.3f}) m, yaw "
+                f"{np.rad2deg(yaw):.0f} deg: {result.message}"
+            )
         q[arm.q_idx] = result.q[arm.q_idx]
     return q
 
 
-def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.ndarray,
-           v_max: np.ndarray) -> dict:
+def _check(
+    robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.ndarray, v_max: np.ndarray
+) -> dict:
     """Independent FK checks of the final points; raises KinematicsError on any violation."""
     cfg, tr = robot.cfg, robot.cfg.trajectory
     idx = robot.joint_indices()
@@ -157,32 +166,40 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
         bad = np.flatnonzero((q < lower - 1e-9) | (q > upper + 1e-9))
         if bad.size:
             j = bad[0]
-            raise KinematicsError(f"{sample.label}: joint {names[j]} = {q[j]:.4f} outside its "
-                                  f"limits [{lower[j]:.4f}, {upper[j]:.4f}]")
+            raise KinematicsError(
+                f"{sample.label}: joint {names[j]} = {q[j]:.4f} outside its "
+                f"limits [{lower[j]:.4f}, {upper[j]:.4f}]"
+            )
         fingers = robot.fingers_in_grasp(q_full)
         for f, planned in enumerate(sample.fingers):
             err = float(np.linalg.norm(fingers[f] - planned))
             worst_pos = max(worst_pos, err)
             if err > tr.position_tolerance:
-                raise KinematicsError(f"{sample.label}: finger {f} is {err * 1e3:.2f} mm from its "
-                                      f"planned position (tolerance "
-                                      f"{tr.position_tolerance * 1e3:.1f} mm)")
+                raise KinematicsError(
+                    f"{sample.label}: finger {f} is {err * 1e3:.2f} mm from its "
+                    f"planned position (tolerance "
+                    f"{tr.position_tolerance * 1e3:.1f} mm)"
+                )
         hands = []
         for arm in robot.arms.values():
             tilt = robot.tool_axis_tilt(arm)
             worst_tilt = max(worst_tilt, tilt)
             if tilt > tr.vertical_tolerance:
-                raise KinematicsError(f"{sample.label}: {arm.name} fingers tilt "
-                                      f"{np.rad2deg(tilt):.2f} deg from vertical (tolerance "
-                                      f"{np.rad2deg(tr.vertical_tolerance):.1f} deg)")
+                raise KinematicsError(
+                    f"{sample.label}: {arm.name} fingers tilt "
+                    f"{np.rad2deg(tilt):.2f} deg from vertical (tolerance "
+                    f"{np.rad2deg(tr.vertical_tolerance):.1f} deg)"
+                )
             i, j = arm.config.planner_fingers
             hands.append(footprint(fingers[i][:2], fingers[j][:2], polygon))
         gap = float(hands[0].distance(hands[1]))
         closest = min(closest, gap)
         if gap < cfg.hand_clearance - 1e-9:
-            raise KinematicsError(f"{sample.label}: the grippers' footprints are "
-                                  f"{gap * 1e3:.1f} mm apart, less than hand_clearance "
-                                  f"{cfg.hand_clearance * 1e3:.1f} mm")
+            raise KinematicsError(
+                f"{sample.label}: the grippers' footprints are "
+                f"{gap * 1e3:.1f} mm apart, less than hand_clearance "
+                f"{cfg.hand_clearance * 1e3:.1f} mm"
+            )
         if k > 0:
             q_mid = robot.q_neutral.copy()
             q_mid[idx] = 0.5 * (qs[k - 1] + q)
@@ -194,18 +211,24 @@ def _check(robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.
                 if err > tr.interpolation_tolerance:
                     raise KinematicsError(
                         f"{sample.label}: joint interpolation moves finger {f} "
-                        f"{err * 1e3:.2f} mm off its straight segment")
+                        f"{err * 1e3:.2f} mm off its straight segment"
+                    )
     ratio = _velocity_ratios(samples, qs, times, v_max, names)
-    summary = {"max_finger_error_m": worst_pos, "max_tilt_deg": float(np.rad2deg(worst_tilt)),
-               "max_interpolation_error_m": worst_mid, "min_hand_gap_m": closest,
-               "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0}
+    summary = {
+        "max_finger_error_m": worst_pos,
+        "max_tilt_deg": float(np.rad2deg(worst_tilt)),
+        "max_interpolation_error_m": worst_mid,
+        "min_hand_gap_m": closest,
+        "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0,
+    }
     if cfg.collision is not None:
         summary["min_link_distance_m"] = _check_collisions(robot, samples, qs, times)
     return summary
 
 
-def _velocity_ratios(samples: list[_Sample], qs: np.ndarray, times: np.ndarray,
-                     v_max: np.ndarray, names: list[str]) -> np.ndarray:
+def _velocity_ratios(
+    samples: list[_Sample], qs: np.ndarray, times: np.ndarray, v_max: np.ndarray, names: list[str]
+) -> np.ndarray:
     """Each joint's speed over its limit per interval between points; KinematicsError when
     the times do not increase or a joint is too fast."""
     dt = np.diff(times)
@@ -217,24 +240,27 @@ def _velocity_ratios(samples: list[_Sample], qs: np.ndarray, times: np.ndarray,
     ratio = speed / v_max if speed.size else np.zeros((0, n_joints))
     if ratio.size and np.max(ratio) > 1.0 + 1e-9:
         k, j = np.unravel_index(np.argmax(ratio), ratio.shape)
-        raise KinematicsError(f"{samples[k + 1].label}: joint {names[j]} moves at "
-                              f"{speed[k, j]:.3f}, above its limit {v_max[j]:.3f}")
+        raise KinematicsError(
+            f"{samples[k + 1].label}: joint {names[j]} moves at "
+            f"{speed[k, j]:.3f}, above its limit {v_max[j]:.3f}"
+        )
     return ratio
 
 
-def _check_collisions(robot: RobotModel, samples: list[_Sample], qs: np.ndarray,
-                      times: np.ndarray) -> float:
+def _check_collisions(
+    robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.ndarray
+) -> float:
     """Least link distance (m) over every stream point; raises KinematicsError on contact."""
     from certgrasp_ros.execution.trajectory import JointTrajectory, stream_samples
     from certgrasp_ros.robot.collision import CollisionChecker
 
     checker = CollisionChecker(robot)
     idx = robot.joint_indices()
-    sampled = stream_samples(JointTrajectory(tuple(robot.joint_names()), times, qs),
-                             robot.cfg.stream_rate_hz)
+    sampled = stream_samples(
+        JointTrajectory(tuple(robot.joint_names()), times, qs), robot.cfg.stream_rate_hz
+    )
     stream = sampled.positions
-    follows = np.clip(np.searchsorted(times, sampled.times, side="right") - 1, 0,
-                      len(samples) - 1)
+    follows = np.clip(np.searchsorted(times, sampled.times, side="right") - 1, 0, len(samples) - 1)
     least = np.inf
     for k, q in enumerate(stream):
         q_full = robot.q_neutral.copy()
@@ -246,9 +272,13 @@ def _check_collisions(robot: RobotModel, samples: list[_Sample], qs: np.ndarray,
             raise CollisionError(
                 f"{samples[int(follows[k])].label} (t = {sampled.times[k]:.3f} s): "
                 f"{contact.first} and {contact.second} "
-                + (f"overlap by {depth:.1f} mm" if depth > 0 else
-                   f"are {-depth:.1f} mm apart, less than the clearance "
-                   f"{checker.clearance * 1e3:.1f} mm"))
+                + (
+                    f"overlap by {depth:.1f} mm"
+                    if depth > 0
+                    else f"are {-depth:.1f} mm apart, less than the clearance "
+                    f"{checker.clearance * 1e3:.1f} mm"
+                )
+            )
     return float(least)
 
 
@@ -272,8 +302,9 @@ def check_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
     if not isinstance(traj, dict) or not traj.get("points"):
         raise KinematicsError("plan has no joint_trajectory points")
     if list(traj.get("joint_names", [])) != robot.joint_names():
-        raise KinematicsError(f"joint_names differ from {cfg.name}'s: expected "
-                              f"{robot.joint_names()}")
+        raise KinematicsError(
+            f"joint_names differ from {cfg.name}'s: expected {robot.joint_names()}"
+        )
     qs = np.asarray([p["positions"] for p in traj["points"]], float)
     ts = np.asarray([p["time_from_start"] for p in traj["points"]], float)
     if qs.ndim != 2 or qs.shape[1] != len(robot.joint_names()):
@@ -301,16 +332,21 @@ def check_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
             if err <= tol:
                 break
             if matched <= seg:
-                raise KinematicsError(f"trajectory point {k}: moves on without reaching "
-                                      f"{labels[seg]} (fingers {err * 1e3:.2f} mm off the path)")
+                raise KinematicsError(
+                    f"trajectory point {k}: moves on without reaching "
+                    f"{labels[seg]} (fingers {err * 1e3:.2f} mm off the path)"
+                )
             if seg + 1 >= len(keys):
-                raise KinematicsError(f"trajectory point {k}: fingers {err * 1e3:.2f} mm off "
-                                      f"the planned path after {labels[seg]}")
+                raise KinematicsError(
+                    f"trajectory point {k}: fingers {err * 1e3:.2f} mm off "
+                    f"the planned path after {labels[seg]}"
+                )
             seg += 1
         samples.append(_Sample(foot, f"trajectory point {k}"))
     if matched < len(keys):
-        raise KinematicsError(f"the trajectory never reaches {labels[matched]} within "
-                              f"{tol * 1e3:.1f} mm")
+        raise KinematicsError(
+            f"the trajectory never reaches {labels[matched]} within {tol * 1e3:.1f} mm"
+        )
     return _check(robot, samples, qs, ts, velocity_limits(robot))
 
 
@@ -331,9 +367,11 @@ def plan_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
     wp = _waypoints(plan, n_fingers)
     radius = plan.get("finger_radius")
     if radius is not None and abs(float(radius) - cfg.finger_radius) > 1e-6:
-        raise KinematicsError(f"plan finger radius {float(radius) * 1e3:.1f} mm differs from "
-                              f"{cfg.name}'s fingers ({cfg.finger_radius * 1e3:.1f} mm): its "
-                              "certificate does not hold for this robot")
+        raise KinematicsError(
+            f"plan finger radius {float(radius) * 1e3:.1f} mm differs from "
+            f"{cfg.name}'s fingers ({cfg.finger_radius * 1e3:.1f} mm): its "
+            "certificate does not hold for this robot"
+        )
     segments = _segments(wp, cfg)
     idx = robot.joint_indices()
     v_max = velocity_limits(robot)
@@ -361,13 +399,20 @@ def plan_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
         t_end = times[-1]
     qs, ts = np.asarray(points), np.asarray(times)
     summary = _check(robot, samples, qs, ts, v_max)
-    summary.update({"points": len(points), "duration_s": float(ts[-1]),
-                    "compute_time_s": time.perf_counter() - t0})
+    summary.update(
+        {
+            "points": len(points),
+            "duration_s": float(ts[-1]),
+            "compute_time_s": time.perf_counter() - t0,
+        }
+    )
     out = dict(plan)
     out["joint_trajectory"] = {
         "joint_names": robot.joint_names(),
-        "points": [{"positions": [float(v) for v in q], "time_from_start": float(t)}
-                   for q, t in zip(qs, ts, strict=True)],
+        "points": [
+            {"positions": [float(v) for v in q], "time_from_start": float(t)}
+            for q, t in zip(qs, ts, strict=True)
+        ],
     }
     out["grasp_frame"] = {"xyz": list(cfg.grasp_xyz), "rpy": list(cfg.grasp_rpy)}
     out["finger_links"] = robot.finger_links()

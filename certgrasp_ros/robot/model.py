@@ -71,8 +71,9 @@ class RobotModel:
         self.model = pin.buildModelFromUrdf(str(cfg.urdf), True)
         self.base_frame = self._frame_id(cfg.base_frame)
         if self.model.frames[self.base_frame].parentJoint != 0:
-            raise InputError(f"{cfg.name}: base frame {cfg.base_frame!r} must be fixed to the "
-                             "world")
+            raise InputError(
+                f"{cfg.name}: base frame {cfg.base_frame!r} must be fixed to the world"
+            )
         self.q_neutral = pin.neutral(self.model)
         for name, value in cfg.locked_joints.items():
             self.q_neutral[self._joint(name).idx_q] = value
@@ -117,42 +118,61 @@ class RobotModel:
             pin.framesForwardKinematics(m, data, q)
             oMg = data.oMf[gripper_id]
             return oMg.actInv(data.oMf[tips[0]].translation), oMg.actInv(
-                data.oMf[tips[1]].translation)
+                data.oMf[tips[1]].translation
+            )
 
         (a_lo, b_lo), (a_mid, b_mid), (a_hi, b_hi) = (
-            tips_in_gripper(g) for g in (g_lo, 0.5 * (g_lo + g_hi), g_hi))
+            tips_in_gripper(g) for g in (g_lo, 0.5 * (g_lo + g_hi), g_hi)
+        )
         centre = 0.5 * (a_lo + b_lo)
         for a, b in ((a_mid, b_mid), (a_hi, b_hi)):
             if np.linalg.norm(0.5 * (a + b) - centre) > 1e-6:
-                raise InputError(f"{self.cfg.name}: arm {arm.name}: the jaws do not move "
-                                 "symmetrically (finger midpoint depends on the opening)")
+                raise InputError(
+                    f"{self.cfg.name}: arm {arm.name}: the jaws do not move "
+                    "symmetrically (finger midpoint depends on the opening)"
+                )
         x_axis = b_hi - a_hi
         x_axis /= np.linalg.norm(x_axis)
         z_axis = np.asarray(arm.finger_direction, float)
         z_axis /= np.linalg.norm(z_axis)
         if abs(x_axis @ z_axis) > 1e-6:
-            raise InputError(f"{self.cfg.name}: arm {arm.name}: finger_direction is not "
-                             "perpendicular to the closing axis")
+            raise InputError(
+                f"{self.cfg.name}: arm {arm.name}: finger_direction is not "
+                "perpendicular to the closing axis"
+            )
         gMtool = pin.SE3(np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis]), centre)
         d_lo = float(np.linalg.norm(b_lo - a_lo))
         d_mid = float(np.linalg.norm(b_mid - a_mid))
         d_hi = float(np.linalg.norm(b_hi - a_hi))
         if abs(d_mid - 0.5 * (d_lo + d_hi)) > 1e-9 or abs(d_hi - d_lo) < 1e-6:
-            raise InputError(f"{self.cfg.name}: arm {arm.name}: the opening is not linear in "
-                             f"{arm.gripper_joint}")
+            raise InputError(
+                f"{self.cfg.name}: arm {arm.name}: the opening is not linear in {arm.gripper_joint}"
+            )
         gframe = m.frames[gripper_id]
-        tool = pin.Frame(arm.name + TOOL_FRAME_SUFFIX, gframe.parentJoint, gripper_id,
-                         gframe.placement * gMtool, pin.FrameType.OP_FRAME)
+        tool = pin.Frame(
+            arm.name + TOOL_FRAME_SUFFIX,
+            gframe.parentJoint,
+            gripper_id,
+            gframe.placement * gMtool,
+            pin.FrameType.OP_FRAME,
+        )
         tool_id = m.addFrame(tool, False)
         return ArmKinematics(
-            config=arm, q_idx=q_idx, v_idx=v_idx,
-            lower=m.lowerPositionLimit[q_idx].copy(), upper=m.upperPositionLimit[q_idx].copy(),
+            config=arm,
+            q_idx=q_idx,
+            v_idx=v_idx,
+            lower=m.lowerPositionLimit[q_idx].copy(),
+            upper=m.upperPositionLimit[q_idx].copy(),
             velocity=m.velocityLimit[v_idx].copy(),
-            gripper_q_idx=int(grip.idx_q), gripper_v_idx=int(grip.idx_v),
-            gripper_lower=g_lo, gripper_upper=g_hi,
+            gripper_q_idx=int(grip.idx_q),
+            gripper_v_idx=int(grip.idx_v),
+            gripper_lower=g_lo,
+            gripper_upper=g_hi,
             gripper_velocity=float(m.velocityLimit[grip.idx_v]),
-            tool_frame=tool_id, tip_frames=tips,
-            opening_at_lower=d_lo, opening_per_unit=(d_hi - d_lo) / (g_hi - g_lo),
+            tool_frame=tool_id,
+            tip_frames=tips,
+            opening_at_lower=d_lo,
+            opening_per_unit=(d_hi - d_lo) / (g_hi - g_lo),
         )
 
     # ----- configuration vectors --------------------------------------------------------
@@ -200,8 +220,11 @@ class RobotModel:
 
     def finger_links(self) -> list[str]:
         """The frames whose origins are the point fingers, in planner finger order."""
-        pairs = sorted((f, tip) for arm in self.cfg.arms
-                       for f, tip in zip(arm.planner_fingers, arm.jaw_tips, strict=True))
+        pairs = sorted(
+            (f, tip)
+            for arm in self.cfg.arms
+            for f, tip in zip(arm.planner_fingers, arm.jaw_tips, strict=True)
+        )
         return [tip for _, tip in pairs]
 
     def tool_axis_tilt(self, arm: ArmKinematics) -> float:

@@ -27,8 +27,9 @@ from certgrasp_ros.robot.reach import reach_regions
 CLEARANCE_MARGIN = 0.001
 
 
-def gripper_constraint_data(cfg: RobotConfig | str, *,
-                            goal: Sequence[float] = (0.0, 0.0, 0.0), compute: bool = True) -> dict:
+def gripper_constraint_data(
+    cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0, 0.0, 0.0), compute: bool = True
+) -> dict:
     """The constraint data as plain Python/numpy (no planner import), in the goal frame.
 
     `goal` = (x, y, yaw) of the object's goal pose in the grasp frame (the plan's "goal"); the
@@ -51,36 +52,52 @@ def gripper_constraint_data(cfg: RobotConfig | str, *,
         lo, hi = arm.opening_range()
         region = regions[arm.name]
         yaws = tuple(math.remainder(psi - gyaw, 2.0 * math.pi) for psi in cfg.yaw_candidates)
-        grippers.append({
-            "name": arm.name,
-            "fingers": tuple(arm.config.planner_fingers),
-            "yaw_candidates": yaws,
-            "opening": (lo + cfg.opening_margin, hi - cfg.opening_margin),
-            "reach_A": region.A @ rot,
-            "reach_b": region.b - region.A @ np.array([gx, gy]),
-            "footprint": polygon,
-            "yaw_half_width": cfg.yaw_half_width,
-        })
+        grippers.append(
+            {
+                "name": arm.name,
+                "fingers": tuple(arm.config.planner_fingers),
+                "yaw_candidates": yaws,
+                "opening": (lo + cfg.opening_margin, hi - cfg.opening_margin),
+                "reach_A": region.A @ rot,
+                "reach_b": region.b - region.A @ np.array([gx, gy]),
+                "footprint": polygon,
+                "yaw_half_width": cfg.yaw_half_width,
+            }
+        )
     # None: the planner's own set of separating directions (all round, so any goal yaw)
-    directions = None if cfg.hand_separation is None else tuple(
-        math.remainder(a - gyaw, 2 * math.pi) for a in cfg.hand_separation)
-    return {"grippers": grippers, "hand_clearance": cfg.hand_clearance + CLEARANCE_MARGIN,
-            "directions": directions}
+    directions = (
+        None
+        if cfg.hand_separation is None
+        else tuple(math.remainder(a - gyaw, 2 * math.pi) for a in cfg.hand_separation)
+    )
+    return {
+        "grippers": grippers,
+        "hand_clearance": cfg.hand_clearance + CLEARANCE_MARGIN,
+        "directions": directions,
+    }
 
 
-def gripper_constraints(cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0, 0.0, 0.0),
-                        compute: bool = True):
+def gripper_constraints(
+    cfg: RobotConfig | str, *, goal: Sequence[float] = (0.0, 0.0, 0.0), compute: bool = True
+):
     """`certgrasp_ros.planner.gripper_constraints.GripperConstraints` for this robot, in the
     goal frame of a plan whose object goal pose in the grasp frame is `goal` (x, y, yaw)."""
     # Imported here: the dataclasses belong to the planner package.
     from certgrasp_ros.planner.gripper_constraints import Gripper, GripperConstraints
 
     data = gripper_constraint_data(cfg, goal=goal, compute=compute)
-    grippers = tuple(Gripper(fingers=g["fingers"], yaw_candidates=g["yaw_candidates"],
-                             opening=g["opening"], reach_A=g["reach_A"], reach_b=g["reach_b"],
-                             name=g["name"], footprint=g["footprint"],
-                             yaw_half_width=g["yaw_half_width"])
-                     for g in data["grippers"])
+    grippers = tuple(
+        Gripper(
+            fingers=g["fingers"],
+            yaw_candidates=g["yaw_candidates"],
+            opening=g["opening"],
+            reach_A=g["reach_A"],
+            reach_b=g["reach_b"],
+            name=g["name"],
+            footprint=g["footprint"],
+            yaw_half_width=g["yaw_half_width"],
+        )
+        for g in data["grippers"]
+    )
     chosen = {} if data["directions"] is None else {"directions": data["directions"]}
-    return GripperConstraints(grippers=grippers, hand_clearance=data["hand_clearance"],
-                              **chosen)
+    return GripperConstraints(grippers=grippers, hand_clearance=data["hand_clearance"], **chosen)

@@ -61,20 +61,32 @@ class ReachRegion:
         return bool(np.all(self.A @ np.asarray(xy, float) <= self.b + tol))
 
     def to_dict(self) -> dict:
-        return {"arm": self.arm, "A": self.A.tolist(), "b": self.b.tolist(),
-                "vertices": self.vertices.tolist(), "grid_x": self.grid_x.tolist(),
-                "grid_y": self.grid_y.tolist(), "reachable": self.reachable.astype(int).tolist(),
-                "validation_points": self.validation_points,
-                "validation_shrinks": self.validation_shrinks, "area_m2": self.area}
+        return {
+            "arm": self.arm,
+            "A": self.A.tolist(),
+            "b": self.b.tolist(),
+            "vertices": self.vertices.tolist(),
+            "grid_x": self.grid_x.tolist(),
+            "grid_y": self.grid_y.tolist(),
+            "reachable": self.reachable.astype(int).tolist(),
+            "validation_points": self.validation_points,
+            "validation_shrinks": self.validation_shrinks,
+            "area_m2": self.area,
+        }
 
     @classmethod
     def from_dict(cls, d: dict) -> ReachRegion:
-        return cls(arm=d["arm"], A=np.asarray(d["A"], float), b=np.asarray(d["b"], float),
-                   vertices=np.asarray(d["vertices"], float),
-                   grid_x=np.asarray(d["grid_x"], float), grid_y=np.asarray(d["grid_y"], float),
-                   reachable=np.asarray(d["reachable"], bool),
-                   validation_points=int(d["validation_points"]),
-                   validation_shrinks=int(d["validation_shrinks"]))
+        return cls(
+            arm=d["arm"],
+            A=np.asarray(d["A"], float),
+            b=np.asarray(d["b"], float),
+            vertices=np.asarray(d["vertices"], float),
+            grid_x=np.asarray(d["grid_x"], float),
+            grid_y=np.asarray(d["grid_y"], float),
+            reachable=np.asarray(d["reachable"], bool),
+            validation_points=int(d["validation_points"]),
+            validation_shrinks=int(d["validation_shrinks"]),
+        )
 
 
 # ----- sampling ---------------------------------------------------------------------------
@@ -82,8 +94,9 @@ def _heights(cfg: RobotConfig) -> tuple[float, ...]:
     return (0.0, cfg.approach_height) if cfg.approach_height > 0 else (0.0,)
 
 
-def sample_reachability(robot: RobotModel, arm: ArmKinematics, xs: np.ndarray, ys: np.ndarray
-                        ) -> tuple[np.ndarray, dict[tuple[int, int], list[np.ndarray]]]:
+def sample_reachability(
+    robot: RobotModel, arm: ArmKinematics, xs: np.ndarray, ys: np.ndarray
+) -> tuple[np.ndarray, dict[tuple[int, int], list[np.ndarray]]]:
     """Reachable mask (ny, nx) for all yaw candidates and both heights, plus the solutions
     (one full q per yaw/height pair) at every reachable grid point."""
     cfg = robot.cfg
@@ -117,8 +130,9 @@ def sample_reachability(robot: RobotModel, arm: ArmKinematics, xs: np.ndarray, y
             sols = []
             for k, (yaw, h) in enumerate(poses):
                 target = robot.tool_target(xy, yaw, h)
-                seeds = (([parent[k]] if parent is not None else [])
-                         + arm_seeds(robot, arm, q_home, yaw))
+                seeds = ([parent[k]] if parent is not None else []) + arm_seeds(
+                    robot, arm, q_home, yaw
+                )
                 res = solve_arm_ik_seeds(robot, arm, target, seeds)
                 if not res.converged:
                     break
@@ -179,8 +193,12 @@ def _component(mask: np.ndarray) -> np.ndarray:
             i, j = stack.pop()
             size += 1
             for ni, nj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
-                if (0 <= ni < mask.shape[0] and 0 <= nj < mask.shape[1] and mask[ni, nj]
-                        and not labels[ni, nj]):
+                if (
+                    0 <= ni < mask.shape[0]
+                    and 0 <= nj < mask.shape[1]
+                    and mask[ni, nj]
+                    and not labels[ni, nj]
+                ):
                     labels[ni, nj] = label
                     stack.append((ni, nj))
         if size > best_size:
@@ -224,8 +242,16 @@ def convex_inner_polygon(xs: np.ndarray, ys: np.ndarray, reachable: np.ndarray) 
         poly = best_poly
 
 
-def _validate(robot: RobotModel, arm: ArmKinematics, poly: np.ndarray, xs, ys,
-              solutions: dict, n: int, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+def _validate(
+    robot: RobotModel,
+    arm: ArmKinematics,
+    poly: np.ndarray,
+    xs,
+    ys,
+    solutions: dict,
+    n: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, int]:
     """Shrink poly towards its centroid until n random interior points are reachable."""
     cfg = robot.cfg
     poses = [(yaw, h) for yaw in cfg.yaw_candidates for h in _heights(cfg)]
@@ -245,10 +271,13 @@ def _validate(robot: RobotModel, arm: ArmKinematics, poly: np.ndarray, xs, ys,
             near = tuple(cells[np.argmin(np.linalg.norm(cell_xy - p, axis=1))])
             for k, (yaw, h) in enumerate(poses):
                 target = robot.tool_target(p, yaw, h)
-                res = solve_arm_ik_seeds(robot, arm, target, [solutions[near][k]]
-                                         + arm_seeds(robot, arm, solutions[near][k], yaw))
+                res = solve_arm_ik_seeds(
+                    robot,
+                    arm,
+                    target,
+                    [solutions[near][k]] + arm_seeds(robot, arm, solutions[near][k], yaw),
+                )
                 if not res.converged:
-
                     failed = True
                     break
             if failed:
@@ -263,9 +292,13 @@ def _validate(robot: RobotModel, arm: ArmKinematics, poly: np.ndarray, xs, ys,
     return poly, shrinks
 
 
-def compute_reach_regions(cfg: RobotConfig | str, *, step: float | None = None,
-                          validation_samples: int | None = None, seed: int = 0
-                          ) -> dict[str, ReachRegion]:
+def compute_reach_regions(
+    cfg: RobotConfig | str,
+    *,
+    step: float | None = None,
+    validation_samples: int | None = None,
+    seed: int = 0,
+) -> dict[str, ReachRegion]:
     """Sample, fit and validate every arm's reach region (seconds to minutes: cache it)."""
     cfg = load_robot_config(cfg)
     if cfg.reach is None:
@@ -292,11 +325,16 @@ def cache_dir() -> Path:
 
 
 def _payload(cfg: RobotConfig, regions: dict[str, ReachRegion], seconds: float) -> dict:
-    return {"format": CACHE_FORMAT, "algorithm": ALGORITHM_VERSION, "robot": cfg.name,
-            "fingerprint": cfg.fingerprint(),
-            "yaw_candidates": list(cfg.yaw_candidates), "heights": list(_heights(cfg)),
-            "compute_time_s": seconds,
-            "regions": {name: r.to_dict() for name, r in regions.items()}}
+    return {
+        "format": CACHE_FORMAT,
+        "algorithm": ALGORITHM_VERSION,
+        "robot": cfg.name,
+        "fingerprint": cfg.fingerprint(),
+        "yaw_candidates": list(cfg.yaw_candidates),
+        "heights": list(_heights(cfg)),
+        "compute_time_s": seconds,
+        "regions": {name: r.to_dict() for name, r in regions.items()},
+    }
 
 
 def _read(path: Path, cfg: RobotConfig) -> dict[str, ReachRegion] | None:
@@ -304,14 +342,18 @@ def _read(path: Path, cfg: RobotConfig) -> dict[str, ReachRegion] | None:
         data = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    if (data.get("format") != CACHE_FORMAT or data.get("algorithm") != ALGORITHM_VERSION
-            or data.get("fingerprint") != cfg.fingerprint()):
+    if (
+        data.get("format") != CACHE_FORMAT
+        or data.get("algorithm") != ALGORITHM_VERSION
+        or data.get("fingerprint") != cfg.fingerprint()
+    ):
         return None
     return {name: ReachRegion.from_dict(d) for name, d in data["regions"].items()}
 
 
-def write_reach_cache(cfg: RobotConfig, regions: dict[str, ReachRegion], path: Path,
-                      seconds: float = 0.0) -> None:
+def write_reach_cache(
+    cfg: RobotConfig, regions: dict[str, ReachRegion], path: Path, seconds: float = 0.0
+) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(_payload(cfg, regions, seconds)))
 

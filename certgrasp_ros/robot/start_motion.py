@@ -29,8 +29,9 @@ def ready_positions(cfg: RobotConfig | str) -> dict[str, float]:
     return dict(zip(robot.joint_names(), (float(v) for v in q), strict=True))
 
 
-def prepend_move_from(joint_trajectory: dict, current: Mapping[str, float] | Sequence[float],
-                      cfg: RobotConfig | str) -> dict:
+def prepend_move_from(
+    joint_trajectory: dict, current: Mapping[str, float] | Sequence[float], cfg: RobotConfig | str
+) -> dict:
     """A copy of `joint_trajectory` starting at `current` (name -> value, or values in
     joint_names order), then moving in joint space to the original first point."""
     cfg = load_robot_config(cfg)
@@ -51,8 +52,9 @@ def prepend_move_from(joint_trajectory: dict, current: Mapping[str, float] | Seq
     lower, upper = robot.model.lowerPositionLimit[idx], robot.model.upperPositionLimit[idx]
     outside = np.flatnonzero((q0 < lower - 1e-9) | (q0 > upper + 1e-9))
     if outside.size:
-        raise InputError(f"current {names[outside[0]]} = {q0[outside[0]]:.4f} is outside its "
-                         "limits")
+        raise InputError(
+            f"current {names[outside[0]]} = {q0[outside[0]]:.4f} is outside its limits"
+        )
     points = joint_trajectory["points"]
     q1 = np.asarray(points[0]["positions"], float)
     n = max(1, int(np.ceil(np.max(np.abs(q1 - q0)) / _MAX_JOINT_STEP)))
@@ -60,10 +62,14 @@ def prepend_move_from(joint_trajectory: dict, current: Mapping[str, float] | Seq
     qs = q0 + s[:, None] * (q1 - q0)
     times = segment_times(qs, s, velocity_limits(robot), cfg.trajectory.accel_time)
     shift = float(times[-1])
-    move = [{"positions": [float(v) for v in q], "time_from_start": float(t)}
-            for q, t in zip(qs[:-1], times[:-1], strict=True)]
-    rest = [{"positions": list(p["positions"]), "time_from_start": p["time_from_start"] + shift}
-            for p in points]
+    move = [
+        {"positions": [float(v) for v in q], "time_from_start": float(t)}
+        for q, t in zip(qs[:-1], times[:-1], strict=True)
+    ]
+    rest = [
+        {"positions": list(p["positions"]), "time_from_start": p["time_from_start"] + shift}
+        for p in points
+    ]
     if not move or shift <= 0.0:  # already there
         return {"joint_names": names, "points": rest}
     return {"joint_names": names, "points": move + rest}

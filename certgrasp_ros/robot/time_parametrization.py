@@ -33,8 +33,7 @@ def trapezoid_times(s: np.ndarray, cruise_time: float, accel_time: float) -> np.
     return t
 
 
-def segment_times(q: np.ndarray, s: np.ndarray, v_max: np.ndarray, accel_time: float
-                  ) -> np.ndarray:
+def segment_times(q: np.ndarray, s: np.ndarray, v_max: np.ndarray, accel_time: float) -> np.ndarray:
     """Times (from the segment start) for joint points q (n+1, dof) at parameters s (n+1,)."""
     dq = np.abs(np.diff(q, axis=0))  # (n, dof)
     ds = np.diff(s)

@@ -41,9 +41,10 @@ def _as_ccw_piece(piece: object, index: int) -> np.ndarray:
     if area2 < 0:
         arr = arr[::-1].copy()
     edges = np.roll(arr, -1, axis=0) - arr
-    cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(
-        edges, -1, axis=0
-    )[:, 0]
+    cross = (
+        edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
+        - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+    )
     if np.any(cross < -1e-12 * max(1.0, float(np.max(np.abs(arr))) ** 2)):
         raise InputError(f"piece {index} is not convex")
     return arr
@@ -104,7 +105,8 @@ def piece_distances(
     out_normal = np.where(safe, diff_k / np.where(safe, d_out[..., None], 1.0), facet_normal)
     normal = np.where(inside[..., None], facet_normal, out_normal)
     nearest = np.where(
-        inside[..., None], points[:, None, :] - d_in[..., None] * facet_normal,
+        inside[..., None],
+        points[:, None, :] - d_in[..., None] * facet_normal,
         closest[n_idx, p_idx, k_out],
     )
     return d, normal, nearest

@@ -57,8 +57,7 @@ def plan_from_dict(data: object, source: str = "plan") -> PlanForSimulation:
     cert = data.get("certificate") or {}
     if not isinstance(cert, dict):
         raise InputError(f"{source}: certificate must be an object")
-    return PlanForSimulation(str(obj.get("name", "object")), obj["pieces"], float(radius), wp,
-                             cert)
+    return PlanForSimulation(str(obj.get("name", "object")), obj["pieces"], float(radius), wp, cert)
 
 
 def load_plan(path: str | Path) -> PlanForSimulation:
@@ -82,8 +81,9 @@ def q0_box(certificate: dict) -> np.ndarray:
     return out
 
 
-def sample_initial_poses(plan: PlanForSimulation, n: int, rng: np.random.Generator,
-                         q0: str = "verifier") -> np.ndarray:
+def sample_initial_poses(
+    plan: PlanForSimulation, n: int, rng: np.random.Generator, q0: str = "verifier"
+) -> np.ndarray:
     """n initial poses (n,3) drawn from the plan's certified initial set.
 
     q0="verifier": re-verify the plan (certgrasp_ros.verifier) and sample its exact Q0
@@ -101,13 +101,16 @@ def sample_initial_poses(plan: PlanForSimulation, n: int, rng: np.random.Generat
         raise InputError(f"unknown Q0 sampler {q0!r} (use 'verifier' or 'box')")
     from certgrasp_ros.verifier import verify_plan
 
-    cert = verify_plan([np.asarray(p, dtype=float) for p in plan.pieces], plan.finger_radius,
-                       plan.waypoints)
+    cert = verify_plan(
+        [np.asarray(p, dtype=float) for p in plan.pieces], plan.finger_radius, plan.waypoints
+    )
     poses = cert.sample_q0(n, rng)
     if not cert.certified or len(poses) < n:
         reasons = "; ".join(cert.to_dict().get("reasons", [])) or "empty Q0"
-        raise InputError(f"verifier does not certify this plan ({reasons}); "
-                         "use --q0 box to simulate it from its stored Q0 box anyway")
+        raise InputError(
+            f"verifier does not certify this plan ({reasons}); "
+            "use --q0 box to simulate it from its stored Q0 box anyway"
+        )
     return np.asarray(poses, dtype=float)
 
 
@@ -117,8 +120,13 @@ def pose_errors(final_poses: np.ndarray, goal: np.ndarray | None = None) -> dict
     d = final - (np.zeros(3) if goal is None else np.asarray(goal, dtype=float))
     dth = np.rad2deg(np.abs((d[:, 2] + np.pi) % (2 * np.pi) - np.pi))
     dx, dy = np.abs(d[:, 0]) * 1e3, np.abs(d[:, 1]) * 1e3
-    return {"dx_mm": dx, "dy_mm": dy, "dtheta_deg": dth, "l1": dx + dy + dth,
-            "translation_mm": np.hypot(dx, dy)}
+    return {
+        "dx_mm": dx,
+        "dy_mm": dy,
+        "dtheta_deg": dth,
+        "l1": dx + dy + dth,
+        "translation_mm": np.hypot(dx, dy),
+    }
 
 
 @dataclass
@@ -135,7 +143,8 @@ class StrategyOutcome:
     @property
     def success(self) -> np.ndarray:
         return (self.errors["translation_mm"] <= SUCCESS_TRANSLATION_MM) & (
-            self.errors["dtheta_deg"] <= SUCCESS_ROTATION_DEG)
+            self.errors["dtheta_deg"] <= SUCCESS_ROTATION_DEG
+        )
 
     def summary(self) -> dict:
         """The `simulate --json` keys (issue 7) first, then diagnostics."""
@@ -152,9 +161,12 @@ class StrategyOutcome:
             "max_rotation_deg": float(self.errors["dtheta_deg"].max()),
             "jammed": int(sum(t.jammed for t in self.trials)),
             "immobilised": int(sum(t.immobilised for t in self.trials)),
-            "success_and_immobilised": int(sum(
-                bool(s) and t.immobilised for s, t in zip(self.success, self.trials,
-                                                          strict=True))),
+            "success_and_immobilised": int(
+                sum(
+                    bool(s) and t.immobilised
+                    for s, t in zip(self.success, self.trials, strict=True)
+                )
+            ),
             "started_in_collision": int(sum(t.initial_penetration > 1e-6 for t in self.trials)),
             "max_penetration_mm": float(max(t.max_penetration for t in self.trials) * 1e3),
             "finger_speed_mm_s": self.speed * 1e3,
@@ -162,23 +174,34 @@ class StrategyOutcome:
         }
 
 
-def run_strategy(name: str, plan: PlanForSimulation, waypoints: np.ndarray,
-                 initial_poses: np.ndarray, friction: float = 0.0,
-                 trial_options: TrialOptions | None = None) -> StrategyOutcome:
+def run_strategy(
+    name: str,
+    plan: PlanForSimulation,
+    waypoints: np.ndarray,
+    initial_poses: np.ndarray,
+    friction: float = 0.0,
+    trial_options: TrialOptions | None = None,
+) -> StrategyOutcome:
     """Simulate one finger trajectory from every initial pose (one compiled scene)."""
     trial_options = trial_options or TrialOptions()
     wp = np.asarray(waypoints, dtype=float)
-    scene = build_scene(plan.pieces, plan.finger_radius, wp.shape[1],
-                        SceneOptions(finger_friction=float(friction)))
+    scene = build_scene(
+        plan.pieces, plan.finger_radius, wp.shape[1], SceneOptions(finger_friction=float(friction))
+    )
     trials = [run_trial(scene, wp, q, trial_options) for q in initial_poses]
     errors = pose_errors(np.array([t.final_pose for t in trials]))
     return StrategyOutcome(name, wp, trials, errors, float(friction), trial_options.speed)
 
 
-def simulate_plan(plan: PlanForSimulation, trials: int, seed: int = 0, *,
-                  friction: float = 0.0, q0: str = "verifier",
-                  trial_options: TrialOptions | None = None
-                  ) -> tuple[np.ndarray, StrategyOutcome]:
+def simulate_plan(
+    plan: PlanForSimulation,
+    trials: int,
+    seed: int = 0,
+    *,
+    friction: float = 0.0,
+    q0: str = "verifier",
+    trial_options: TrialOptions | None = None,
+) -> tuple[np.ndarray, StrategyOutcome]:
     """Sample `trials` initial poses in Q0 and run the plan from each."""
     poses = sample_initial_poses(plan, trials, np.random.default_rng(seed), q0=q0)
     # Only the verifier's own verdict (q0="verifier" re-verifies, else raises) earns the
@@ -187,20 +210,27 @@ def simulate_plan(plan: PlanForSimulation, trials: int, seed: int = 0, *,
     return poses, run_strategy(name, plan, plan.waypoints, poses, friction, trial_options)
 
 
-def compare_strategies(plan: PlanForSimulation, trials: int, seed: int = 0, *,
-                       friction: float = 0.0, baseline_grasp: str = "search",
-                       q0: str = "verifier", trial_options: TrialOptions | None = None
-                       ) -> tuple[np.ndarray, list[StrategyOutcome]]:
+def compare_strategies(
+    plan: PlanForSimulation,
+    trials: int,
+    seed: int = 0,
+    *,
+    friction: float = 0.0,
+    baseline_grasp: str = "search",
+    q0: str = "verifier",
+    trial_options: TrialOptions | None = None,
+) -> tuple[np.ndarray, list[StrategyOutcome]]:
     """The certified plan and the force-closure baseline from the same initial poses.
 
     baseline_grasp: "search" (the paper's baseline: the best-quality form-closure grasp,
     found independently of the plan) or "plan" (the plan's own final contacts, approached
     perpendicularly: isolates the reaching motion).
     """
-    poses, certified = simulate_plan(plan, trials, seed, friction=friction, q0=q0,
-                                     trial_options=trial_options)
-    naive = force_closure_baseline(plan.pieces, plan.finger_radius, plan.waypoints,
-                                   grasp=baseline_grasp, clear_of=poses)
-    baseline = run_strategy("force-closure baseline", plan, naive, poses, friction,
-                            trial_options)
+    poses, certified = simulate_plan(
+        plan, trials, seed, friction=friction, q0=q0, trial_options=trial_options
+    )
+    naive = force_closure_baseline(
+        plan.pieces, plan.finger_radius, plan.waypoints, grasp=baseline_grasp, clear_of=poses
+    )
+    baseline = run_strategy("force-closure baseline", plan, naive, poses, friction, trial_options)
     return poses, [certified, baseline]

@@ -71,22 +71,31 @@ def _convergence_axes(ax, pieces, radius, poses, outcome: StrategyOutcome):
     ax.set_aspect("equal")
 
 
-def write_convergence_figure(path: str | Path, pieces: list, finger_radius: float,
-                             initial_poses: np.ndarray, outcome: StrategyOutcome,
-                             title: str = "") -> None:
+def write_convergence_figure(
+    path: str | Path,
+    pieces: list,
+    finger_radius: float,
+    initial_poses: np.ndarray,
+    outcome: StrategyOutcome,
+    title: str = "",
+) -> None:
     """Left: initial poses and the finger trajectory; right: every final pose on the goal."""
     plt = _pyplot()
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4.8), sharex=True, sharey=True)
     _convergence_axes(ax0, pieces, finger_radius, initial_poses, outcome)
-    ax0.set_title(f"{len(initial_poses)} initial poses sampled in Q0 (grey), goal (purple)",
-                  fontsize=9)
+    ax0.set_title(
+        f"{len(initial_poses)} initial poses sampled in Q0 (grey), goal (purple)", fontsize=9
+    )
     _draw_poses(ax1, pieces, [t.final_pose for t in outcome.trials], "0.3", 0.3)
     _draw_poses(ax1, pieces, [np.zeros(3)], "purple", 0.9, lw=1.0)
     _draw_fingers(ax1, outcome.waypoints, finger_radius, "tab:blue")
     s = outcome.summary()
-    ax1.set_title(f"final poses: {s['success_rate'] * 100:.0f}% within 2 mm / 1°\n"
-                  f"median L1 error {s['median_error_l1']:.2g} mm+deg, finger friction "
-                  f"{s['friction']:g}", fontsize=9)
+    ax1.set_title(
+        f"final poses: {s['success_rate'] * 100:.0f}% within 2 mm / 1°\n"
+        f"median L1 error {s['median_error_l1']:.2g} mm+deg, finger friction "
+        f"{s['friction']:g}",
+        fontsize=9,
+    )
     ax1.set_aspect("equal")
     for ax in (ax0, ax1):
         ax.set_xlabel("x [cm]")
@@ -98,9 +107,14 @@ def write_convergence_figure(path: str | Path, pieces: list, finger_radius: floa
     plt.close(fig)
 
 
-def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float,
-                            initial_poses: np.ndarray, outcomes: list[StrategyOutcome],
-                            title: str = "") -> None:
+def write_comparison_figure(
+    path: str | Path,
+    pieces: list,
+    finger_radius: float,
+    initial_poses: np.ndarray,
+    outcomes: list[StrategyOutcome],
+    title: str = "",
+) -> None:
     """Fig. 13: initial poses; final poses of baseline (top) and certified (bottom); errors."""
     plt = _pyplot()
     fig = plt.figure(figsize=(13, 7))
@@ -123,8 +137,11 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
         s = outcome.summary()
         centres = np.array([t.final_pose[:2] for t in outcome.trials]) * 100
         off = int(np.sum(np.any((centres < lo) | (centres > hi), axis=1)))
-        ax.set_title(f"{outcome.name}: final poses, {s['success_rate'] * 100:.0f}% within "
-                     f"2 mm / 1°" + (f", {off} off the plot" if off else ""), fontsize=9)
+        ax.set_title(
+            f"{outcome.name}: final poses, {s['success_rate'] * 100:.0f}% within "
+            f"2 mm / 1°" + (f", {off} off the plot" if off else ""),
+            fontsize=9,
+        )
         ax.set_aspect("equal")
         ax.set_xlabel("x [cm]")
     ax0.set_aspect("equal")
@@ -136,15 +153,23 @@ def write_comparison_figure(path: str | Path, pieces: list, finger_radius: float
     axe.boxplot(data, tick_labels=labels, showfliers=False)
     for pos, (k, d) in enumerate(zip(order, data, strict=True)):
         jitter = np.random.default_rng(k).uniform(-0.15, 0.15, len(d))
-        axe.plot(np.full(len(d), pos + 1) + jitter, d, ".", ms=4, alpha=0.5,
-                 color=colors.get(k, "tab:green"))
+        axe.plot(
+            np.full(len(d), pos + 1) + jitter,
+            d,
+            ".",
+            ms=4,
+            alpha=0.5,
+            color=colors.get(k, "tab:green"),
+        )
     axe.axhline(3.0, color="0.5", ls=":", lw=1)  # 2 mm + 1 deg: just above success
     axe.set_yscale("log")
     axe.set_ylabel("final-pose error |dx| + |dy| [mm] + |dθ| [deg]")
-    medians = ", ".join(f"{outcomes[k].name.split()[0]} {np.median(outcomes[k].errors['l1']):.2g}"
-                        for k in order)
-    axe.set_title(f"L1 error; median {medians}\n(floor {ERROR_FLOOR:g}; dotted: 2 mm + 1°)",
-                  fontsize=8)
+    medians = ", ".join(
+        f"{outcomes[k].name.split()[0]} {np.median(outcomes[k].errors['l1']):.2g}" for k in order
+    )
+    axe.set_title(
+        f"L1 error; median {medians}\n(floor {ERROR_FLOOR:g}; dotted: 2 mm + 1°)", fontsize=8
+    )
     if title:
         fig.suptitle(title)
     fig.tight_layout()
@@ -167,8 +192,11 @@ def write_benchmark_figure(path: str | Path, panels: list[tuple]) -> None:
         ax.set_yticks([])
     for ax in axes.ravel()[n:]:
         ax.axis("off")
-    fig.suptitle("initial poses in Q0 (grey) driven to the goal (purple) by the certified "
-                 "fingers (blue), MuJoCo, frictionless", fontsize=10)
+    fig.suptitle(
+        "initial poses in Q0 (grey) driven to the goal (purple) by the certified "
+        "fingers (blue), MuJoCo, frictionless",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

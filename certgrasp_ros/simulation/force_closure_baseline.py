@@ -65,15 +65,21 @@ def force_closure_baseline(
     if not separation > 0:
         raise InputError("baseline start separation must be positive")
     if clear_of is not None:
-        separation = clear_separation(pieces, finger_radius, final, normals, clear_of,
-                                      separation)
+        separation = clear_separation(pieces, finger_radius, final, normals, clear_of, separation)
     fractions = np.linspace(1.0, 0.0, wp.shape[0])
     return final[None] + fractions[:, None, None] * separation * normals[None]
 
 
-def clear_separation(pieces: list, finger_radius: float, final: np.ndarray,
-                     normals: np.ndarray, poses: np.ndarray, start: float,
-                     increment: float = 1e-3, limit: float = 0.5) -> float:
+def clear_separation(
+    pieces: list,
+    finger_radius: float,
+    final: np.ndarray,
+    normals: np.ndarray,
+    poses: np.ndarray,
+    start: float,
+    increment: float = 1e-3,
+    limit: float = 0.5,
+) -> float:
     """Smallest start + k * increment at which every finger start is off the object."""
     packed = pack_pieces(pieces)
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
@@ -128,8 +134,9 @@ def boundary_samples(pieces: list, finger_radius: float, per_facet: int = 9):
     return points[keep], normals[keep], centres[keep]
 
 
-def contact_wrenches(points: np.ndarray, normals: np.ndarray, centroid: np.ndarray,
-                     char_length: float) -> np.ndarray:
+def contact_wrenches(
+    points: np.ndarray, normals: np.ndarray, centroid: np.ndarray, char_length: float
+) -> np.ndarray:
     """Unit frictionless contact wrenches (M, 3): force -n, torque about the centroid
     divided by the characteristic length, so that force and torque weigh alike."""
     f = -np.asarray(normals, dtype=float)
@@ -137,8 +144,9 @@ def contact_wrenches(points: np.ndarray, normals: np.ndarray, centroid: np.ndarr
     return np.column_stack([f, (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0]) / char_length])
 
 
-def form_closure_quality(points: np.ndarray, normals: np.ndarray, centroid: np.ndarray,
-                         char_length: float) -> float:
+def form_closure_quality(
+    points: np.ndarray, normals: np.ndarray, centroid: np.ndarray, char_length: float
+) -> float:
     """Frictionless grasp quality: distance from the origin to the boundary of the convex
     hull of the unit contact wrenches (f = -n, torque / l), negative if not form closure.
 
@@ -212,14 +220,12 @@ def search_form_closure_grasp(pieces: list, finger_radius: float, n_fingers: int
     points, normals, centres = _grid_samples(pieces, finger_radius, n_fingers)
     props = mass_properties(pieces)
     wrench = contact_wrenches(points, normals, props.centroid, props.radius_of_gyration)
-    apart = np.linalg.norm(centres[:, None] - centres[None], axis=2) >= (
-        2.0 * finger_radius + 1e-4)
+    apart = np.linalg.norm(centres[:, None] - centres[None], axis=2) >= (2.0 * finger_radius + 1e-4)
     n = len(points)
     sets = np.fromiter(combinations(range(n), 4), dtype=np.dtype((np.int32, 4)))
     best, best_q = None, 0.0
     for chunk in np.array_split(sets, max(1, len(sets) // 200_000)):
-        ok = np.all([apart[chunk[:, i], chunk[:, j]]
-                     for i, j in combinations(range(4), 2)], axis=0)
+        ok = np.all([apart[chunk[:, i], chunk[:, j]] for i, j in combinations(range(4), 2)], axis=0)
         q = np.where(ok, tetrahedron_quality(wrench[chunk]), -1.0)
         k = int(np.argmax(q))
         if q[k] > best_q:
@@ -230,8 +236,12 @@ def search_form_closure_grasp(pieces: list, finger_radius: float, n_fingers: int
         free = [i for i in range(n) if all(apart[i, j] for j in best)]
         if not free:
             raise InputError(f"no room on the object for {n_fingers} baseline fingers")
-        gains = [form_closure_quality(points[best + [i]], normals[best + [i]],
-                                      props.centroid, props.radius_of_gyration) for i in free]
+        gains = [
+            form_closure_quality(
+                points[best + [i]], normals[best + [i]], props.centroid, props.radius_of_gyration
+            )
+            for i in free
+        ]
         k = int(np.argmax(gains))
         best, best_q = best + [free[k]], float(gains[k])
     return centres[best], normals[best], best_q

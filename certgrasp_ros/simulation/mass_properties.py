@@ -33,13 +33,19 @@ def mass_properties(pieces: list) -> MassProperties:
         a = cross.sum() / 2.0
         sign = 1.0 if a >= 0 else -1.0
         area += abs(a)
-        first += sign * np.array(
-            [((v[:, 0] + w[:, 0]) * cross).sum(), ((v[:, 1] + w[:, 1]) * cross).sum()]
-        ) / 6.0
-        second += sign * (
-            (cross * (v[:, 0] ** 2 + v[:, 0] * w[:, 0] + w[:, 0] ** 2)).sum()
-            + (cross * (v[:, 1] ** 2 + v[:, 1] * w[:, 1] + w[:, 1] ** 2)).sum()
-        ) / 12.0
+        first += (
+            sign
+            * np.array([((v[:, 0] + w[:, 0]) * cross).sum(), ((v[:, 1] + w[:, 1]) * cross).sum()])
+            / 6.0
+        )
+        second += (
+            sign
+            * (
+                (cross * (v[:, 0] ** 2 + v[:, 0] * w[:, 0] + w[:, 0] ** 2)).sum()
+                + (cross * (v[:, 1] ** 2 + v[:, 1] * w[:, 1] + w[:, 1] ** 2)).sum()
+            )
+            / 12.0
+        )
     if area <= 0:
         raise InputError("object has zero area")
     centroid = first / area

@@ -64,8 +64,13 @@ def _mesh_vertices(piece: np.ndarray, height: float) -> str:
     return " ".join(f"{v:.9g}" for v in np.vstack([bottom, top]).ravel())
 
 
-def scene_xml(pieces: list, props: MassProperties, finger_radius: float, n_fingers: int,
-              options: SceneOptions = SceneOptions()) -> str:
+def scene_xml(
+    pieces: list,
+    props: MassProperties,
+    finger_radius: float,
+    n_fingers: int,
+    options: SceneOptions = SceneOptions(),
+) -> str:
     """MJCF text of the scene; the object body frame sits at the area centroid."""
     if not finger_radius > 0:
         raise InputError("the simulator needs fingers of positive radius")
@@ -78,14 +83,15 @@ def scene_xml(pieces: list, props: MassProperties, finger_radius: float, n_finge
     condim = 1 if mu == 0 else 3
     friction = f"{max(mu, 0.0):.6g} 0 0"
     solref = f"{options.contact_time:.6g} 1"
-    contact = (f'condim="{condim}" friction="{friction}" solref="{solref}" '
-               'solimp="0.99 0.99 0.001"')
+    contact = f'condim="{condim}" friction="{friction}" solref="{solref}" solimp="0.99 0.99 0.001"'
     meshes, geoms = [], []
     for i, piece in enumerate(pieces):
         v = np.asarray(piece, dtype=float) - c
         meshes.append(f'<mesh name="piece{i}" vertex="{_mesh_vertices(v, options.height)}"/>')
-        geoms.append(f'<geom name="piece{i}" type="mesh" mesh="piece{i}" {contact} '
-                     'contype="1" conaffinity="2" rgba="0.6 0.4 0.8 1"/>')
+        geoms.append(
+            f'<geom name="piece{i}" type="mesh" mesh="piece{i}" {contact} '
+            'contype="1" conaffinity="2" rgba="0.6 0.4 0.8 1"/>'
+        )
     half = options.height
     body_z, geom_z, lift = options.height / 2, 0.0, ""
     if options.vertical_fingers:
@@ -94,7 +100,8 @@ def scene_xml(pieces: list, props: MassProperties, finger_radius: float, n_finge
     fingers = [
         f'<body name="finger{k}" pos="0 0 {body_z:.6g}">'
         f'<joint name="finger{k}_x" type="slide" axis="1 0 0"/>'
-        f'<joint name="finger{k}_y" type="slide" axis="0 1 0"/>' + lift.format(k=k)
+        f'<joint name="finger{k}_y" type="slide" axis="0 1 0"/>'
+        + lift.format(k=k)
         + f'<geom name="finger{k}" type="cylinder" pos="0 0 {geom_z:.6g}" '
         f'size="{finger_radius:.9g} {half:.6g}" '
         f'mass="{FINGER_MASS:.6g}" {contact} contype="2" conaffinity="1" '
@@ -106,7 +113,7 @@ def scene_xml(pieces: list, props: MassProperties, finger_radius: float, n_finge
   <compiler angle="radian"/>
   <option timestep="{options.timestep:.6g}" gravity="0 0 0" integrator="implicitfast"
           cone="elliptic"/>
-  <asset>{''.join(meshes)}</asset>
+  <asset>{"".join(meshes)}</asset>
   <worldbody>
     <body name="object" pos="{c[0]:.9g} {c[1]:.9g} 0">
       <joint name="x" type="slide" axis="1 0 0" damping="{damp_t:.6g}"/>
@@ -114,9 +121,9 @@ def scene_xml(pieces: list, props: MassProperties, finger_radius: float, n_finge
       <joint name="theta" type="hinge" axis="0 0 1" damping="{damp_r:.6g}"/>
       <inertial pos="0 0 {options.height / 2:.6g}" mass="{mass:.6g}"
                 diaginertia="{inertia:.6g} {inertia:.6g} {inertia:.6g}"/>
-      {''.join(geoms)}
+      {"".join(geoms)}
     </body>
-    {''.join(fingers)}
+    {"".join(fingers)}
   </worldbody>
 </mujoco>"""
 
@@ -152,8 +159,9 @@ class Scene:
         self.data.qvel[3:] = 0.0 if velocity is None else np.asarray(velocity).ravel()
 
 
-def build_scene(pieces: list, finger_radius: float, n_fingers: int,
-                options: SceneOptions = SceneOptions()) -> Scene:
+def build_scene(
+    pieces: list, finger_radius: float, n_fingers: int, options: SceneOptions = SceneOptions()
+) -> Scene:
     """Compile the scene (a few ms); InputError if MuJoCo rejects the geometry."""
     import mujoco
 
@@ -163,5 +171,4 @@ def build_scene(pieces: list, finger_radius: float, n_fingers: int,
         model = mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
         raise InputError(f"MuJoCo cannot build the object: {exc}") from exc
-    return Scene(model, mujoco.MjData(model), props.centroid, props.radius_of_gyration,
-                 n_fingers)
+    return Scene(model, mujoco.MjData(model), props.centroid, props.radius_of_gyration, n_fingers)

@@ -61,8 +61,12 @@ def _penetration(scene: Scene) -> float:
     return max(0.0, -float(scene.data.contact.dist[:n].min())) if n else 0.0
 
 
-def run_trial(scene: Scene, waypoints: np.ndarray, initial_pose: np.ndarray,
-              options: TrialOptions = TrialOptions()) -> TrialResult:
+def run_trial(
+    scene: Scene,
+    waypoints: np.ndarray,
+    initial_pose: np.ndarray,
+    options: TrialOptions = TrialOptions(),
+) -> TrialResult:
     """Execute waypoints (N_T, N, 2) from initial_pose (x, y, theta) in a compiled scene."""
     import mujoco
 
@@ -101,8 +105,17 @@ def run_trial(scene: Scene, waypoints: np.ndarray, initial_pose: np.ndarray,
     jammed = max_pen > options.jam_depth
     if jammed:
         notes.append(f"fingers pushed {max_pen * 1e3:.2f} mm into the object (jam)")
-    return TrialResult(np.asarray(initial_pose, dtype=float), final, max_pen, initial_pen,
-                       jammed, probe < options.probe_bound, probe, np.array(path), notes)
+    return TrialResult(
+        np.asarray(initial_pose, dtype=float),
+        final,
+        max_pen,
+        initial_pen,
+        jammed,
+        probe < options.probe_bound,
+        probe,
+        np.array(path),
+        notes,
+    )
 
 
 def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> float:
@@ -115,8 +128,14 @@ def _probe(scene: Scene, fingers: np.ndarray, options: TrialOptions) -> float:
     mujoco.mj_getState(m, d, saved, kind)
     force = float(m.dof_damping[0]) * options.probe_speed
     rho = scene.radius_of_gyration
-    loads = [(force, 0, 0), (-force, 0, 0), (0, force, 0), (0, -force, 0),
-             (0, 0, force * rho), (0, 0, -force * rho)]
+    loads = [
+        (force, 0, 0),
+        (-force, 0, 0),
+        (0, force, 0),
+        (0, -force, 0),
+        (0, 0, force * rho),
+        (0, 0, -force * rho),
+    ]
     steps = max(1, int(round(options.probe_time / m.opt.timestep)))
     start = d.qpos[:3].copy()
     worst = 0.0

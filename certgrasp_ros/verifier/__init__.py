@@ -19,5 +19,11 @@ from certgrasp_ros.verifier.certificate import (
     verify_plan_file,
 )
 
-__all__ = ["DEFAULTS", "Certificate", "VerifierOptions", "verify_plan", "verify_plan_dict",
-           "verify_plan_file"]
+__all__ = [
+    "DEFAULTS",
+    "Certificate",
+    "VerifierOptions",
+    "verify_plan",
+    "verify_plan_dict",
+    "verify_plan_file",
+]

@@ -53,13 +53,30 @@ from certgrasp_ros.verifier.initial_set import InitialSet, certified_initial_set
 from certgrasp_ros.verifier.reach import Reach, ReachResult
 
 # parse_q0_box and box_text are imported here by callers that predate certgrasp_ros.q0_box.
-__all__ = ["DEFAULTS", "Certificate", "VerifierOptions", "box_text", "check_q0_box",
-           "parse_q0_box", "verify_plan", "verify_plan_dict", "verify_plan_file"]
+__all__ = [
+    "DEFAULTS",
+    "Certificate",
+    "VerifierOptions",
+    "box_text",
+    "check_q0_box",
+    "parse_q0_box",
+    "verify_plan",
+    "verify_plan_dict",
+    "verify_plan_file",
+]
 
 # The checks of every certificate, in the order the certificate lists them; a requested Q0
 # box adds q0_holds_box and a joint trajectory trajectory_matches_fingers after them.
-CHECKS = ("goal_free", "caged_at_start", "compact_throughout", "unique_throughout",
-          "monotone_shrinking", "converges_to_goal", "form_closure", "q0_nonempty")
+CHECKS = (
+    "goal_free",
+    "caged_at_start",
+    "compact_throughout",
+    "unique_throughout",
+    "monotone_shrinking",
+    "converges_to_goal",
+    "form_closure",
+    "q0_nonempty",
+)
 
 
 @dataclass(frozen=True)
@@ -80,16 +97,21 @@ class VerifierOptions:
     def __post_init__(self) -> None:
         for key in DEFAULTS:
             value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int | float) \
-                    or not math.isfinite(value) or value <= 0:
-                raise InputError(f"verifier option {key} must be a positive number, "
-                                 f"got {value!r}")
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
+                or value <= 0
+            ):
+                raise InputError(f"verifier option {key} must be a positive number, got {value!r}")
             object.__setattr__(self, key, float(value))
         if self.dtheta_deg > 10:
             raise InputError(f"dtheta {self.dtheta_deg}° is too coarse (at most 10°)")
         if self.eps_theta_deg < self.dtheta_deg:
-            raise InputError(f"eps_theta ({self.eps_theta_deg}°) must be at least dtheta "
-                             f"({self.dtheta_deg}°): the final set is at least one Δθ wide")
+            raise InputError(
+                f"eps_theta ({self.eps_theta_deg}°) must be at least dtheta "
+                f"({self.dtheta_deg}°): the final set is at least one Δθ wide"
+            )
         if self.theta_max_deg < 2 * self.dtheta_deg or self.theta_max_deg > 180:
             raise InputError("theta_max must be between 2·dtheta and 180°")
         if self.max_finger_step > 0.1:
@@ -149,8 +171,10 @@ class Certificate:
         return self.initial_set.sample(n, rng if rng is not None else np.random.default_rng(0))
 
     def to_dict(self) -> dict:
-        lim = [None if x is None else [math.degrees(x[0]), math.degrees(x[1])]
-               for x in self.limit_orientations]
+        lim = [
+            None if x is None else [math.degrees(x[0]), math.degrees(x[1])]
+            for x in self.limit_orientations
+        ]
         return {
             "certified": self.certified,
             **self.checks,
@@ -173,27 +197,44 @@ class Certificate:
 Verdict = tuple[bool, list[str]]
 
 
-def verify_plan(pieces, finger_radius: float, waypoints, *, dtheta_deg: float | None = None,
-                max_finger_step: float | None = None, theta_max_deg: float | None = None,
-                eps_xy: float | None = None, eps_theta_deg: float | None = None,
-                contact_tol: float | None = None, penetration_tol: float | None = None,
-                disc_step_deg: float | None = None,
-                q0_box: tuple[float, ...] | None = None) -> Certificate:
+def verify_plan(
+    pieces,
+    finger_radius: float,
+    waypoints,
+    *,
+    dtheta_deg: float | None = None,
+    max_finger_step: float | None = None,
+    theta_max_deg: float | None = None,
+    eps_xy: float | None = None,
+    eps_theta_deg: float | None = None,
+    contact_tol: float | None = None,
+    penetration_tol: float | None = None,
+    disc_step_deg: float | None = None,
+    q0_box: tuple[float, ...] | None = None,
+) -> Certificate:
     """Certify (or refuse) a plan. pieces: convex CCW (k,2) arrays in metres (object frame =
     goal frame); waypoints: (N_T, N, 2) finger centres. Options default to DEFAULTS.
     q0_box (x1, x2, y1, y2 in m, θ1, θ2 in degrees): a box of initial poses the plan is asked
     to certify; then Q0 must contain it (check `q0_holds_box`)."""
     t_start = time.perf_counter()
     opt = VerifierOptions.given(
-        dtheta_deg=dtheta_deg, max_finger_step=max_finger_step, theta_max_deg=theta_max_deg,
-        eps_xy=eps_xy, eps_theta_deg=eps_theta_deg, contact_tol=contact_tol,
-        penetration_tol=penetration_tol, disc_step_deg=disc_step_deg, q0_box=q0_box)
+        dtheta_deg=dtheta_deg,
+        max_finger_step=max_finger_step,
+        theta_max_deg=theta_max_deg,
+        eps_xy=eps_xy,
+        eps_theta_deg=eps_theta_deg,
+        contact_tol=contact_tol,
+        penetration_tol=penetration_tol,
+        disc_step_deg=disc_step_deg,
+        q0_box=q0_box,
+    )
     pieces, radius, wp = _checked_input(pieces, finger_radius, waypoints)
     return _certificate(pieces, radius, wp, opt, t_start)
 
 
-def _certificate(pieces: list[np.ndarray], radius: float, wp: np.ndarray,
-                 opt: VerifierOptions, t_start: float) -> Certificate:
+def _certificate(
+    pieces: list[np.ndarray], radius: float, wp: np.ndarray, opt: VerifierOptions, t_start: float
+) -> Certificate:
     """verify_plan on checked input: the reachability, then each check on its results."""
     n_t = len(wp)
     goal_free = _check_goal_free(pieces, radius, wp, opt)
@@ -235,8 +276,11 @@ def _certificate(pieces: list[np.ndarray], radius: float, wp: np.ndarray,
         reasons=reasons,
         verify_time_s=round(time.perf_counter() - t_start, 3),
         resolution=opt.resolution(),
-        stats={"cells": res.cells_evaluated, "time_intervals": len(reach.layers),
-               "contacts": len(closure.contacts)},
+        stats={
+            "cells": res.cells_evaluated,
+            "time_intervals": len(reach.layers),
+            "contacts": len(closure.contacts),
+        },
         initial_set=q0,
         reach=res,
         closure=closure,
@@ -254,8 +298,7 @@ def verify_plan_dict(plan: dict, **options) -> Certificate:
     from certgrasp_ros.verifier.trajectory import check_plan_trajectory, mismatch_reason
 
     check = check_plan_trajectory(plan)  # first: a malformed trajectory fails fast
-    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan),
-                       **options)
+    cert = verify_plan(plan_pieces(plan), plan_finger_radius(plan), plan_waypoints(plan), **options)
     if check is not None:
         cert.checks["trajectory_matches_fingers"] = check.matches
         cert.trajectory = check.to_dict()
@@ -266,8 +309,7 @@ def verify_plan_dict(plan: dict, **options) -> Certificate:
     return cert
 
 
-def _checked_input(pieces, finger_radius, waypoints) -> tuple[list[np.ndarray], float,
-                                                              np.ndarray]:
+def _checked_input(pieces, finger_radius, waypoints) -> tuple[list[np.ndarray], float, np.ndarray]:
     """The plan-file checks on verify_plan's arguments: convex pieces made CCW (the
     half-plane geometry relies on it), finite waypoints of one finger count, radius >= 0."""
     raw_pieces = [np.asarray(p, dtype=float).tolist() for p in pieces]
@@ -283,8 +325,9 @@ def _checked_input(pieces, finger_radius, waypoints) -> tuple[list[np.ndarray], 
 
 
 def _check_goal_free(pieces, radius: float, wp: np.ndarray, opt: VerifierOptions) -> Verdict:
-    reasons = _goal_free(shapely.union_all([Polygon(p) for p in pieces]), radius, wp,
-                         opt.penetration_tol)
+    reasons = _goal_free(
+        shapely.union_all([Polygon(p) for p in pieces]), radius, wp, opt.penetration_tol
+    )
     return not reasons, reasons
 
 
@@ -305,8 +348,9 @@ def _snapshots(res: ReachResult) -> list:
     return ([res.start] if res.start is not None else []) + res.instants
 
 
-def _limit_orientations(reach: Reach, res: ReachResult,
-                        n_t: int) -> list[tuple[float, float] | None]:
+def _limit_orientations(
+    reach: Reach, res: ReachResult, n_t: int
+) -> list[tuple[float, float] | None]:
     """The reachable orientation range at each waypoint (radians), None past the last one
     reached."""
     limits: list[tuple[float, float] | None] = [None] * n_t
@@ -335,13 +379,18 @@ def _check_converges(final: tuple[float, float] | None, opt: VerifierOptions) ->
     final_mm, final_deg = final
     if final_mm <= opt.eps_xy * 1e3 and final_deg <= opt.eps_theta_deg + 1e-9:
         return True, []
-    return False, [f"the reachable set at the end does not shrink to the goal: it spans "
-                   f"{final_mm:.2f} mm and ±{final_deg:.2f}° (allowed {opt.eps_xy * 1e3:.2f} mm"
-                   f" and ±{opt.eps_theta_deg:.2f}°)"]
+    return False, [
+        f"the reachable set at the end does not shrink to the goal: it spans "
+        f"{final_mm:.2f} mm and ±{final_deg:.2f}° (allowed {opt.eps_xy * 1e3:.2f} mm"
+        f" and ±{opt.eps_theta_deg:.2f}°)"
+    ]
 
 
-def _check_monotone(limits: list[tuple[float, float] | None],
-                    final: tuple[float, float] | None, opt: VerifierOptions) -> Verdict:
+def _check_monotone(
+    limits: list[tuple[float, float] | None],
+    final: tuple[float, float] | None,
+    opt: VerifierOptions,
+) -> Verdict:
     """The limit orientations' width never grows by more than one Δθ from one waypoint to
     the next; undecided (False, no reason of its own) without a final set."""
     if final is None:
@@ -351,16 +400,20 @@ def _check_monotone(limits: list[tuple[float, float] | None],
     if not grow:
         return True, []
     w = grow[0]
-    return False, [f"the limit orientations widen from t = {w} to t = {w + 1} "
-                   f"({math.degrees(widths[w - 1]):.1f}° to {math.degrees(widths[w]):.1f}°)"]
+    return False, [
+        f"the limit orientations widen from t = {w} to t = {w + 1} "
+        f"({math.degrees(widths[w - 1]):.1f}° to {math.degrees(widths[w]):.1f}°)"
+    ]
 
 
 def _check_q0_nonempty(q0: InitialSet, res: ReachResult) -> Verdict:
     """Q0 holds poses besides q*; the reason is given only when the start is caged (else
     caged_at_start already fails)."""
     if res.start is not None and q0.empty:
-        return False, ["the certified initial set Q0 is empty: no pose with any slack around "
-                       "the goal is guaranteed (the fingers start in contact)"]
+        return False, [
+            "the certified initial set Q0 is empty: no pose with any slack around "
+            "the goal is guaranteed (the fingers start in contact)"
+        ]
     return not q0.empty, []
 
 
@@ -368,8 +421,9 @@ def _check_q0_holds_box(q0: InitialSet, box: tuple[float, ...]) -> Verdict:
     x1, x2, y1, y2, t1, t2 = box
     if q0.holds_box((x1, x2, y1, y2, math.radians(t1), math.radians(t2))):
         return True, []
-    return False, [f"the certified initial set Q0 does not contain the requested box "
-                   f"{box_text(box)}"]
+    return False, [
+        f"the certified initial set Q0 does not contain the requested box {box_text(box)}"
+    ]
 
 
 def _goal_free(obj, radius: float, wp: np.ndarray, tol: float) -> list[str]:
@@ -384,19 +438,23 @@ def _goal_free(obj, radius: float, wp: np.ndarray, tol: float) -> list[str]:
             depth = radius - (-obj.boundary.distance(p) if obj.contains(p) else obj.distance(p))
             if depth > tol:
                 where = "at the goal" if w == n_t - 1 else f"at t = {w + 1}"
-                reasons.append(f"finger {i + 1} penetrates the object {where} "
-                               f"(depth {1e3 * depth:.3f} mm)")
+                reasons.append(
+                    f"finger {i + 1} penetrates the object {where} (depth {1e3 * depth:.3f} mm)"
+                )
                 break
         else:
             for w in range(n_t - 1):
                 seg = LineString([wp[w, i], wp[w + 1, i]])
                 if seg.length == 0:
                     continue
-                hits = (obj.distance(seg) < radius - tol) if shrunk is None \
-                    else seg.intersects(shrunk)
+                hits = (
+                    (obj.distance(seg) < radius - tol) if shrunk is None else seg.intersects(shrunk)
+                )
                 if hits:
-                    reasons.append(f"finger {i + 1} passes through the object at the goal pose "
-                                   f"between t = {w + 1} and t = {w + 2}")
+                    reasons.append(
+                        f"finger {i + 1} passes through the object at the goal pose "
+                        f"between t = {w + 1} and t = {w + 2}"
+                    )
                     break
     return reasons
 
@@ -413,8 +471,11 @@ def _q0_dict(q0: InitialSet, required: tuple[float, ...] | None) -> dict:
     box = None
     if q0.inner_box is not None:
         (x1, x2), (y1, y2), (t1, t2) = q0.inner_box
-        box = {"x": [float(x1), float(x2)], "y": [float(y1), float(y2)],
-               "theta_deg": [math.degrees(t1), math.degrees(t2)]}
+        box = {
+            "x": [float(x1), float(x2)],
+            "y": [float(y1), float(y2)],
+            "theta_deg": [math.degrees(t1), math.degrees(t2)],
+        }
     g_lo, g_hi = q0.goal_theta_range()
     record = {
         "theta_range_deg": [math.degrees(lo), math.degrees(hi)],

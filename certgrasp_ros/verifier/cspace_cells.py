@@ -75,8 +75,9 @@ class PieceSet:
     sweep: list[float] = field(default_factory=list)  # s_a used per piece
 
 
-def prepare_pieces(pieces: list[np.ndarray], radius: float, dtheta: float,
-                   disc_step: float) -> PieceSet:
+def prepare_pieces(
+    pieces: list[np.ndarray], radius: float, dtheta: float, disc_step: float
+) -> PieceSet:
     """Offset every piece by the finger radius, once, in both directions."""
     sure, dilated, outer, sweeps = [], [], [], []
     disc_sag = chord_sagitta(radius, disc_step)
@@ -109,8 +110,9 @@ def _copies(p: np.ndarray, rv: np.ndarray) -> np.ndarray:
     return shapely.polygons(coords.reshape(-1, rv.shape[1], 2)).reshape(rv.shape[0], p.shape[0])
 
 
-def sure_obstacles(ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None, dtheta: float,
-                   ks: list[int]) -> list:
+def sure_obstacles(
+    ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None, dtheta: float, ks: list[int]
+) -> list:
     """Union of the sure obstacles of cells ([τa, τb], [kΔθ, (k+1)Δθ]) for each k in ks.
 
     pa, pb: finger positions (N, 2) at the two ends of the time interval (pb None or equal
@@ -120,8 +122,9 @@ def sure_obstacles(ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None, dtheta: 
     return sure_obstacles_between(ps, pa, pb, ks_arr * dtheta, (ks_arr + 1.0) * dtheta)
 
 
-def sure_obstacles_between(ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None,
-                           th0: np.ndarray, th1: np.ndarray) -> list:
+def sure_obstacles_between(
+    ps: PieceSet, pa: np.ndarray, pb: np.ndarray | None, th0: np.ndarray, th1: np.ndarray
+) -> list:
     """Sure obstacles for orientation intervals [th0[i], th1[i]], each no wider than the Δθ
     the pieces were prepared for (a narrower interval only makes the erosion generous)."""
     moving = pb is not None and not np.array_equal(pa, pb)

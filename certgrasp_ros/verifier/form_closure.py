@@ -63,8 +63,9 @@ def object_edges(pieces: list[np.ndarray]):
     return segs
 
 
-def find_contacts(pieces: list[np.ndarray], radius: float, fingers: np.ndarray,
-                  contact_tol: float) -> list[Contact]:
+def find_contacts(
+    pieces: list[np.ndarray], radius: float, fingers: np.ndarray, contact_tol: float
+) -> list[Contact]:
     segs = object_edges(pieces)
     a = np.array([s[0] for s in segs])
     b = np.array([s[1] for s in segs])
@@ -110,20 +111,26 @@ def _is_reflex(v: np.ndarray, seg0, seg1) -> bool:
     return float(np.dot(seg0[2], far1 - v)) > 0.0
 
 
-def form_closure(pieces: list[np.ndarray], radius: float, fingers: np.ndarray,
-                 contact_tol: float) -> FormClosure:
+def form_closure(
+    pieces: list[np.ndarray], radius: float, fingers: np.ndarray, contact_tol: float
+) -> FormClosure:
     contacts = find_contacts(pieces, radius, fingers, contact_tol)
     if len(contacts) < 4:
-        return FormClosure(False, 0.0, contacts,
-                           f"final contacts are not in first-order form closure: only "
-                           f"{len(contacts)} finger contact(s), planar form closure needs 4")
+        return FormClosure(
+            False,
+            0.0,
+            contacts,
+            f"final contacts are not in first-order form closure: only "
+            f"{len(contacts)} finger contact(s), planar form closure needs 4",
+        )
     scale = max(float(np.max(np.linalg.norm(p, axis=1))) for p in pieces)
     worst, worst_reason = math.inf, ""
     choices = [range(len(c.normals)) for c in contacts]
     n_combos = math.prod(len(c) for c in choices)
     if n_combos > 256:
-        return FormClosure(False, 0.0, contacts,
-                           "final contacts are not certified: too many vertex contacts")
+        return FormClosure(
+            False, 0.0, contacts, "final contacts are not certified: too many vertex contacts"
+        )
     for combo in itertools.product(*choices):
         normals = np.array([c.normals[j] for c, j in zip(contacts, combo, strict=True)])
         points = np.array([c.point for c in contacts])
@@ -153,12 +160,16 @@ def _margin(points: np.ndarray, normals: np.ndarray, scale: float) -> tuple[floa
     bounds = [(0, None)] * m + [(None, 1.0)]
     res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs")
     if res.status != 0:
-        return 0.0, ("final contacts are not in first-order form closure: the contact forces "
-                     "cannot balance (the object can slide or turn away from the fingers)")
+        return 0.0, (
+            "final contacts are not in first-order form closure: the contact forces "
+            "cannot balance (the object can slide or turn away from the fingers)"
+        )
     t = float(-res.fun)
     if t <= 1e-9:
-        return t, ("final contacts are not in first-order form closure: the contact forces "
-                   "cannot balance (the object can slide or turn away from the fingers)")
+        return t, (
+            "final contacts are not in first-order form closure: the contact forces "
+            "cannot balance (the object can slide or turn away from the fingers)"
+        )
     return t, ""
 
 

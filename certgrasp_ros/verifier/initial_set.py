@@ -49,6 +49,7 @@ class InitialSet:
         `theta_range` is the extent of the whole set, whose slices far from θ = 0 may hold
         only poses shifted away from the goal; this is what a user placing the object at
         the goal position with an orientation error can rely on."""
+
         def holds(k: int) -> bool:
             return any(r.covers(ORIGIN) for r in self.regions.get(k, []))
 
@@ -99,8 +100,9 @@ class InitialSet:
         return np.array(out).reshape(-1, 3)
 
 
-def certified_initial_set(ps: PieceSet, fingers: np.ndarray, dtheta: float,
-                          k_limits: tuple[int, int]) -> InitialSet:
+def certified_initial_set(
+    ps: PieceSet, fingers: np.ndarray, dtheta: float, k_limits: tuple[int, int]
+) -> InitialSet:
     """Q0 for finger positions `fingers` (τ = 0), searching k within k_limits (inclusive)."""
     q0 = InitialSet(dtheta=dtheta)
     exact = components(slice_obstacles(ps, fingers, 0.0))
@@ -110,8 +112,9 @@ def certified_initial_set(ps: PieceSet, fingers: np.ndarray, dtheta: float,
             q0.area_at_theta0 = float(hole.area)
     lo, hi = k_limits
     ks = list(range(lo, hi + 1))
-    cells = dict(zip(ks, (components(u) for u in dilated_obstacles(ps, fingers, dtheta, ks)),
-                     strict=True))
+    cells = dict(
+        zip(ks, (components(u) for u in dilated_obstacles(ps, fingers, dtheta, ks)), strict=True)
+    )
     frontier = []
     for k in (-1, 0):
         if k in cells:

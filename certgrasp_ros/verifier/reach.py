@@ -75,8 +75,14 @@ class ReachResult:
 class Reach:
     """Lazy cell cache + the layered breadth-first search."""
 
-    def __init__(self, ps: PieceSet, waypoints: np.ndarray, dtheta: float, theta_max: float,
-                 max_finger_step: float):
+    def __init__(
+        self,
+        ps: PieceSet,
+        waypoints: np.ndarray,
+        dtheta: float,
+        theta_max: float,
+        max_finger_step: float,
+    ):
         self.ps = ps
         self.wp = waypoints
         self.dtheta = dtheta
@@ -116,7 +122,9 @@ class Reach:
         result = ReachResult(start=None)
         if not seeds:
             result.failure = Failure(
-                "start", 1.0, 0.0,
+                "start",
+                1.0,
+                0.0,
                 "the goal pose is not enclosed at t = 1: the object can escape (not caged)",
             )
             return self._done(result)
@@ -164,7 +172,9 @@ class Reach:
                     seeds.add((k, h2))
         if not seeds:
             return None, Failure(
-                "vanish", layer.ta + 1.0, 0.0,
+                "vanish",
+                layer.ta + 1.0,
+                0.0,
                 f"the caging component vanishes at t = {layer.ta + 1.0:.2f}: the fingers "
                 "would squeeze or penetrate the object",
             )
@@ -189,7 +199,9 @@ class Reach:
             k, h = stack.pop()
             if k <= -self.kmax or k >= self.kmax - 1:
                 return None, Failure(
-                    "theta", layer.ta + 1.0, self._theta_deg(k),
+                    "theta",
+                    layer.ta + 1.0,
+                    self._theta_deg(k),
                     f"the object can rotate to ±{np.degrees(self.kmax * self.dtheta):.0f}° "
                     f"at t = {layer.ta + 1.0:.2f} (not caged in orientation)",
                 )
@@ -217,8 +229,12 @@ class Reach:
 
     def _summary(self, layer: Layer, nodes: set, groups: int | None) -> LayerReach:
         ks = [k for k, _ in nodes]
-        return LayerReach(layer=layer, nodes=nodes, groups=groups if groups is not None else 1,
-                          k_range=(min(ks), max(ks)))
+        return LayerReach(
+            layer=layer,
+            nodes=nodes,
+            groups=groups if groups is not None else 1,
+            k_range=(min(ks), max(ks)),
+        )
 
     # ---- stray groups ------------------------------------------------------------------
     def _prune(self, lr: LayerReach) -> None:
@@ -241,8 +257,15 @@ class Reach:
 
     def _node_empty(self, layer: Layer, node: tuple[int, int]) -> bool:
         k, h = node
-        pending = [(layer.ta, layer.tb, k * self.dtheta, (k + 1) * self.dtheta,
-                    self.cell(layer, k).holes[h])]
+        pending = [
+            (
+                layer.ta,
+                layer.tb,
+                k * self.dtheta,
+                (k + 1) * self.dtheta,
+                self.cell(layer, k).holes[h],
+            )
+        ]
         for _ in range(PROOF_DEPTH):
             nxt = []
             for ta, tb, a, b, region in pending:
@@ -250,8 +273,9 @@ class Reach:
                 m = 0.5 * (a + b)
                 for t0, t1 in spans:
                     pa, pb = self._fingers(layer, t0), self._fingers(layer, t1)
-                    sure = sure_obstacles_between(self.ps, pa, pb, np.array([a, m]),
-                                                  np.array([m, b]))
+                    sure = sure_obstacles_between(
+                        self.ps, pa, pb, np.array([a, m]), np.array([m, b])
+                    )
                     for (s0, s1), obstacle in zip(((a, m), (m, b)), sure, strict=True):
                         rest = polygonal(region.difference(obstacle))
                         if not rest.is_empty:
@@ -271,8 +295,12 @@ class Reach:
     def _escape(self, layer: Layer, k: int) -> Failure:
         t = layer.ta + 1.0
         when = f"t = {t:.2f}" if layer.instant else f"t = {t:.2f}..{layer.tb + 1.0:.2f}"
-        return Failure("escape", t, self._theta_deg(k),
-                       f"the object can escape at {when} near θ = {self._theta_deg(k):.1f}°")
+        return Failure(
+            "escape",
+            t,
+            self._theta_deg(k),
+            f"the object can escape at {when} near θ = {self._theta_deg(k):.1f}°",
+        )
 
     # ---- queries on results ------------------------------------------------------------
     def theta_range(self, lr: LayerReach) -> tuple[float, float]:

@@ -92,13 +92,24 @@ def check_plan_trajectory(plan: dict) -> TrajectoryCheck | None:
     digest = trajectory_digest(traj)
 
     def verdict(matches: bool, reason: str, samples: int = 0, summary: dict | None = None):
-        return TrajectoryCheck(matches, reason, digest, rate, len(traj.times), samples,
-                               time.perf_counter() - t0, summary or {})
+        return TrajectoryCheck(
+            matches,
+            reason,
+            digest,
+            rate,
+            len(traj.times),
+            samples,
+            time.perf_counter() - t0,
+            summary or {},
+        )
 
     radius = plan.get("finger_radius")
     if not isinstance(radius, int | float) or abs(float(radius) - cfg.finger_radius) > 1e-6:
-        return verdict(False, f"the plan is certified for {radius!r} m fingers, {cfg.name}'s "
-                              f"are {cfg.finger_radius:g} m")
+        return verdict(
+            False,
+            f"the plan is certified for {radius!r} m fingers, {cfg.name}'s "
+            f"are {cfg.finger_radius:g} m",
+        )
     sampled = stream_samples(traj, rate)
     resampled = {
         "waypoints": plan.get("waypoints"),
@@ -115,6 +126,7 @@ def check_plan_trajectory(plan: dict) -> TrajectoryCheck | None:
 
 def _at_times(message: str, times: np.ndarray) -> str:
     """check_joint_trajectory counts resampled points; say the stream time instead."""
+
     def at(match: re.Match) -> str:
         k = int(match.group(1))
         return f"trajectory at t = {times[k]:.3f} s" if k < len(times) else match.group(0)
