@@ -198,7 +198,7 @@ def requested_box(certificate: Any) -> tuple[float, ...] | None:
 
 
 def q0_theta_text(q0: dict) -> str:
-    """ "Q0 theta in [a, b] deg", plus the range at the goal position when it is narrower:
+    """The text "Q0 theta in [a, b] deg", plus the range at the goal position when it is narrower:
     the two differ when Q0's outer slices hold only poses shifted off the goal, and a user
     placing the object at the goal with an orientation error needs the second."""
     lo, hi = (q0.get("theta_range_deg") or [float("nan"), float("nan")])[:2]
