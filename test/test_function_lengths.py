@@ -19,12 +19,10 @@ _spec.loader.exec_module(long_functions)
 # Functions exempted by name while another change splits them; a stale name fails the test.
 ELSEWHERE: set[str] = {
     "certgrasp_ros/perception/tag_edges.py:refine_tag_corners",
-    "certgrasp_ros/planner/solve.py:plan_grasp",
     "certgrasp_ros/cli/plan.py:main",
     "certgrasp_ros/batch/run.py:run_batch",
     "certgrasp_ros/cli/bench.py:main",
     "certgrasp_ros/robot/model.py:RobotModel._arm",
-    "certgrasp_ros/planner/program.py:solve",
     "certgrasp_ros/robot/joint_trajectory.py:_check",
     "certgrasp_ros/cli/experiment.py:_one_run",
     "certgrasp_ros/cli/experiment.py:_run",
@@ -32,8 +30,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/cli/compare.py:main",
     "certgrasp_ros/simulation/figure.py:write_comparison_figure",
     "certgrasp_ros/plotting/plan_figure.py:_workspace_panel",
-    "certgrasp_ros/planner/attempt.py:try_candidate",
-    "certgrasp_ros/planner/model.py:add_convergence",
     "certgrasp_ros/robot/joint_trajectory.py:plan_joint_trajectory",
     "certgrasp_ros/simulation/mujoco_scene.py:scene_xml",
 }

@@ -105,19 +105,12 @@ def try_candidate(
     )
     waypoints = model.waypoints_cm(qp.x if qp.success else milp.x) / CM
     stats = _solver_stats(options, milp, qp, qp_solver, prog, waypoints, cand, loop)
-    certificate = None
-    certified = False
-    reason = ""
+    certificate, certified, reason = None, False, ""
     if options.verify:
         certificate = _verify(obj, radius, waypoints, options)
         certified = bool(certificate.get("certified"))
         if not certified and qp.success:
-            # The polish moves the trajectory inside the MIP's polytope for these binaries;
-            # the verifier also looks between the slices, where the MIP does not, so the
-            # MILP's own answer may pass where the polished one fails. A verifier call takes
-            # under a second, little next to the MILP.
-            raw = model.waypoints_cm(milp.x) / CM
-            raw_certificate = _verify(obj, radius, raw, options)
+            raw, raw_certificate = _unpolished(obj, radius, model, milp, options)
             if raw_certificate.get("certified"):
                 waypoints, certificate, certified = raw, raw_certificate, True
                 stats.update(cost=trajectory_cost(raw), trajectory="milp")
@@ -130,6 +123,17 @@ def try_candidate(
         Attempt(cand.facets, milp.status, reason, elapsed, certified, loop),
         (waypoints, certificate, stats),
     )
+
+
+def _unpolished(obj, radius: float, model, milp, options: PlanOptions):
+    """The MILP's own trajectory and its certificate, for when the polished one fails.
+
+    The polish moves the trajectory inside the MIP's polytope for these binaries; the
+    verifier also looks between the slices, where the MIP does not, so the MILP's own answer
+    may pass where the polished one fails. A verifier call takes under a second, little next
+    to the MILP."""
+    raw = model.waypoints_cm(milp.x) / CM
+    return raw, _verify(obj, radius, raw, options)
 
 
 def _solver_stats(

@@ -486,8 +486,7 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
     (docs/planner.md, Measured alternatives). Triangles shared by several covers share
     their point, which halves the rows of a 6-finger MILP (docs/planner.md, Convergence).
     """
-    prog, om, sch = model.program, model.om, model.schedule
-    radius = om.box_radius + om.object_radius
+    sch = model.schedule
     caps = options.caps if options.caps is not None else (True,) * len(sch.cap)
     for k, cap in enumerate(sch.cap):
         nodes = model.pieces[k]
@@ -502,32 +501,48 @@ def add_convergence(model: Miqp1, options: ModelOptions) -> None:
                 triangles.setdefault(frozenset(tri), (tri, []))[1].append(h)
         tied = options.every_cover and len(covers) > 1
         for sign in (-1, 1):
-            hub = None
-            for e in segment_ends(k, sch, options.last_segment_cage):
-                tag = f"[{k},{sign},{e}]"
-                if hub is None or not tied:
-                    hub = prog.binary(f"convergence.cap_hub{tag}", len(covers))
-                    prog.add_eq(
-                        "convergence.one_hub", total([hub[h, 0] for h in range(len(covers))]), 1.0
+            _cap_cover_rows(model, k, sign, cap, nodes, len(covers), triangles, tied, options)
+
+
+def _cap_cover_rows(
+    model: Miqp1,
+    k: int,
+    sign: int,
+    cap: float,
+    nodes: list,
+    n_covers: int,
+    triangles: dict,
+    tied: bool,
+    options: ModelOptions,
+) -> None:
+    """The cover choice and one cap point per triangle at orientation sign * cap, at each
+    end of segment k: the rows of `add_convergence` for one sign of the cap."""
+    prog, om = model.program, model.om
+    radius = om.box_radius + om.object_radius
+    hub = None
+    for e in segment_ends(k, model.schedule, options.last_segment_cage):
+        tag = f"[{k},{sign},{e}]"
+        if hub is None or not tied:
+            hub = prog.binary(f"convergence.cap_hub{tag}", n_covers)
+            prog.add_eq("convergence.one_hub", total([hub[h, 0] for h in range(n_covers)]), 1.0)
+        pt = model.p[k + e]
+        for j, (tri, users) in enumerate(triangles.values()):
+            # one cap point per triangle, wanted when a cover holding it is chosen
+            chosen = total([hub[h, 0] for h in users])
+            c = prog.variable(f"convergence.cap_point{tag}[{j}]", 2, lb=-radius, ub=radius)
+            for finger, y in (nodes[q] for q in tri):
+                for a, piece in enumerate(om.obstacle_pieces):
+                    act = chosen if y is None else chosen + y[a, finger] - 1.0
+                    member(
+                        prog,
+                        "convergence.cap_cover",
+                        piece,
+                        sign * cap,
+                        pt.col(finger) - c.col(0),
+                        CAP_MARGIN,
+                        act,
+                        2 * radius,
                     )
-                pt = model.p[k + e]
-                for j, (tri, users) in enumerate(triangles.values()):
-                    # one cap point per triangle, wanted when a cover holding it is chosen
-                    chosen = total([hub[h, 0] for h in users])
-                    c = prog.variable(f"convergence.cap_point{tag}[{j}]", 2, lb=-radius, ub=radius)
-                    for finger, y in (nodes[q] for q in tri):
-                        for a, piece in enumerate(om.obstacle_pieces):
-                            act = chosen if y is None else chosen + y[a, finger] - 1.0
-                            member(
-                                prog,
-                                "convergence.cap_cover",
-                                piece,
-                                sign * cap,
-                                pt.col(finger) - c.col(0),
-                                CAP_MARGIN,
-                                act,
-                                2 * radius,
-                            )
 
 
 def add_final_approach(model: Miqp1, options: ModelOptions) -> None:

@@ -337,29 +337,15 @@ def solve(
     grad = m["g"] if quadratic else np.zeros(n)
     if not quadratic and program.linear_cost is not None:
         np.add.at(grad, program.linear_cost.idx, program.linear_cost.C[0])
-    a_mat, lba, uba, lbx, ubx = m["A"], m["lba"], m["uba"], m["lbx"], m["ubx"]
     hess = m["H"] if quadratic else None
     keep = np.ones(n, bool)
     x_fixed = np.zeros(n)
+    a_mat, lba, uba, lbx, ubx = m["A"], m["lba"], m["uba"], m["lbx"], m["ubx"]
     if fixed:
         idx = np.fromiter(fixed.keys(), int)
         keep[idx] = False
         x_fixed[idx] = np.fromiter(fixed.values(), float)
-        shift = a_mat @ x_fixed
-        a_free = a_mat[:, keep]
-        lo_b, hi_b = lbx[keep], ubx[keep]
-        pos, neg = a_free.maximum(0), a_free.minimum(0)
-        row_max = pos @ hi_b + neg @ lo_b
-        row_min = pos @ lo_b + neg @ hi_b
-        needed = ~((row_max <= uba - shift + 1e-9) & (row_min >= lba - shift - 1e-9))
-        a_mat = a_free[needed]
-        lba, uba = (lba - shift)[needed], (uba - shift)[needed]
-        if hess is not None:
-            grad = grad[keep] + (hess @ x_fixed)[keep]
-            hess = hess[keep][:, keep]
-        else:
-            grad = grad[keep]
-        lbx, ubx = lo_b, hi_b
+        a_mat, lba, uba, lbx, ubx, grad, hess = _substitute_fixed(m, keep, x_fixed, grad, hess)
     discrete = m["discrete"][keep]
     has_h = hess is not None and hess.nnz > 0
     a_dm = _dm(a_mat)
@@ -391,6 +377,28 @@ def solve(
         full[m["discrete"]] = np.round(full[m["discrete"]])
         res.x = full
     return res
+
+
+def _substitute_fixed(m: dict, keep: np.ndarray, x_fixed: np.ndarray, grad, hess):
+    """The program over the free variables only: pinned values move to the right-hand
+    sides, and rows the free variables' bounds already satisfy are dropped (the big-M rows a
+    fixed binary switches off), so the polish QP is small."""
+    a_mat, lba, uba, lbx, ubx = m["A"], m["lba"], m["uba"], m["lbx"], m["ubx"]
+    shift = a_mat @ x_fixed
+    a_free = a_mat[:, keep]
+    lo_b, hi_b = lbx[keep], ubx[keep]
+    pos, neg = a_free.maximum(0), a_free.minimum(0)
+    row_max = pos @ hi_b + neg @ lo_b
+    row_min = pos @ lo_b + neg @ hi_b
+    needed = ~((row_max <= uba - shift + 1e-9) & (row_min >= lba - shift - 1e-9))
+    a_mat = a_free[needed]
+    lba, uba = (lba - shift)[needed], (uba - shift)[needed]
+    if hess is not None:
+        grad = grad[keep] + (hess @ x_fixed)[keep]
+        hess = hess[keep][:, keep]
+    else:
+        grad = grad[keep]
+    return a_mat, lba, uba, lo_b, hi_b, grad, hess
 
 
 def _solve_conic(

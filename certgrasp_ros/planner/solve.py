@@ -120,43 +120,50 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
             raise
         return _failed(str(exc), [], t_start, options, None)
     om = build_object_model(obj, radius)
-    gap = 2.0 * radius * CM + 0.2
-    candidates = grasp_candidates(
-        om.facets, options.fingers, gap, deadline=t_start + options.time_limit
-    )
-    if options.gripper_constraints is not None and candidates:  # grasps the grippers can hold
-        from certgrasp_ros.planner.gripper_candidates import gripper_grasp_candidates
-
-        candidates = gripper_grasp_candidates(om, candidates, options.gripper_constraints, gap)
-        if not candidates:
-            return _failed(
-                "no final grasp in first-order form closure that the robot's "
-                "grippers can hold (stroke, reach, the two hands' footprints)",
-                [],
-                t_start,
-                options,
-                radius,
-            )
-    if not candidates:
-        return _failed(
-            "no final grasp in first-order form closure exists on this object's "
-            "facets for the finger radius (contacts do not fit)",
-            [],
-            t_start,
-            options,
-            radius,
-        )
-    attempts: list[Attempt] = []
-    last_solver: dict = {}
+    candidates = _final_grasps(om, options, radius, t_start)
+    if isinstance(candidates, str):
+        return _failed(candidates, [], t_start, options, radius)
     jobs = Lanes(
         attempt_lanes(om, candidates, options, t_start),
         lambda cand, loop, level, variant: attempt_args(
             obj, om, cand, loop, level, variant, options, radius, t_start
         ),
     )
-    # The answer is the lane's first job in order that certifies, as with one worker: a
-    # certified attempt waits for the attempts of its lane that were started before it, so
-    # the same request gives the same plan however the solves interleave.
+    return _run_lanes(jobs, options, t_start, radius)
+
+
+def _final_grasps(om, options: PlanOptions, radius: float, t_start: float) -> list | str:
+    """The form-closure grasps to plan towards (those the robot's grippers can hold, with a
+    robot), or why there are none: the reason names which filter left nothing."""
+    gap = 2.0 * radius * CM + 0.2
+    candidates = grasp_candidates(
+        om.facets, options.fingers, gap, deadline=t_start + options.time_limit
+    )
+    if options.gripper_constraints is not None and candidates:
+        from certgrasp_ros.planner.gripper_candidates import gripper_grasp_candidates
+
+        candidates = gripper_grasp_candidates(om, candidates, options.gripper_constraints, gap)
+        if not candidates:
+            return (
+                "no final grasp in first-order form closure that the robot's "
+                "grippers can hold (stroke, reach, the two hands' footprints)"
+            )
+    if not candidates:
+        return (
+            "no final grasp in first-order form closure exists on this object's "
+            "facets for the finger radius (contacts do not fit)"
+        )
+    return candidates
+
+
+def _run_lanes(jobs: Lanes, options: PlanOptions, t_start: float, radius: float) -> PlanResult:
+    """Run the attempts until one certifies or time is up.
+
+    The answer is the lane's first job in order that certifies, as with one worker: a
+    certified attempt waits for the attempts of its lane that were started before it, so
+    the same request gives the same plan however the solves interleave."""
+    attempts: list[Attempt] = []
+    last_solver: dict = {}
     best = None  # (ticket, attempt, result, limits, level)
     deadline = t_start + options.time_limit + OVERRUN_GRACE
     for ticket, outcome, running in completed_attempts(
