@@ -18,7 +18,6 @@ _spec.loader.exec_module(long_functions)
 
 # Functions exempted by name while another change splits them; a stale name fails the test.
 ELSEWHERE: set[str] = {
-    "certgrasp_ros/perception/tag_edges.py:refine_tag_corners",
     "certgrasp_ros/planner/solve.py:plan_grasp",
     "certgrasp_ros/cli/plan.py:main",
     "certgrasp_ros/batch/run.py:run_batch",

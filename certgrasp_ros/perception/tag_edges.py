@@ -331,6 +331,32 @@ class _Profiles:
         return _intersections(normal, np.einsum("ki,ki->k", normal, base)), on_line
 
 
+class _Untrusted(Exception):
+    """Why the corners cannot be trusted: each step that finds a reason raises it, and the
+    refinement ends with that reason (and the border mismatch, where one was measured)."""
+
+    def __init__(self, reason: str, mismatch: float = math.nan) -> None:
+        super().__init__(reason)
+        self.reason, self.mismatch = reason, mismatch
+
+
+@dataclass(frozen=True)
+class _Region:
+    """The part of the image around the tag and what it takes to sample the edge profiles
+    there for any set of corners."""
+
+    roi: np.ndarray  # gray values around the tag
+    origin: np.ndarray  # (2,) raw image position of the roi's first pixel
+    sites: _Sites
+    half: float  # half the tag's side in cells
+    camera: CameraModel | None
+
+    def profiles(self, ideal: np.ndarray) -> _Profiles:
+        """Profiles across the edges predicted by corners `ideal` (undistorted image)."""
+        H = _homography(ideal, self.half)
+        return _Profiles(self.roi, self.origin, self.sites, H, self.camera)
+
+
 def refine_tag_corners(
     gray: np.ndarray,
     corners: np.ndarray,
@@ -350,77 +376,19 @@ def refine_tag_corners(
     images); the following ones estimate the gamma from the border width and relocate
     the edges, until the corners move less than `tolerance_px`.
     """
-    # Over 60 lines: one fixed-point loop whose every exit returns its own reason, and the
-    # state it carries (gamma, its slope, the corners) would have to pass through each part.
     start = np.asarray(corners, dtype=float).reshape(4, 2)
     cells = white_cells.shape[0]
-    half = cells / 2.0
     sites = sites_for(white_cells)
     side_px = float(np.mean(np.linalg.norm(start - np.roll(start, -1, axis=0), axis=1)))
-    if side_px < 2.0 * cells:
-        return EdgeFit(
-            start,
-            gamma,
-            gamma is None,
-            math.nan,
-            f"tag too small ({side_px:.0f} px) to locate its edges",
-        )
-    pad = int(np.ceil(0.3 * side_px)) + 6
-    x0 = max(0, int(np.floor(start[:, 0].min())) - pad)
-    y0 = max(0, int(np.floor(start[:, 1].min())) - pad)
-    x1 = min(gray.shape[1], int(np.ceil(start[:, 0].max())) + pad + 1)
-    y1 = min(gray.shape[0], int(np.ceil(start[:, 1].max())) + pad + 1)
-    roi = np.ascontiguousarray(gray[y0:y1, x0:x1])
-    origin = np.array([x0, y0], dtype=float)
-    ideal = _undistort(start, camera)
-    current_gamma = 2.2 if gamma is None else gamma
-    mismatch, slope = math.nan, None
-    for i in range(passes):
-        H = _homography(ideal, half)
-        prof = _Profiles(roi, origin, sites, H, camera)
-        if gamma is None and i > 0:
-            current_gamma, mismatch, slope = _solve_gamma(prof, current_gamma, slope)
-            if not math.isfinite(current_gamma):
-                return EdgeFit(
-                    start,
-                    None,
-                    True,
-                    mismatch,
-                    "too few white cells along the border with contrast to estimate the gamma",
-                )
-        elif gamma is not None:
-            mismatch = prof.border_mismatch(gamma)[0]
-        offset, ok = prof.crossings(current_gamma)
-        n_outer, m = sites.outer, sites.per_side
-        use = ok[:n_outer].reshape(4, m)
-        short = np.flatnonzero(use.sum(axis=1) < max(4, m // 2))
-        if len(short):
-            return EdgeFit(
-                start,
-                None if gamma is None else gamma,
-                gamma is None,
-                math.nan,
-                f"side {int(short[0]) + 1} of 4 has too little contrast "
-                "(occluded or out of the image)",
-            )
-        new, on_line = prof.corners(offset, ok)
-        if new is None or not np.all(np.isfinite(new)):
-            return EdgeFit(start, gamma, gamma is None, math.nan, "edge lines do not meet")
-        bent = np.flatnonzero(on_line < _MIN_ON_LINE)
-        if len(bent) and i > 0:
-            k = int(bent[0])
-            return EdgeFit(
-                start,
-                None if gamma is None else gamma,
-                gamma is None,
-                math.nan,
-                f"side {k + 1} of 4 is not straight ({100 * (1 - on_line[k]):.0f} % "
-                "of its edge off the line: partly occluded?)",
-            )
-        moved = float(np.max(np.abs(new - ideal)))
-        ideal = new
-        if moved < tolerance_px and i >= (1 if gamma is not None else 2):
-            break
+    try:
+        if side_px < 2.0 * cells:
+            raise _Untrusted(f"tag too small ({side_px:.0f} px) to locate its edges")
+        roi, origin = _crop(gray, start, side_px)
+        region = _Region(roi, origin, sites, cells / 2.0, camera)
+        ideal = _undistort(start, camera)
+        ideal, current_gamma, mismatch = _locate_edges(region, ideal, gamma, passes, tolerance_px)
+    except _Untrusted as untrusted:
+        return EdgeFit(start, gamma, gamma is None, untrusted.mismatch, untrusted.reason)
     refined = _distort(ideal, camera)
     cell = side_px / cells
     if np.max(np.linalg.norm(refined - start, axis=1)) > max(2.5, 0.6 * cell):
@@ -432,6 +400,70 @@ def refine_tag_corners(
             "refined corners wandered off the detected square",
         )
     return EdgeFit(refined, current_gamma, gamma is None, mismatch)
+
+
+def _crop(gray: np.ndarray, start: np.ndarray, side_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """The image around the detected corners, with room for the profiles and for corners
+    that are off by a fraction of the side, and the raw image position of its origin."""
+    pad = int(np.ceil(0.3 * side_px)) + 6
+    x0 = max(0, int(np.floor(start[:, 0].min())) - pad)
+    y0 = max(0, int(np.floor(start[:, 1].min())) - pad)
+    x1 = min(gray.shape[1], int(np.ceil(start[:, 0].max())) + pad + 1)
+    y1 = min(gray.shape[0], int(np.ceil(start[:, 1].max())) + pad + 1)
+    return np.ascontiguousarray(gray[y0:y1, x0:x1]), np.array([x0, y0], dtype=float)
+
+
+def _locate_edges(
+    region: _Region, ideal: np.ndarray, gamma: float | None, passes: int, tolerance_px: float
+) -> tuple[np.ndarray, float, float]:
+    """The fixed point of corners and gamma: each pass samples the profiles of the current
+    corners, re-estimates the gamma from them (unless it is given) and relocates the edges.
+    Returns the corners (undistorted image), the gamma and the border mismatch left;
+    raises _Untrusted when a pass cannot go on."""
+    current_gamma = 2.2 if gamma is None else gamma
+    mismatch, slope = math.nan, None
+    for i in range(passes):
+        prof = region.profiles(ideal)
+        if gamma is None and i > 0:
+            current_gamma, mismatch, slope = _solve_gamma(prof, current_gamma, slope)
+            if not math.isfinite(current_gamma):
+                raise _Untrusted(
+                    "too few white cells along the border with contrast to estimate the gamma",
+                    mismatch,
+                )
+        elif gamma is not None:
+            mismatch = prof.border_mismatch(gamma)[0]
+        new = _pass_corners(prof, current_gamma, check_straight=i > 0)
+        moved = float(np.max(np.abs(new - ideal)))
+        ideal = new
+        if moved < tolerance_px and i >= (1 if gamma is not None else 2):
+            break
+    return ideal, current_gamma, mismatch
+
+
+def _pass_corners(prof: _Profiles, gamma: float, check_straight: bool) -> np.ndarray:
+    """Corners (undistorted image) from the edges located at decoding `gamma`; raises
+    _Untrusted when a side lacks contrast, the lines do not meet or (`check_straight`,
+    once the gamma is estimated) a side is bent, i.e. partly covered."""
+    offset, ok = prof.crossings(gamma)
+    n_outer, m = prof.sites.outer, prof.sites.per_side
+    use = ok[:n_outer].reshape(4, m)
+    short = np.flatnonzero(use.sum(axis=1) < max(4, m // 2))
+    if len(short):
+        raise _Untrusted(
+            f"side {int(short[0]) + 1} of 4 has too little contrast (occluded or out of the image)"
+        )
+    new, on_line = prof.corners(offset, ok)
+    if new is None or not np.all(np.isfinite(new)):
+        raise _Untrusted("edge lines do not meet")
+    bent = np.flatnonzero(on_line < _MIN_ON_LINE)
+    if len(bent) and check_straight:
+        k = int(bent[0])
+        raise _Untrusted(
+            f"side {k + 1} of 4 is not straight ({100 * (1 - on_line[k]):.0f} % "
+            "of its edge off the line: partly occluded?)"
+        )
+    return new
 
 
 def _solve_gamma(prof: _Profiles, start: float, slope: float | None) -> tuple:
