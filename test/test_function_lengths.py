@@ -22,7 +22,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/cli/plan.py:main",
     "certgrasp_ros/batch/run.py:run_batch",
     "certgrasp_ros/cli/bench.py:main",
-    "certgrasp_ros/robot/model.py:RobotModel._arm",
     "certgrasp_ros/planner/program.py:solve",
     "certgrasp_ros/robot/joint_trajectory.py:_check",
     "certgrasp_ros/cli/experiment.py:_one_run",

@@ -100,6 +100,7 @@ class RobotModel:
         return joint
 
     def _arm(self, arm: ArmConfig) -> ArmKinematics:
+        """One arm's index bookkeeping, limits and gripper line; adds its tool frame."""
         m = self.model
         joints = [self._joint(j) for j in arm.joints]
         q_idx = np.array([j.idx_q for j in joints])
@@ -109,54 +110,10 @@ class RobotModel:
         g_hi = float(m.upperPositionLimit[grip.idx_q])
         gripper_id = self._frame_id(arm.gripper_frame)
         tips = (self._frame_id(arm.jaw_tips[0]), self._frame_id(arm.jaw_tips[1]))
-
-        data = m.createData()  # frames are added per arm: data must match the model
-
-        def tips_in_gripper(g: float) -> tuple[np.ndarray, np.ndarray]:
-            q = self.q_neutral.copy()
-            q[grip.idx_q] = g
-            pin.framesForwardKinematics(m, data, q)
-            oMg = data.oMf[gripper_id]
-            return oMg.actInv(data.oMf[tips[0]].translation), oMg.actInv(
-                data.oMf[tips[1]].translation
-            )
-
-        (a_lo, b_lo), (a_mid, b_mid), (a_hi, b_hi) = (
-            tips_in_gripper(g) for g in (g_lo, 0.5 * (g_lo + g_hi), g_hi)
-        )
-        centre = 0.5 * (a_lo + b_lo)
-        for a, b in ((a_mid, b_mid), (a_hi, b_hi)):
-            if np.linalg.norm(0.5 * (a + b) - centre) > 1e-6:
-                raise InputError(
-                    f"{self.cfg.name}: arm {arm.name}: the jaws do not move "
-                    "symmetrically (finger midpoint depends on the opening)"
-                )
-        x_axis = b_hi - a_hi
-        x_axis /= np.linalg.norm(x_axis)
-        z_axis = np.asarray(arm.finger_direction, float)
-        z_axis /= np.linalg.norm(z_axis)
-        if abs(x_axis @ z_axis) > 1e-6:
-            raise InputError(
-                f"{self.cfg.name}: arm {arm.name}: finger_direction is not "
-                "perpendicular to the closing axis"
-            )
-        gMtool = pin.SE3(np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis]), centre)
-        d_lo = float(np.linalg.norm(b_lo - a_lo))
-        d_mid = float(np.linalg.norm(b_mid - a_mid))
-        d_hi = float(np.linalg.norm(b_hi - a_hi))
-        if abs(d_mid - 0.5 * (d_lo + d_hi)) > 1e-9 or abs(d_hi - d_lo) < 1e-6:
-            raise InputError(
-                f"{self.cfg.name}: arm {arm.name}: the opening is not linear in {arm.gripper_joint}"
-            )
-        gframe = m.frames[gripper_id]
-        tool = pin.Frame(
-            arm.name + TOOL_FRAME_SUFFIX,
-            gframe.parentJoint,
-            gripper_id,
-            gframe.placement * gMtool,
-            pin.FrameType.OP_FRAME,
-        )
-        tool_id = m.addFrame(tool, False)
+        jaws = self._jaws_in_gripper(grip, gripper_id, tips, (g_lo, 0.5 * (g_lo + g_hi), g_hi))
+        gMtool = self._tool_in_gripper(arm, jaws)
+        d_lo, d_hi = self._opening_line(arm, jaws)
+        tool_id = self._add_tool_frame(arm, gripper_id, gMtool)
         return ArmKinematics(
             config=arm,
             q_idx=q_idx,
@@ -174,6 +131,77 @@ class RobotModel:
             opening_at_lower=d_lo,
             opening_per_unit=(d_hi - d_lo) / (g_hi - g_lo),
         )
+
+    def _jaws_in_gripper(
+        self, grip, gripper_id: int, tips: tuple[int, int], values: tuple[float, ...]
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Both jaw tips in the gripper frame at each of the gripper joint `values` (the rest
+        of the robot neutral): the tool frame and the opening line come from them."""
+        m = self.model
+        data = m.createData()  # frames are added per arm: data must match the model
+        jaws = []
+        for g in values:
+            q = self.q_neutral.copy()
+            q[grip.idx_q] = g
+            pin.framesForwardKinematics(m, data, q)
+            oMg = data.oMf[gripper_id]
+            jaws.append(
+                (
+                    oMg.actInv(data.oMf[tips[0]].translation),
+                    oMg.actInv(data.oMf[tips[1]].translation),
+                )
+            )
+        return jaws
+
+    def _tool_in_gripper(
+        self, arm: ArmConfig, jaws: list[tuple[np.ndarray, np.ndarray]]
+    ) -> pin.SE3:
+        """The tool frame in the gripper frame from the jaw tips at the lower, middle and
+        upper gripper limit: origin at the finger midpoint (which must not move with the
+        opening), x along the closing axis, z the configured finger direction (which must be
+        perpendicular to it)."""
+        (a_lo, b_lo), (a_mid, b_mid), (a_hi, b_hi) = jaws
+        centre = 0.5 * (a_lo + b_lo)
+        for a, b in ((a_mid, b_mid), (a_hi, b_hi)):
+            if np.linalg.norm(0.5 * (a + b) - centre) > 1e-6:
+                raise InputError(
+                    f"{self.cfg.name}: arm {arm.name}: the jaws do not move "
+                    "symmetrically (finger midpoint depends on the opening)"
+                )
+        x_axis = b_hi - a_hi
+        x_axis /= np.linalg.norm(x_axis)
+        z_axis = np.asarray(arm.finger_direction, float)
+        z_axis /= np.linalg.norm(z_axis)
+        if abs(x_axis @ z_axis) > 1e-6:
+            raise InputError(
+                f"{self.cfg.name}: arm {arm.name}: finger_direction is not "
+                "perpendicular to the closing axis"
+            )
+        return pin.SE3(np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis]), centre)
+
+    def _opening_line(
+        self, arm: ArmConfig, jaws: list[tuple[np.ndarray, np.ndarray]]
+    ) -> tuple[float, float]:
+        """Distance between the fingers at the lower and upper gripper limit; the opening is
+        taken as linear in the gripper joint, so the middle value must lie on that line."""
+        d_lo, d_mid, d_hi = (float(np.linalg.norm(b - a)) for a, b in jaws)
+        if abs(d_mid - 0.5 * (d_lo + d_hi)) > 1e-9 or abs(d_hi - d_lo) < 1e-6:
+            raise InputError(
+                f"{self.cfg.name}: arm {arm.name}: the opening is not linear in {arm.gripper_joint}"
+            )
+        return d_lo, d_hi
+
+    def _add_tool_frame(self, arm: ArmConfig, gripper_id: int, gMtool: pin.SE3) -> int:
+        """Add the arm's tool frame (placed `gMtool` in the gripper frame) to the model."""
+        gframe = self.model.frames[gripper_id]
+        tool = pin.Frame(
+            arm.name + TOOL_FRAME_SUFFIX,
+            gframe.parentJoint,
+            gripper_id,
+            gframe.placement * gMtool,
+            pin.FrameType.OP_FRAME,
+        )
+        return self.model.addFrame(tool, False)
 
     # ----- configuration vectors --------------------------------------------------------
     def joint_names(self) -> list[str]:
