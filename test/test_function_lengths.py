@@ -23,7 +23,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/batch/run.py:run_batch",
     "certgrasp_ros/cli/bench.py:main",
     "certgrasp_ros/planner/program.py:solve",
-    "certgrasp_ros/robot/joint_trajectory.py:_check",
     "certgrasp_ros/cli/experiment.py:_one_run",
     "certgrasp_ros/cli/experiment.py:_run",
     "certgrasp_ros/robot/ik.py:solve_arm_ik",
@@ -32,7 +31,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/plotting/plan_figure.py:_workspace_panel",
     "certgrasp_ros/planner/attempt.py:try_candidate",
     "certgrasp_ros/planner/model.py:add_convergence",
-    "certgrasp_ros/robot/joint_trajectory.py:plan_joint_trajectory",
     "certgrasp_ros/simulation/mujoco_scene.py:scene_xml",
 }
 

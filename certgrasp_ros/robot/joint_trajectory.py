@@ -150,80 +150,124 @@ def _solve_sample(
     return q
 
 
+@dataclass
+class _Worst:
+    """The largest errors and the least hand gap over the points checked so far: the
+    summary of a trajectory that passes."""
+
+    position: float = 0.0  # m, a finger from its planned position
+    tilt: float = 0.0  # rad, a finger axis from vertical
+    interpolation: float = 0.0  # m, a joint-space midpoint's finger from its segment
+    hand_gap: float = np.inf  # m, between the grippers' footprints
+
+
 def _check(
     robot: RobotModel, samples: list[_Sample], qs: np.ndarray, times: np.ndarray, v_max: np.ndarray
 ) -> dict:
     """Independent FK checks of the final points; raises KinematicsError on any violation."""
-    cfg, tr = robot.cfg, robot.cfg.trajectory
+    cfg = robot.cfg
     idx = robot.joint_indices()
     names = robot.joint_names()
     lower, upper = robot.model.lowerPositionLimit[idx], robot.model.upperPositionLimit[idx]
-    worst_pos, worst_tilt, worst_mid, closest = 0.0, 0.0, 0.0, np.inf
+    worst = _Worst()
     polygon = footprint_polygon(robot)
     for k, (sample, q) in enumerate(zip(samples, qs, strict=True)):
         q_full = robot.q_neutral.copy()
         q_full[idx] = q
-        bad = np.flatnonzero((q < lower - 1e-9) | (q > upper + 1e-9))
-        if bad.size:
-            j = bad[0]
-            raise KinematicsError(
-                f"{sample.label}: joint {names[j]} = {q[j]:.4f} outside its "
-                f"limits [{lower[j]:.4f}, {upper[j]:.4f}]"
-            )
+        _check_limits(sample, q, lower, upper, names)
         fingers = robot.fingers_in_grasp(q_full)
-        for f, planned in enumerate(sample.fingers):
-            err = float(np.linalg.norm(fingers[f] - planned))
-            worst_pos = max(worst_pos, err)
-            if err > tr.position_tolerance:
-                raise KinematicsError(
-                    f"{sample.label}: finger {f} is {err * 1e3:.2f} mm from its "
-                    f"planned position (tolerance "
-                    f"{tr.position_tolerance * 1e3:.1f} mm)"
-                )
-        hands = []
-        for arm in robot.arms.values():
-            tilt = robot.tool_axis_tilt(arm)
-            worst_tilt = max(worst_tilt, tilt)
-            if tilt > tr.vertical_tolerance:
-                raise KinematicsError(
-                    f"{sample.label}: {arm.name} fingers tilt "
-                    f"{np.rad2deg(tilt):.2f} deg from vertical (tolerance "
-                    f"{np.rad2deg(tr.vertical_tolerance):.1f} deg)"
-                )
-            i, j = arm.config.planner_fingers
-            hands.append(footprint(fingers[i][:2], fingers[j][:2], polygon))
-        gap = float(hands[0].distance(hands[1]))
-        closest = min(closest, gap)
-        if gap < cfg.hand_clearance - 1e-9:
-            raise KinematicsError(
-                f"{sample.label}: the grippers' footprints are "
-                f"{gap * 1e3:.1f} mm apart, less than hand_clearance "
-                f"{cfg.hand_clearance * 1e3:.1f} mm"
-            )
+        _check_fingers(sample, fingers, cfg.trajectory.position_tolerance, worst)
+        _check_hands(robot, sample, fingers, polygon, worst)  # tilts use this point's FK
         if k > 0:
             q_mid = robot.q_neutral.copy()
             q_mid[idx] = 0.5 * (qs[k - 1] + q)
-            mid = robot.fingers_in_grasp(q_mid)
-            for f in range(len(sample.fingers)):
-                line = 0.5 * (samples[k - 1].fingers[f] + sample.fingers[f])
-                err = float(np.linalg.norm(mid[f] - line))
-                worst_mid = max(worst_mid, err)
-                if err > tr.interpolation_tolerance:
-                    raise KinematicsError(
-                        f"{sample.label}: joint interpolation moves finger {f} "
-                        f"{err * 1e3:.2f} mm off its straight segment"
-                    )
+            _check_midpoint(robot, samples[k - 1], sample, q_mid, worst)
     ratio = _velocity_ratios(samples, qs, times, v_max, names)
     summary = {
-        "max_finger_error_m": worst_pos,
-        "max_tilt_deg": float(np.rad2deg(worst_tilt)),
-        "max_interpolation_error_m": worst_mid,
-        "min_hand_gap_m": closest,
+        "max_finger_error_m": worst.position,
+        "max_tilt_deg": float(np.rad2deg(worst.tilt)),
+        "max_interpolation_error_m": worst.interpolation,
+        "min_hand_gap_m": worst.hand_gap,
         "max_velocity_ratio": float(np.max(ratio)) if ratio.size else 0.0,
     }
     if cfg.collision is not None:
         summary["min_link_distance_m"] = _check_collisions(robot, samples, qs, times)
     return summary
+
+
+def _check_limits(
+    sample: _Sample, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, names: list[str]
+) -> None:
+    """KinematicsError naming the first joint of point `q` outside its limits."""
+    bad = np.flatnonzero((q < lower - 1e-9) | (q > upper + 1e-9))
+    if bad.size:
+        j = bad[0]
+        raise KinematicsError(
+            f"{sample.label}: joint {names[j]} = {q[j]:.4f} outside its "
+            f"limits [{lower[j]:.4f}, {upper[j]:.4f}]"
+        )
+
+
+def _check_fingers(
+    sample: _Sample, fingers: dict[int, np.ndarray], tolerance: float, worst: _Worst
+) -> None:
+    """KinematicsError when a finger is farther than `tolerance` from its planned position."""
+    for f, planned in enumerate(sample.fingers):
+        err = float(np.linalg.norm(fingers[f] - planned))
+        worst.position = max(worst.position, err)
+        if err > tolerance:
+            raise KinematicsError(
+                f"{sample.label}: finger {f} is {err * 1e3:.2f} mm from its "
+                f"planned position (tolerance "
+                f"{tolerance * 1e3:.1f} mm)"
+            )
+
+
+def _check_hands(
+    robot: RobotModel, sample: _Sample, fingers: dict[int, np.ndarray], polygon, worst: _Worst
+) -> None:
+    """KinematicsError when an arm's fingers tilt too far from vertical (placements of the
+    last forward kinematics) or the grippers' footprints come closer than hand_clearance."""
+    tr = robot.cfg.trajectory
+    hands = []
+    for arm in robot.arms.values():
+        tilt = robot.tool_axis_tilt(arm)
+        worst.tilt = max(worst.tilt, tilt)
+        if tilt > tr.vertical_tolerance:
+            raise KinematicsError(
+                f"{sample.label}: {arm.name} fingers tilt "
+                f"{np.rad2deg(tilt):.2f} deg from vertical (tolerance "
+                f"{np.rad2deg(tr.vertical_tolerance):.1f} deg)"
+            )
+        i, j = arm.config.planner_fingers
+        hands.append(footprint(fingers[i][:2], fingers[j][:2], polygon))
+    gap = float(hands[0].distance(hands[1]))
+    worst.hand_gap = min(worst.hand_gap, gap)
+    if gap < robot.cfg.hand_clearance - 1e-9:
+        raise KinematicsError(
+            f"{sample.label}: the grippers' footprints are "
+            f"{gap * 1e3:.1f} mm apart, less than hand_clearance "
+            f"{robot.cfg.hand_clearance * 1e3:.1f} mm"
+        )
+
+
+def _check_midpoint(
+    robot: RobotModel, previous: _Sample, sample: _Sample, q_mid: np.ndarray, worst: _Worst
+) -> None:
+    """KinematicsError when the joint-space midpoint `q_mid` (full configuration) of two
+    points moves a finger farther than interpolation_tolerance from the straight segment
+    between them."""
+    tolerance = robot.cfg.trajectory.interpolation_tolerance
+    mid = robot.fingers_in_grasp(q_mid)
+    for f in range(len(sample.fingers)):
+        line = 0.5 * (previous.fingers[f] + sample.fingers[f])
+        err = float(np.linalg.norm(mid[f] - line))
+        worst.interpolation = max(worst.interpolation, err)
+        if err > tolerance:
+            raise KinematicsError(
+                f"{sample.label}: joint interpolation moves finger {f} "
+                f"{err * 1e3:.2f} mm off its straight segment"
+            )
 
 
 def _velocity_ratios(
@@ -373,35 +417,12 @@ def plan_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
             "certificate does not hold for this robot"
         )
     segments = _segments(wp, cfg)
-    idx = robot.joint_indices()
     v_max = velocity_limits(robot)
-    q_full = robot.seed_configuration()
-    samples: list[_Sample] = []
-    points: list[np.ndarray] = []
-    times: list[float] = []
-    t_end = 0.0
-    for n_seg, seg in enumerate(segments):
-        q_seg = []
-        for k, sample in enumerate(seg):
-            q_full = _solve_sample(robot, sample, q_full, fresh=(n_seg == 0 and k == 0))
-            q_seg.append(q_full[idx].copy())
-        q_seg = np.asarray(q_seg)
-        if n_seg == 0:
-            local = np.zeros(1)
-        else:
-            # prepend the segment's start (last point so far) to time the chords from it
-            q_with_start = np.vstack([points[-1], q_seg])
-            s = np.linspace(0.0, 1.0, len(q_with_start))
-            local = segment_times(q_with_start, s, v_max, cfg.trajectory.accel_time)[1:]
-        samples += seg
-        points += list(q_seg)
-        times += list(t_end + local)
-        t_end = times[-1]
-    qs, ts = np.asarray(points), np.asarray(times)
+    samples, qs, ts = _solve_points(robot, segments, v_max)
     summary = _check(robot, samples, qs, ts, v_max)
     summary.update(
         {
-            "points": len(points),
+            "points": len(qs),
             "duration_s": float(ts[-1]),
             "compute_time_s": time.perf_counter() - t0,
         }
@@ -419,3 +440,35 @@ def plan_joint_trajectory(plan: dict, cfg: RobotConfig | str) -> dict:
     out["robot"] = cfg.name
     out["kinematics"] = summary
     return out
+
+
+def _solve_points(
+    robot: RobotModel, segments: list[list[_Sample]], v_max: np.ndarray
+) -> tuple[list[_Sample], np.ndarray, np.ndarray]:
+    """Every sample solved by IK seeded with the previous one (the first from the robot's
+    seed configuration) and timed segment by segment within `v_max`: the samples, their
+    joint positions (joint_names order) and times from start."""
+    idx = robot.joint_indices()
+    q_full = robot.seed_configuration()
+    samples: list[_Sample] = []
+    points: list[np.ndarray] = []
+    times: list[float] = []
+    t_end = 0.0
+    for n_seg, seg in enumerate(segments):
+        q_seg = []
+        for k, sample in enumerate(seg):
+            q_full = _solve_sample(robot, sample, q_full, fresh=(n_seg == 0 and k == 0))
+            q_seg.append(q_full[idx].copy())
+        q_seg = np.asarray(q_seg)
+        if n_seg == 0:
+            local = np.zeros(1)
+        else:
+            # prepend the segment's start (last point so far) to time the chords from it
+            q_with_start = np.vstack([points[-1], q_seg])
+            s = np.linspace(0.0, 1.0, len(q_with_start))
+            local = segment_times(q_with_start, s, v_max, robot.cfg.trajectory.accel_time)[1:]
+        samples += seg
+        points += list(q_seg)
+        times += list(t_end + local)
+        t_end = times[-1]
+    return samples, np.asarray(points), np.asarray(times)
