@@ -91,7 +91,6 @@ def solve_arm_ik(
     q_pref = np.asarray(arm.config.preferred if preferred is None else preferred, float)
     q = np.array(q_seed, float)
     q[arm.q_idx] = np.clip(q[arm.q_idx], lo, hi)
-    eye6 = np.eye(6)
     best, best_it = np.inf, 0
     for it in range(s.max_iterations + 1):
         err, iMd = _tool_error(robot, arm, q, oMtarget)
@@ -112,26 +111,8 @@ def solve_arm_ik(
         # Levenberg-style damping grows with the error: big steps far away, exact near the goal.
         damping = s.damping + float(err @ err)
         posture = _posture_pull(s.posture_gain, size, q_pref, q[arm.q_idx], lo, hi)
-        # Active set: a joint at a limit whose step would push it further out is frozen and
-        # the step recomputed without it (plain clipping would fight the task forever).
-        free = np.ones(len(arm.q_idx), bool)
         q_arm = q[arm.q_idx]
-        for _ in range(len(free)):
-            dq = np.zeros(len(free))
-            jf = jac_err[:, free]
-            jac_damped = jf.T @ np.linalg.solve(jf @ jf.T + damping * eye6, eye6)
-            # The posture pull goes through the exact null-space projector: a damped one would
-            # leak it into the task and leave a steady-state error.
-            null = np.eye(int(free.sum())) - np.linalg.pinv(jf, rcond=1e-6) @ jf
-            dq[free] = -jac_damped @ err + null @ posture[free]
-            pushing_out = ((q_arm <= lo + 1e-12) & (dq < 0)) | ((q_arm >= hi - 1e-12) & (dq > 0))
-            blocked = free & pushing_out
-            if not blocked.any():
-                break
-            free &= ~blocked
-        biggest = float(np.max(np.abs(dq)))
-        if biggest > s.max_step:
-            dq *= s.max_step / biggest
+        dq = _limited_step(jac_err, err, damping, posture, q_arm, lo, hi, s.max_step)
         q[arm.q_idx] = np.clip(q_arm + dq, lo, hi)
     return _failure(
         arm,
@@ -143,6 +124,42 @@ def solve_arm_ik(
         rot_err,
         f"IK did not converge in {s.max_iterations} iterations",
     )
+
+
+def _limited_step(
+    jac_err: np.ndarray,
+    err: np.ndarray,
+    damping: float,
+    posture: np.ndarray,
+    q_arm: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    max_step: float,
+) -> np.ndarray:
+    """One IK step of the arm's joints: damped least squares on the task error `err`
+    (Jacobian `jac_err`) plus the null-space `posture` pull, without the joints at a limit
+    that the step would push further out, scaled down to at most `max_step` per joint."""
+    eye6 = np.eye(6)
+    # Active set: a joint at a limit whose step would push it further out is frozen and
+    # the step recomputed without it (plain clipping would fight the task forever).
+    free = np.ones(len(q_arm), bool)
+    for _ in range(len(free)):
+        dq = np.zeros(len(free))
+        jf = jac_err[:, free]
+        jac_damped = jf.T @ np.linalg.solve(jf @ jf.T + damping * eye6, eye6)
+        # The posture pull goes through the exact null-space projector: a damped one would
+        # leak it into the task and leave a steady-state error.
+        null = np.eye(int(free.sum())) - np.linalg.pinv(jf, rcond=1e-6) @ jf
+        dq[free] = -jac_damped @ err + null @ posture[free]
+        pushing_out = ((q_arm <= lo + 1e-12) & (dq < 0)) | ((q_arm >= hi - 1e-12) & (dq > 0))
+        blocked = free & pushing_out
+        if not blocked.any():
+            break
+        free &= ~blocked
+    biggest = float(np.max(np.abs(dq)))
+    if biggest > max_step:
+        dq *= max_step / biggest
+    return dq
 
 
 def _failure(
