@@ -120,61 +120,83 @@ def write_comparison_figure(
     fig = plt.figure(figsize=(13, 7))
     grid = fig.add_gridspec(2, 3, width_ratios=[1.2, 1.0, 1.0])
     ax0 = fig.add_subplot(grid[:, 0])
-    _draw_poses(ax0, pieces, initial_poses, "0.5", 0.3)
-    _draw_poses(ax0, pieces, [np.zeros(3)], "purple", 1.0, lw=1.4)
-    ax0.set_title(f"{len(initial_poses)} initial poses sampled in Q0", fontsize=10)
-    lo, hi = _limits(pieces, initial_poses, [o.waypoints for o in outcomes])
-    ax0.set_xlim(lo[0], hi[0])
-    ax0.set_ylim(lo[1], hi[1])
-    colors = {0: "tab:blue", 1: "tab:red"}
+    lo, hi = _initial_axes(ax0, pieces, initial_poses, outcomes)
     order = list(range(len(outcomes)))[::-1]  # baseline on top, as in the paper
     for row, k in enumerate(order):
-        outcome = outcomes[k]
         ax = fig.add_subplot(grid[row, 1], sharex=ax0, sharey=ax0)
-        _draw_poses(ax, pieces, [t.final_pose for t in outcome.trials], "0.3", 0.3)
-        _draw_poses(ax, pieces, [np.zeros(3)], "purple", 0.9, lw=1.0)
-        _draw_fingers(ax, outcome.waypoints, finger_radius, colors.get(k, "tab:green"))
-        s = outcome.summary()
-        centres = np.array([t.final_pose[:2] for t in outcome.trials]) * 100
-        off = int(np.sum(np.any((centres < lo) | (centres > hi), axis=1)))
-        ax.set_title(
-            f"{outcome.name}: final poses, {s['success_rate'] * 100:.0f}% within "
-            f"2 mm / 1°" + (f", {off} off the plot" if off else ""),
-            fontsize=9,
-        )
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [cm]")
+        _final_axes(ax, pieces, finger_radius, outcomes[k], _outcome_color(k), (lo, hi))
     ax0.set_aspect("equal")
     ax0.set_xlabel("x [cm]")
     ax0.set_ylabel("y [cm]")
-    axe = fig.add_subplot(grid[:, 2])
-    data = [np.maximum(outcomes[k].errors["l1"], ERROR_FLOOR) for k in order]
-    labels = [outcomes[k].name.replace(" ", "\n", 1) for k in order]
-    axe.boxplot(data, tick_labels=labels, showfliers=False)
-    for pos, (k, d) in enumerate(zip(order, data, strict=True)):
-        jitter = np.random.default_rng(k).uniform(-0.15, 0.15, len(d))
-        axe.plot(
-            np.full(len(d), pos + 1) + jitter,
-            d,
-            ".",
-            ms=4,
-            alpha=0.5,
-            color=colors.get(k, "tab:green"),
-        )
-    axe.axhline(3.0, color="0.5", ls=":", lw=1)  # 2 mm + 1 deg: just above success
-    axe.set_yscale("log")
-    axe.set_ylabel("final-pose error |dx| + |dy| [mm] + |dθ| [deg]")
-    medians = ", ".join(
-        f"{outcomes[k].name.split()[0]} {np.median(outcomes[k].errors['l1']):.2g}" for k in order
-    )
-    axe.set_title(
-        f"L1 error; median {medians}\n(floor {ERROR_FLOOR:g}; dotted: 2 mm + 1°)", fontsize=8
-    )
+    _error_axes(fig.add_subplot(grid[:, 2]), outcomes, order)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _outcome_color(k: int) -> str:
+    """Colour of outcomes[k]: the certified strategy (first) blue, the baseline red."""
+    return {0: "tab:blue", 1: "tab:red"}.get(k, "tab:green")
+
+
+def _initial_axes(ax, pieces, initial_poses, outcomes) -> tuple[np.ndarray, np.ndarray]:
+    """Fig. 13 left: the initial poses and the goal, on limits that hold every strategy's
+    fingers too (returned: the final-pose panels share them)."""
+    _draw_poses(ax, pieces, initial_poses, "0.5", 0.3)
+    _draw_poses(ax, pieces, [np.zeros(3)], "purple", 1.0, lw=1.4)
+    ax.set_title(f"{len(initial_poses)} initial poses sampled in Q0", fontsize=10)
+    lo, hi = _limits(pieces, initial_poses, [o.waypoints for o in outcomes])
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    return lo, hi
+
+
+def _final_axes(ax, pieces, finger_radius, outcome: StrategyOutcome, color, limits) -> None:
+    """Fig. 13 middle, one strategy: its final poses over the goal and its fingers; the
+    title counts the poses whose centre lies outside the shared `limits` (lo, hi)."""
+    lo, hi = limits
+    _draw_poses(ax, pieces, [t.final_pose for t in outcome.trials], "0.3", 0.3)
+    _draw_poses(ax, pieces, [np.zeros(3)], "purple", 0.9, lw=1.0)
+    _draw_fingers(ax, outcome.waypoints, finger_radius, color)
+    s = outcome.summary()
+    centres = np.array([t.final_pose[:2] for t in outcome.trials]) * 100
+    off = int(np.sum(np.any((centres < lo) | (centres > hi), axis=1)))
+    ax.set_title(
+        f"{outcome.name}: final poses, {s['success_rate'] * 100:.0f}% within "
+        f"2 mm / 1°" + (f", {off} off the plot" if off else ""),
+        fontsize=9,
+    )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [cm]")
+
+
+def _error_axes(ax, outcomes: list[StrategyOutcome], order: list[int]) -> None:
+    """Fig. 13 right: each strategy's L1 final-pose errors, box plot and jittered points
+    (seeded per strategy, so the figure is reproducible), on a log axis."""
+    data = [np.maximum(outcomes[k].errors["l1"], ERROR_FLOOR) for k in order]
+    labels = [outcomes[k].name.replace(" ", "\n", 1) for k in order]
+    ax.boxplot(data, tick_labels=labels, showfliers=False)
+    for pos, (k, d) in enumerate(zip(order, data, strict=True)):
+        jitter = np.random.default_rng(k).uniform(-0.15, 0.15, len(d))
+        ax.plot(
+            np.full(len(d), pos + 1) + jitter,
+            d,
+            ".",
+            ms=4,
+            alpha=0.5,
+            color=_outcome_color(k),
+        )
+    ax.axhline(3.0, color="0.5", ls=":", lw=1)  # 2 mm + 1 deg: just above success
+    ax.set_yscale("log")
+    ax.set_ylabel("final-pose error |dx| + |dy| [mm] + |dθ| [deg]")
+    medians = ", ".join(
+        f"{outcomes[k].name.split()[0]} {np.median(outcomes[k].errors['l1']):.2g}" for k in order
+    )
+    ax.set_title(
+        f"L1 error; median {medians}\n(floor {ERROR_FLOOR:g}; dotted: 2 mm + 1°)", fontsize=8
+    )
 
 
 def write_benchmark_figure(path: str | Path, panels: list[tuple]) -> None:
