@@ -29,7 +29,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/plotting/plan_figure.py:_workspace_panel",
     "certgrasp_ros/planner/attempt.py:try_candidate",
     "certgrasp_ros/planner/model.py:add_convergence",
-    "certgrasp_ros/simulation/mujoco_scene.py:scene_xml",
 }
 
 

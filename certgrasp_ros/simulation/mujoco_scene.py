@@ -79,35 +79,9 @@ def scene_xml(
     c, rho = props.centroid, props.radius_of_gyration
     mass = options.damping * options.inertia_time
     inertia = mass * rho * rho
-    mu = options.finger_friction
-    condim = 1 if mu == 0 else 3
-    friction = f"{max(mu, 0.0):.6g} 0 0"
-    solref = f"{options.contact_time:.6g} 1"
-    contact = f'condim="{condim}" friction="{friction}" solref="{solref}" solimp="0.99 0.99 0.001"'
-    meshes, geoms = [], []
-    for i, piece in enumerate(pieces):
-        v = np.asarray(piece, dtype=float) - c
-        meshes.append(f'<mesh name="piece{i}" vertex="{_mesh_vertices(v, options.height)}"/>')
-        geoms.append(
-            f'<geom name="piece{i}" type="mesh" mesh="piece{i}" {contact} '
-            'contype="1" conaffinity="2" rgba="0.6 0.4 0.8 1"/>'
-        )
-    half = options.height
-    body_z, geom_z, lift = options.height / 2, 0.0, ""
-    if options.vertical_fingers:
-        body_z, geom_z = 0.0, half
-        lift = '<joint name="finger{k}_z" type="slide" axis="0 0 1"/>'
-    fingers = [
-        f'<body name="finger{k}" pos="0 0 {body_z:.6g}">'
-        f'<joint name="finger{k}_x" type="slide" axis="1 0 0"/>'
-        f'<joint name="finger{k}_y" type="slide" axis="0 1 0"/>'
-        + lift.format(k=k)
-        + f'<geom name="finger{k}" type="cylinder" pos="0 0 {geom_z:.6g}" '
-        f'size="{finger_radius:.9g} {half:.6g}" '
-        f'mass="{FINGER_MASS:.6g}" {contact} contype="2" conaffinity="1" '
-        'rgba="0.2 0.4 0.9 1"/></body>'
-        for k in range(n_fingers)
-    ]
+    contact = _contact_attributes(options)
+    meshes, geoms = _object_pieces(pieces, c, contact, options)
+    fingers = _finger_bodies(finger_radius, n_fingers, contact, options)
     damp_t, damp_r = options.damping, options.damping * rho * rho
     return f"""<mujoco model="certgrasp_trial">
   <compiler angle="radian"/>
@@ -126,6 +100,56 @@ def scene_xml(
     {"".join(fingers)}
   </worldbody>
 </mujoco>"""
+
+
+def _contact_attributes(options: SceneOptions) -> str:
+    """Contact attributes shared by the object's and the fingers' geoms: frictionless
+    (condim 1) unless the fingers have friction, soft constraints with the contact time."""
+    mu = options.finger_friction
+    condim = 1 if mu == 0 else 3
+    friction = f"{max(mu, 0.0):.6g} 0 0"
+    solref = f"{options.contact_time:.6g} 1"
+    return f'condim="{condim}" friction="{friction}" solref="{solref}" solimp="0.99 0.99 0.001"'
+
+
+def _object_pieces(
+    pieces: list, centroid: np.ndarray, contact: str, options: SceneOptions
+) -> tuple[list[str], list[str]]:
+    """One extruded convex mesh asset and one geom per piece, in the body frame at the
+    `centroid`."""
+    meshes, geoms = [], []
+    for i, piece in enumerate(pieces):
+        v = np.asarray(piece, dtype=float) - centroid
+        meshes.append(f'<mesh name="piece{i}" vertex="{_mesh_vertices(v, options.height)}"/>')
+        geoms.append(
+            f'<geom name="piece{i}" type="mesh" mesh="piece{i}" {contact} '
+            'contype="1" conaffinity="2" rgba="0.6 0.4 0.8 1"/>'
+        )
+    return meshes, geoms
+
+
+def _finger_bodies(
+    finger_radius: float, n_fingers: int, contact: str, options: SceneOptions
+) -> list[str]:
+    """The fingers' bodies: cylinders twice the object's height on slide joints in x and y,
+    centred at half its height so that only their sides touch it; with `vertical_fingers`
+    also on a slide in z, the cylinder standing on the body origin (the finger tip)."""
+    half = options.height
+    body_z, geom_z, lift = options.height / 2, 0.0, ""
+    if options.vertical_fingers:
+        body_z, geom_z = 0.0, half
+        lift = '<joint name="finger{k}_z" type="slide" axis="0 0 1"/>'
+    return [
+        f'<body name="finger{k}" pos="0 0 {body_z:.6g}">'
+        f'<joint name="finger{k}_x" type="slide" axis="1 0 0"/>'
+        f'<joint name="finger{k}_y" type="slide" axis="0 1 0"/>'
+        + lift.format(k=k)
+        + f'<geom name="finger{k}" type="cylinder" pos="0 0 {geom_z:.6g}" '
+        f'size="{finger_radius:.9g} {half:.6g}" '
+        f'mass="{FINGER_MASS:.6g}" {contact} contype="2" conaffinity="1" '
+        'rgba="0.2 0.4 0.9 1"/></body>'
+        for k in range(n_fingers)
+    ]
 
 
 @dataclass
