@@ -26,7 +26,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/cli/experiment.py:_one_run",
     "certgrasp_ros/cli/experiment.py:_run",
     "certgrasp_ros/cli/compare.py:main",
-    "certgrasp_ros/plotting/plan_figure.py:_workspace_panel",
     "certgrasp_ros/planner/attempt.py:try_candidate",
     "certgrasp_ros/planner/model.py:add_convergence",
 }

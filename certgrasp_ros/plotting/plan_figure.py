@@ -60,22 +60,41 @@ def _workspace_panel(
 ) -> None:
     """Left: the object at the goal over its Q0 samples, the gripper footprints and the
     finger paths coloured by time."""
-    import matplotlib.pyplot as plt
-    from matplotlib.collections import LineCollection
-    from matplotlib.patches import Circle
+    _draw_samples(ax, pieces, samples)
+    for piece in pieces:
+        ax.fill(piece[:, 0], piece[:, 1], color="#f3d9e6", zorder=2)
+    _outline(ax, pieces, color="#7a1f5c", lw=2.2, zorder=3)
+    _draw_footprints(ax, footprints or [])
+    _draw_finger_paths(ax, finger_radius, wp)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_title(
+        "workspace: goal (bold), Q0 samples (grey), finger paths (colour = time)"
+        + (
+            ",\ngripper footprints at every waypoint (orange right, green left)"
+            if footprints
+            else ""
+        ),
+        fontsize=9,
+    )
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
 
-    n_t, n_f = wp.shape[:2]
-    cmap = plt.get_cmap("viridis")
+
+def _draw_samples(ax, pieces: list[np.ndarray], samples: np.ndarray) -> None:
+    """The object's outline at every sampled initial pose (x, y, θ), light grey."""
     for q in samples:
         c, s = math.cos(q[2]), math.sin(q[2])
         rot = np.array([[c, -s], [s, c]])
         for piece in pieces:
             ring = np.vstack([piece, piece[:1]]) @ rot.T + q[:2]
             ax.plot(ring[:, 0], ring[:, 1], color="0.75", lw=0.5, zorder=1)
-    for piece in pieces:
-        ax.fill(piece[:, 0], piece[:, 1], color="#f3d9e6", zorder=2)
-    _outline(ax, pieces, color="#7a1f5c", lw=2.2, zorder=3)
-    for t, hands in enumerate(footprints or []):
+
+
+def _draw_footprints(ax, footprints: list[list[np.ndarray]]) -> None:
+    """Each gripper's footprint at every waypoint (orange the first gripper, green the
+    second), bold at the last one."""
+    for t, hands in enumerate(footprints):
         for k, poly in enumerate(hands):
             ring = np.vstack([poly, poly[:1]])
             ax.plot(
@@ -86,6 +105,17 @@ def _workspace_panel(
                 alpha=0.9,
                 zorder=3,
             )
+
+
+def _draw_finger_paths(ax, finger_radius: float, wp: np.ndarray) -> None:
+    """Every finger's path over the waypoints `wp` (time steps, fingers, 2), coloured by
+    time, with its disc (a dot for point fingers) and number at the end."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Circle
+
+    n_t, n_f = wp.shape[:2]
+    cmap = plt.get_cmap("viridis")
     for i in range(n_f):
         pts = wp[:, i, :]
         if n_t > 1:
@@ -102,19 +132,6 @@ def _workspace_panel(
         else:
             ax.plot(*end, "o", color="#2b6cb0", mec="k", ms=6, zorder=6)
         ax.annotate(str(i + 1), end, textcoords="offset points", xytext=(6, 6), fontsize=9)
-    ax.set_aspect("equal")
-    ax.autoscale_view()
-    ax.set_title(
-        "workspace: goal (bold), Q0 samples (grey), finger paths (colour = time)"
-        + (
-            ",\ngripper footprints at every waypoint (orange right, green left)"
-            if footprints
-            else ""
-        ),
-        fontsize=9,
-    )
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
 
 
 def _slice_panel(ax, cert: dict, slice_data: dict | None) -> None:
