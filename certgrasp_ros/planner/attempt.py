@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -32,6 +32,8 @@ class Attempt:
     solve_time_s: float
     certified: bool = False
     loop: tuple[int, ...] = ()
+    # seconds per stage ("build", "milp", "polish", "verify"): where an attempt's time goes
+    stages: dict[str, float] = field(default_factory=dict)
 
 
 def run_attempt(
@@ -81,6 +83,7 @@ def try_candidate(
     """The MILP, its QP polish and the verifier for one model; (Attempt, None) when the MILP
     has no answer."""
     t0 = time.perf_counter()
+    stages: dict[str, float] = {}
     model = build_miqp1(om, schedule, cand, model_options, loop)
     if options.gripper_constraints is not None:
         from certgrasp_ros.planner.gripper_constraints import add_gripper_constraints, near_sectors
@@ -89,10 +92,18 @@ def try_candidate(
         sectors = getattr(cand, "yaw_indices", ())  # the final grasp's, from the filter
         add_gripper_constraints(model, near_sectors(gc, sectors) if sectors else gc)
     prog = model.program
+    stages["build"] = time.perf_counter() - t0
     milp = solve(prog, solver=options.solver, time_limit=max(time_limit - 0.3, 0.5))
+    stages["milp"] = time.perf_counter() - t0 - stages["build"]
     if not milp.success:
         return Attempt(
-            cand.facets, milp.status, f"MILP {milp.status}", time.perf_counter() - t0, False, loop
+            cand.facets,
+            milp.status,
+            f"MILP {milp.status}",
+            time.perf_counter() - t0,
+            False,
+            loop,
+            stages,
         ), None
     fixed = {int(i): float(milp.x[i]) for b in prog.blocks.values() if b.binary for i in b.indices}
     qp_solver = "highs" if options.solver == "bonmin" else options.solver
@@ -104,25 +115,37 @@ def try_candidate(
         quadratic=True,
     )
     waypoints = model.waypoints_cm(qp.x if qp.success else milp.x) / CM
+    stages["polish"] = time.perf_counter() - t0 - stages["build"] - stages["milp"]
     stats = _solver_stats(options, milp, qp, qp_solver, prog, waypoints, cand, loop)
     certificate, certified, reason = None, False, ""
     if options.verify:
-        certificate = _verify(obj, radius, waypoints, options)
-        certified = bool(certificate.get("certified"))
-        if not certified and qp.success:
-            raw, raw_certificate = _unpolished(obj, radius, model, milp, options)
-            if raw_certificate.get("certified"):
-                waypoints, certificate, certified = raw, raw_certificate, True
-                stats.update(cost=trajectory_cost(raw), trajectory="milp")
-        if not certified:
-            reason = "verifier rejected the plan: " + "; ".join(
-                certificate.get("reasons") or ["no reason given"]
-            )
+        waypoints, certificate, certified, reason = _certify(
+            obj, radius, model, milp, qp, waypoints, stats, options
+        )
     elapsed = time.perf_counter() - t0
+    stages["verify"] = elapsed - stages["build"] - stages["milp"] - stages["polish"]
     return (
-        Attempt(cand.facets, milp.status, reason, elapsed, certified, loop),
+        Attempt(cand.facets, milp.status, reason, elapsed, certified, loop, stages),
         (waypoints, certificate, stats),
     )
+
+
+def _certify(obj, radius: float, model, milp, qp, waypoints, stats: dict, options):
+    """(waypoints, certificate, certified, reason): the verifier's word on the polished
+    trajectory, else on the MILP's own (`stats` then names it)."""
+    certificate = _verify(obj, radius, waypoints, options)
+    certified = bool(certificate.get("certified"))
+    if not certified and qp.success:
+        raw, raw_certificate = _unpolished(obj, radius, model, milp, options)
+        if raw_certificate.get("certified"):
+            waypoints, certificate, certified = raw, raw_certificate, True
+            stats.update(cost=trajectory_cost(raw), trajectory="milp")
+    reason = ""
+    if not certified:
+        reason = "verifier rejected the plan: " + "; ".join(
+            certificate.get("reasons") or ["no reason given"]
+        )
+    return waypoints, certificate, certified, reason
 
 
 def _unpolished(obj, radius: float, model, milp, options: PlanOptions):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -61,6 +61,9 @@ class PlanResult:
     time_to_certified_s: float | None
     total_time_s: float
     finger_radius: float
+    # seconds before the first attempt: "final_grasps" (candidates and the grippers'
+    # filter), "lanes" (loop orders and ranking); each attempt has its own stages
+    prep: dict[str, float] = field(default_factory=dict)
 
     def plan_dict(self, obj) -> dict:
         """The plan file (plan_file.py) for this result."""
@@ -121,15 +124,21 @@ def plan_grasp(obj, options: PlanOptions) -> PlanResult:
         return _failed(str(exc), [], t_start, options, None)
     om = build_object_model(obj, radius)
     candidates = _final_grasps(om, options, radius, t_start)
+    prep = {"final_grasps": time.perf_counter() - t_start}
     if isinstance(candidates, str):
-        return _failed(candidates, [], t_start, options, radius)
-    jobs = Lanes(
-        attempt_lanes(om, candidates, options, t_start),
-        lambda cand, loop, level, variant: attempt_args(
-            obj, om, cand, loop, level, variant, options, radius, t_start
-        ),
-    )
-    return _run_lanes(jobs, options, t_start, radius)
+        res = _failed(candidates, [], t_start, options, radius)
+    else:
+        lanes = attempt_lanes(om, candidates, options, t_start)
+        prep["lanes"] = time.perf_counter() - t_start - prep["final_grasps"]
+        jobs = Lanes(
+            lanes,
+            lambda cand, loop, level, variant: attempt_args(
+                obj, om, cand, loop, level, variant, options, radius, t_start
+            ),
+        )
+        res = _run_lanes(jobs, options, t_start, radius)
+    res.prep = prep
+    return res
 
 
 def _final_grasps(om, options: PlanOptions, radius: float, t_start: float) -> list | str:
