@@ -47,3 +47,33 @@ def test_the_stage_benchmark_adds_the_stages_up_to_the_wall_time(monkeypatch):
     assert parts == pytest.approx(row["wall_s"])
     assert 0.0 <= row["other"] < row["wall_s"]
     assert "| square | yes |" in bench.table([row])
+
+
+@pytest.mark.slow
+def test_the_same_request_gives_the_same_plan_in_fresh_processes(tmp_path):
+    """Two `certgrasp plan` processes with different hash seeds (set and dict orders of
+    hashed keys differ between them) and two workers return the same plan file, timings
+    aside: nothing in the model or the answer's choice depends on an iteration order."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    plans = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"plan_{seed}.json"
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        cmd = [sys.executable, "-m", "certgrasp_ros.cli.main", "plan", "square", "--theta", "10"]
+        done = subprocess.run(cmd + ["--out", str(out)], env=env, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        plans.append(json.loads(out.read_text()))
+
+    def timeless(value):
+        if isinstance(value, dict):
+            return {k: timeless(v) for k, v in value.items() if not k.endswith("time_s")}
+        if isinstance(value, list):
+            return [timeless(v) for v in value]
+        return value
+
+    assert timeless(plans[0]) == timeless(plans[1])
+    assert plans[0]["certificate"]["certified"] is True
