@@ -24,4 +24,13 @@ class PlanOptions:
     gripper_constraints: object | None = None  # planner.gripper_constraints.GripperConstraints
     verify: bool = True
     verify_options: dict = field(default_factory=dict)
-    workers: int = field(default_factory=lambda: min(2, os.cpu_count() or 1))  # attempts at once
+    workers: int = field(default_factory=lambda: available_cores())  # attempts at once
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity, which a container or `taskset`
+    narrows), the planner's default number of attempts at once."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # no affinity on this platform
+        return max(1, os.cpu_count() or 1)
