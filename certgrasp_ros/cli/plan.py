@@ -19,9 +19,13 @@ import json
 import os
 import sys
 import time
+from typing import TYPE_CHECKING
 
 from certgrasp_ros import api
 from certgrasp_ros.api import WIDEST_FIRST
+
+if TYPE_CHECKING:  # the help must not import CasADi
+    from certgrasp_ros.planner import PlanOptions
 
 # Seconds the planner lets running MIPs overrun --time-limit (planner/solve.py's
 # OVERRUN_GRACE; a copy, as the help must not import CasADi; a test keeps them equal).
@@ -80,8 +84,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from certgrasp_ros.geometry.objects import load_object
-    from certgrasp_ros.planner import PlanOptions
-    from certgrasp_ros.verifier.certificate import parse_q0_box
 
     t0 = time.perf_counter()
     if args.out:  # before planning: a bad --out must not cost a plan
@@ -89,8 +91,31 @@ def main(args: argparse.Namespace) -> int:
 
         check_output_file(args.out, "--out")
     obj = load_object(args.object)
+    outcome = api.plan(obj, _options(args), theta_deg=args.theta, robot=args.robot)
+    elapsed = time.perf_counter() - t0  # every range tried
+    out, write_error = args.out, None
+    if args.out and outcome.result.waypoints is not None:
+        out, write_error = _save(outcome.plan, args.out, obj.name)
+    if args.json:
+        print(json.dumps(_json_report(outcome, elapsed, out), indent=2))
+    elif outcome.certified:
+        _print_certified(obj.name, outcome, elapsed, out)
+    else:
+        _print_not_certified(outcome)
+    if write_error:
+        print(f"certgrasp plan: error: {write_error}", file=sys.stderr)
+        return 2
+    return 1 if not outcome.certified else 0
+
+
+def _options(args: argparse.Namespace) -> PlanOptions:
+    """The planner's options from the command line; --q0 is parsed against the range
+    planned first (the widest without --theta), as the box's rotation must lie within it."""
+    from certgrasp_ros.planner import PlanOptions
+    from certgrasp_ros.verifier.certificate import parse_q0_box
+
     q0 = parse_q0_box(args.q0, WIDEST_FIRST[0] if args.theta is None else args.theta)
-    options = PlanOptions(
+    return PlanOptions(
         fingers=args.fingers,
         steps=args.steps,
         finger_radius=args.finger_radius,
@@ -98,66 +123,61 @@ def main(args: argparse.Namespace) -> int:
         time_limit=args.time_limit,
         q0_box=q0,
     )
-    outcome = api.plan(obj, options, theta_deg=args.theta, robot=args.robot)
-    result, plan = outcome.result, outcome.plan
-    certified, reason, theta = outcome.certified, outcome.reason, outcome.theta_deg
-    elapsed = time.perf_counter() - t0  # every range tried
-    out, write_error = args.out, None
-    if args.out and result.waypoints is not None:
-        out, write_error = _save(plan, args.out, obj.name)
-    if args.json:
-        print(
-            json.dumps(
-                {
-                    "certified": certified,
-                    "reason": reason,
-                    "theta_deg": theta,
-                    "wider_ranges_not_certified": outcome.wider_failures,
-                    "solver": result.solver,
-                    "certificate": result.certificate,
-                    "time_to_certified_s": elapsed if certified else None,
-                    "total_time_s": elapsed,
-                    "out": out,
-                    "attempts": [
-                        {
-                            "final_facets": list(a.candidate),
-                            "loop": list(a.loop),
-                            "status": a.status,
-                            "reason": a.reason,
-                            "time_s": round(a.solve_time_s, 3),
-                        }
-                        for a in result.attempts
-                    ],
-                },
-                indent=2,
-            )
-        )
-    elif certified:
-        from certgrasp_ros.plan_file import q0_theta_text
 
+
+def _json_report(outcome: api.PlanOutcome, elapsed: float, out: str | None) -> dict:
+    """The --json document: the verdict, the certificate and every MIP attempt, so a
+    script sees why a plan was or was not certified without parsing text."""
+    result, certified = outcome.result, outcome.certified
+    return {
+        "certified": certified,
+        "reason": outcome.reason,
+        "theta_deg": outcome.theta_deg,
+        "wider_ranges_not_certified": outcome.wider_failures,
+        "solver": result.solver,
+        "certificate": result.certificate,
+        "time_to_certified_s": elapsed if certified else None,
+        "total_time_s": elapsed,
+        "out": out,
+        "attempts": [
+            {
+                "final_facets": list(a.candidate),
+                "loop": list(a.loop),
+                "status": a.status,
+                "reason": a.reason,
+                "time_s": round(a.solve_time_s, 3),
+            }
+            for a in result.attempts
+        ],
+    }
+
+
+def _print_certified(name: str, outcome: api.PlanOutcome, elapsed: float, out: str | None) -> None:
+    """One summary line on stdout, then the wider ranges that did not certify, so the
+    user sees what the answer cost and why it is not wider."""
+    from certgrasp_ros.plan_file import q0_theta_text
+
+    solver = outcome.result.solver
+    print(
+        f"{name}: CERTIFIED at ±{outcome.theta_deg:g}° in {elapsed:.2f} s "
+        f"(MIP {solver['solve_time_s']:.2f} s, {solver['binaries']} "
+        f"binaries, {solver['constraints']} constraints; cost "
+        f"{solver['cost']:.3e} m^2); {q0_theta_text(outcome.result.certificate['q0'])}"
+        + (f"; wrote {out}" if out else "")
+    )
+    for failed in outcome.wider_failures:
+        print(f"  not certified at ±{failed['theta_deg']:g}°: {failed['reason']}")
+
+
+def _print_not_certified(outcome: api.PlanOutcome) -> None:
+    """The reason of every range tried, on stderr: no certified plan is a failure."""
+    for failed in outcome.wider_failures:
         print(
-            f"{obj.name}: CERTIFIED at ±{theta:g}° in {elapsed:.2f} s "
-            f"(MIP {result.solver['solve_time_s']:.2f} s, {result.solver['binaries']} "
-            f"binaries, {result.solver['constraints']} constraints; cost "
-            f"{result.solver['cost']:.3e} m^2); {q0_theta_text(result.certificate['q0'])}"
-            + (f"; wrote {out}" if out else "")
+            f"certgrasp plan: not certified at ±{failed['theta_deg']:g}°: {failed['reason']}",
+            file=sys.stderr,
         )
-        for failed in outcome.wider_failures:
-            print(f"  not certified at ±{failed['theta_deg']:g}°: {failed['reason']}")
-    if not certified:
-        if not args.json:
-            for failed in outcome.wider_failures:
-                print(
-                    f"certgrasp plan: not certified at ±{failed['theta_deg']:g}°: "
-                    f"{failed['reason']}",
-                    file=sys.stderr,
-                )
-            at = f" at ±{theta:g}°" if outcome.posed_a_mip else ""  # else no range was tried
-            print(f"certgrasp plan: not certified{at}: {reason}", file=sys.stderr)
-    if write_error:
-        print(f"certgrasp plan: error: {write_error}", file=sys.stderr)
-        return 2
-    return 1 if not certified else 0
+    at = f" at ±{outcome.theta_deg:g}°" if outcome.posed_a_mip else ""  # else no range was tried
+    print(f"certgrasp plan: not certified{at}: {outcome.reason}", file=sys.stderr)
 
 
 def _save(plan: dict, path: str, name: str) -> tuple[str | None, str | None]:
