@@ -90,19 +90,41 @@ def run_batch(
     existing = read_existing(out_dir) if options.resume else None
     rows = dict(existing.rows) if existing else {}
     writer = ResultsWriter(out_dir)
-    names = [entry.name for entry in entries]
     todo = [entry for entry in entries if entry.name not in rows]
-    for entry in todo:
-        if entry.obj is None:  # bad object: its row now, no worker needed
-            rows[entry.name] = writer.write(
-                failure(entry.name, entry.error, theta_deg=options.theta_deg), ""
-            )
-    jobs = [(entry.name, entry.obj) for entry in todo if entry.obj is not None]
-    skipped = len(entries) - len(todo)
+    jobs = _write_bad_objects(todo, rows, writer, options.theta_deg)
     bar = _progress(len(entries), len(entries) - len(jobs), options.progress)
-    interrupted = False
     t0 = time.perf_counter()
-    planned = 0
+    planned, interrupted = _plan_jobs(jobs, settings, options, job_fn, rows, writer, bar)
+    elapsed = time.perf_counter() - t0
+    return _summary(
+        [entry.name for entry in entries],
+        rows,
+        planned,
+        elapsed,
+        runner,
+        len(entries) - len(todo),
+        existing.dropped if existing else 0,
+        interrupted,
+        out_dir / RESULTS,
+    )
+
+
+def _write_bad_objects(todo, rows: dict, writer: ResultsWriter, theta_deg: float | None) -> list:
+    """Write the row of each object that failed to load (no worker is needed to know it
+    fails) and return the (name, object) jobs left to plan."""
+    for entry in todo:
+        if entry.obj is None:
+            rows[entry.name] = writer.write(
+                failure(entry.name, entry.error, theta_deg=theta_deg), ""
+            )
+    return [(entry.name, entry.obj) for entry in todo if entry.obj is not None]
+
+
+def _plan_jobs(jobs, settings, options, job_fn, rows, writer, bar) -> tuple[int, bool]:
+    """Plan `jobs` locally or as Ray tasks and write each result as it arrives, so an
+    interrupted batch keeps what it finished; (objects planned, interrupted). The workers
+    or tasks are stopped, and the writer and the bar closed, however the run ends."""
+    planned, interrupted = 0, False
     previous_term = _sigterm_as_interrupt()
     results = None
     try:
@@ -130,18 +152,7 @@ def run_batch(
             signal.signal(signal.SIGTERM, previous_term)
         writer.close()
         bar.close()
-    elapsed = time.perf_counter() - t0
-    return _summary(
-        names,
-        rows,
-        planned,
-        elapsed,
-        runner,
-        skipped,
-        existing.dropped if existing else 0,
-        interrupted,
-        out_dir / RESULTS,
-    )
+    return planned, interrupted
 
 
 def _settings(options: BatchOptions) -> tuple[JobSettings, str]:
