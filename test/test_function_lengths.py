@@ -20,7 +20,6 @@ _spec.loader.exec_module(long_functions)
 ELSEWHERE: set[str] = {
     "certgrasp_ros/perception/tag_edges.py:refine_tag_corners",
     "certgrasp_ros/planner/solve.py:plan_grasp",
-    "certgrasp_ros/cli/bench.py:main",
     "certgrasp_ros/robot/model.py:RobotModel._arm",
     "certgrasp_ros/planner/program.py:solve",
     "certgrasp_ros/robot/joint_trajectory.py:_check",

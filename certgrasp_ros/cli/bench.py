@@ -164,13 +164,37 @@ def run_object(
 
 
 def main(args: argparse.Namespace) -> int:
+    plot, q0_box, names = _checked_inputs(args)
+    results = []
+    for name in names:
+        row = run_object(
+            name, args.theta, args.time_limit, args.simulate, args.robot, q0_box, args.fingers
+        )
+        results.append(row)
+        if not args.json:
+            print(_row_text(row), flush=True)
+    out = _report(args, results)
+    if plot:
+        from certgrasp_ros.file_io import write_with
+
+        write_with(plot, lambda path: write_plot(results, path, args.theta), what="--plot")
+    if args.json:
+        print(json.dumps(out))
+    else:
+        _print_summary(args, out)
+    return 0
+
+
+def _checked_inputs(args: argparse.Namespace) -> tuple[str | None, tuple | None, list[str]]:
+    """(plot file or None, Q0 box or None, object names), every option checked before
+    planning: a bad one must not cost the benchmark."""
     from certgrasp_ros.geometry.objects import benchmark_names
     from certgrasp_ros.verifier.certificate import parse_q0_box
 
     if not (0 < args.theta < 60):
         raise InputError("--theta must be in (0, 60) degrees")
     plot = args.plot if args.plot and args.plot.lower() != "none" else None
-    if plot:  # before planning: an unwritable plot must not cost the benchmark
+    if plot:  # an unwritable plot must not cost the benchmark
         from certgrasp_ros.file_io import check_output_file
 
         check_output_file(plot, "--plot")
@@ -186,58 +210,60 @@ def main(args: argparse.Namespace) -> int:
         from certgrasp_ros.api import robot_gripper_constraints
 
         robot_gripper_constraints(args.robot)
-    results = []
-    for name in names:
-        row = run_object(
-            name, args.theta, args.time_limit, args.simulate, args.robot, q0_box, args.fingers
-        )
-        results.append(row)
-        if not args.json:
-            print(_row_text(row), flush=True)
-    times = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
-    median = statistics.median(times)
-    worst = max(times)
-    out = {
+    return plot, q0_box, names
+
+
+def _report(args: argparse.Namespace, results: list[dict]) -> dict:
+    """The benchmark's one JSON object: settings, machine, rows, and the median and worst
+    time to a certified plan (an uncertified object counts as its total time)."""
+    times = _times(results)
+    return {
         "machine": machine(),
         "theta_deg": args.theta,
         "fingers": args.fingers,
         "robot": args.robot,
         "q0": args.q0,
         "results": results,
-        "median_time_to_certified_s": round(median, 3),
-        "worst_time_to_certified_s": round(worst, 3),
+        "median_time_to_certified_s": round(statistics.median(times), 3),
+        "worst_time_to_certified_s": round(max(times), 3),
         "certified": sum(r["certified"] for r in results),
         "objects": len(results),
     }
-    if plot:
-        from certgrasp_ros.file_io import write_with
 
-        write_with(plot, lambda path: write_plot(results, path, args.theta), what="--plot")
-    if args.json:
-        print(json.dumps(out))
-    else:
-        n_ok = out["certified"]
-        on = f" on {args.robot} (with an executable joint trajectory)" if args.robot else ""
-        on += f", Q0 holding the box {args.q0}" if args.q0 else ""
-        on += f" with {args.fingers} fingers" if args.fingers != 4 else ""
+
+def _times(results: list[dict]) -> list[float]:
+    """Each row's time to a certified plan, or its total time if it was not certified:
+    a failure is no faster than the time it took to fail."""
+    return [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
+
+
+def _print_summary(args: argparse.Namespace, out: dict) -> None:
+    """The lines after the rows: how many certified and how fast, the simulation's
+    success, and the machine the times were measured on."""
+    results = out["results"]
+    times = _times(results)
+    median, worst = statistics.median(times), max(times)
+    n_ok = out["certified"]
+    on = f" on {args.robot} (with an executable joint trajectory)" if args.robot else ""
+    on += f", Q0 holding the box {args.q0}" if args.q0 else ""
+    on += f" with {args.fingers} fingers" if args.fingers != 4 else ""
+    print(
+        f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg{on}; time to certified: "
+        f"median {median:.2f} s, worst {worst:.2f} s"
+        + ("" if n_ok == len(results) else " (uncertified objects count their total)")
+    )
+    sims = [r["simulation"] for r in results if r.get("simulation")]
+    if sims:
+        ok = sum(round(s_["success_rate"] * s_["trials"]) for s_ in sims)
         print(
-            f"certified {n_ok}/{len(results)} at +-{args.theta:g} deg{on}; time to certified: "
-            f"median {median:.2f} s, worst {worst:.2f} s"
-            + ("" if n_ok == len(results) else " (uncertified objects count their total)")
+            f"simulated (MuJoCo, frictionless): {ok}/{sum(s_['trials'] for s_ in sims)} "
+            f"trials of {len(sims)} certified plans within 2 mm / 1 deg"
         )
-        sims = [r["simulation"] for r in results if r.get("simulation")]
-        if sims:
-            ok = sum(round(s_["success_rate"] * s_["trials"]) for s_ in sims)
-            print(
-                f"simulated (MuJoCo, frictionless): {ok}/{sum(s_['trials'] for s_ in sims)} "
-                f"trials of {len(sims)} certified plans within 2 mm / 1 deg"
-            )
-        m = out["machine"]
-        print(
-            f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, CasADi {m['casadi']}",
-            file=sys.stdout,
-        )
-    return 0
+    m = out["machine"]
+    print(
+        f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, CasADi {m['casadi']}",
+        file=sys.stdout,
+    )
 
 
 def _row_text(r: dict) -> str:
@@ -271,7 +297,7 @@ def write_plot(results: list[dict], path: str, theta: float) -> None:
     import matplotlib.pyplot as plt
 
     names = [r["object"] for r in results]
-    vals = [r["time_to_certified_s"] if r["certified"] else r["total_time_s"] for r in results]
+    vals = _times(results)
     colors = ["tab:green" if r["certified"] else "tab:red" for r in results]
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.bar(names, vals, color=colors)
