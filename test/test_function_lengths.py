@@ -23,8 +23,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/robot/model.py:RobotModel._arm",
     "certgrasp_ros/planner/program.py:solve",
     "certgrasp_ros/robot/joint_trajectory.py:_check",
-    "certgrasp_ros/cli/experiment.py:_one_run",
-    "certgrasp_ros/cli/experiment.py:_run",
     "certgrasp_ros/robot/ik.py:solve_arm_ik",
     "certgrasp_ros/cli/compare.py:main",
     "certgrasp_ros/simulation/figure.py:write_comparison_figure",

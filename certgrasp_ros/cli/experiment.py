@@ -162,76 +162,104 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, graph, out: Path) -> dict:
+    from certgrasp_ros.experiment.client import GraphClient
+    from certgrasp_ros.experiment.placements import summary
+
+    client = GraphClient("certgrasp_experiment", time.monotonic() + args.timeout, graph.dead)
+    try:
+        place_pub = _subscribe(client)
+        _say(f"certgrasp experiment: nodes up; planning {args.object} on {args.robot}")
+        plan_path, plan, placement, theta = _plan(client, args, out)
+        poses = _poses(args, placement)
+        runs = _placements(client, place_pub, placement, poses, out / "bags")
+        result = summary(args.object, theta, args.friction, runs)
+        _complete(result, args, out, plan_path, plan, placement)
+        return result
+    finally:
+        client.close()
+
+
+def _subscribe(client):
+    """Keep the latest message of every topic a run reads, the latched certificate
+    included; return the publisher that places the object in the twin."""
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped
     from std_msgs.msg import Bool
 
-    from certgrasp_ros.experiment.client import GraphClient
-    from certgrasp_ros.experiment.placements import PlacementPlan, summary
+    for msg_type, topic in (
+        (DiagnosticArray, "/executor/status"),
+        (DiagnosticArray, "/mock_hardware/twin"),
+        (DiagnosticArray, "/object_placement"),
+        (PoseStamped, "/mock_hardware/object_pose"),
+        (Bool, "/object_in_q0"),
+    ):
+        client.keep(msg_type, topic)
+    from certgrasp_ros.nodes.node_support import LATCHED_QOS
+
+    client.keep(DiagnosticArray, "/certified_grasp/certificate", LATCHED_QOS)
+    return client.node.create_publisher(PoseStamped, "/mock_hardware/set_object_pose", 10)
+
+
+def _plan(client, args: argparse.Namespace, out: Path) -> tuple:
+    """Ask the planner node for the plan and wait until the executor holds it, so the
+    first run does not race the latched trajectory; (plan file, plan, placements, range
+    in degrees or None for a loaded plan). NotCertifiedError when no plan certifies."""
+    from certgrasp_ros.experiment.placements import PlacementPlan
     from certgrasp_ros.plan_file import load_plan
 
-    client = GraphClient("certgrasp_experiment", time.monotonic() + args.timeout, graph.dead)
-    try:
-        for msg_type, topic in (
-            (DiagnosticArray, "/executor/status"),
-            (DiagnosticArray, "/mock_hardware/twin"),
-            (DiagnosticArray, "/object_placement"),
-            (PoseStamped, "/mock_hardware/object_pose"),
-            (Bool, "/object_in_q0"),
-        ):
-            client.keep(msg_type, topic)
-        from certgrasp_ros.nodes.node_support import LATCHED_QOS
+    planned = client.call("/plan_grasp")
+    _say(f"  /plan_grasp: {'OK' if planned.success else 'FAILED'} - {planned.message}")
+    if not planned.success:
+        raise NotCertifiedError(planned.message.removeprefix("not certified: "))
+    plan_path = Path(args.plan_file) if args.plan_file else _newest(out / "plans")
+    plan = load_plan(plan_path)
+    placement = PlacementPlan.from_plan(plan, _camera_box(client))
+    client.wait(
+        lambda: client.status("/executor/status").get("certificate_matched") == "true",
+        "the executor to hold the certified trajectory",
+        timeout=30.0,
+    )
+    match = re.search(r"±([0-9.]+)°", planned.message)
+    theta = float(match.group(1)) if match else (args.theta or None)  # None: a loaded plan
+    return plan_path, plan, placement, theta
 
-        client.keep(DiagnosticArray, "/certified_grasp/certificate", LATCHED_QOS)
-        place_pub = client.node.create_publisher(PoseStamped, "/mock_hardware/set_object_pose", 10)
-        _say(f"certgrasp experiment: nodes up; planning {args.object} on {args.robot}")
-        planned = client.call("/plan_grasp")
-        _say(f"  /plan_grasp: {'OK' if planned.success else 'FAILED'} - {planned.message}")
-        if not planned.success:
-            raise NotCertifiedError(planned.message.removeprefix("not certified: "))
-        plan_path = Path(args.plan_file) if args.plan_file else _newest(out / "plans")
-        plan = load_plan(plan_path)
-        placement = PlacementPlan.from_plan(plan, _camera_box(client))
-        client.wait(
-            lambda: client.status("/executor/status").get("certificate_matched") == "true",
-            "the executor to hold the certified trajectory",
-            timeout=30.0,
-        )
-        match = re.search(r"±([0-9.]+)°", planned.message)
-        theta = float(match.group(1)) if match else (args.theta or None)  # None: a loaded plan
-        import numpy as np
 
-        rng = np.random.default_rng(args.seed)
-        poses = (
-            [("inside", q) for q in placement.inside(args.placements, rng)]
-            if args.placements
-            else []
-        )
-        poses += [("outside", q) for q in placement.outside(args.outside)]
-        runs = _placements(client, place_pub, placement, poses, out / "bags")
-        result = summary(args.object, theta, args.friction, runs)
-        result["plan_file"] = str(plan_path)
-        from certgrasp_ros.cli.bench import machine
+def _poses(args: argparse.Namespace, placement) -> list:
+    """The (kind, pose) placements: --placements drawn inside Q0 from --seed, then
+    --outside just outside it."""
+    import numpy as np
 
-        result["machine"] = machine()
-        result["command"] = "certgrasp experiment " + " ".join(sys.argv[2:])
-        result["figure"] = str(out / "experiment.png")
-        from certgrasp_ros.experiment.figure import write_experiment_figure
-        from certgrasp_ros.robot.config import load_robot_config
+    rng = np.random.default_rng(args.seed)
+    poses = (
+        [("inside", q) for q in placement.inside(args.placements, rng)] if args.placements else []
+    )
+    poses += [("outside", q) for q in placement.outside(args.outside)]
+    return poses
 
-        cfg = load_robot_config(args.robot)
-        write_experiment_figure(
-            out / "experiment.png",
-            result,
-            plan["object"]["pieces"],
-            plan["waypoints"],
-            float(plan["finger_radius"]),
-            placement.goal,
-            cfg.grasp_xyz[:2],
-        )
-        return result
-    finally:
-        client.close()
+
+def _complete(
+    result: dict, args: argparse.Namespace, out: Path, plan_path: Path, plan: dict, placement
+) -> None:
+    """Add what makes the summary reproducible (plan file, machine, command) and draw
+    the figure it names."""
+    from certgrasp_ros.cli.bench import machine
+    from certgrasp_ros.experiment.figure import write_experiment_figure
+    from certgrasp_ros.robot.config import load_robot_config
+
+    result["plan_file"] = str(plan_path)
+    result["machine"] = machine()
+    result["command"] = "certgrasp experiment " + " ".join(sys.argv[2:])
+    result["figure"] = str(out / "experiment.png")
+    cfg = load_robot_config(args.robot)
+    write_experiment_figure(
+        out / "experiment.png",
+        result,
+        plan["object"]["pieces"],
+        plan["waypoints"],
+        float(plan["finger_radius"]),
+        placement.goal,
+        cfg.grasp_xyz[:2],
+    )
 
 
 def _placements(client, place_pub, placement, poses: list, bags: Path) -> list[dict]:
@@ -299,33 +327,11 @@ def _object_pose(client) -> tuple[list[float], float] | None:
 def _one_run(client, place_pub, placement, kind: str, q) -> dict:
     """Reset, place, look, execute, read: one placement's record."""
     from certgrasp_ros.experiment.placements import compose, score
-    from certgrasp_ros.nodes.mock_hardware_twin import planar_pose_msg
 
     _reset(client)
     start = compose(placement.goal, q)
-    requested = client.now_s()
-    place_pub.publish(planar_pose_msg(start, client.node.get_clock().now().to_msg()))
-
-    def placed():
-        pose = _object_pose(client)
-        return (
-            pose is not None
-            and pose[1] > requested
-            and max(abs(a - b) for a, b in zip(pose[0], start, strict=True)) < 1e-6
-        )
-
-    client.wait(placed, "the twin to place the object", timeout=30.0)
-    placed_at = client.now_s()
-
-    def verdict():
-        values, stamp = _status(client, "/object_placement")
-        return values if stamp > placed_at and "in_q0" in values else None
-
-    seen = client.wait(verdict, "apriltag_pose's verdict on the new placement", timeout=60.0)
+    seen = _camera_verdict(client, _place(client, place_pub, start))
     camera = "inside" if seen["in_q0"] == "true" else "outside"
-    client.wait(
-        lambda: client.latest.get("/object_in_q0", (None, 0))[1] > 0, "/object_in_q0", timeout=10.0
-    )
     called = client.now_s()
     executed = client.call("/execute_grasp")
     run = {
@@ -338,17 +344,71 @@ def _one_run(client, place_pub, placement, kind: str, q) -> dict:
         "executor_message": executed.message,
     }
     if executed.success:
+        run.update(_stream_end(client, called))
+    final, twin = _after_run(client)
+    run["final"] = [float(v) for v in final]
+    run["max_penetration_mm"] = float(twin.get("max_penetration_mm", "nan"))
+    if executed.success:
+        run.update(score(final, placement.goal))
+    else:
+        run.update({"error_l1": None, "success": kind == "outside"})
+    return run
 
-        def ended():
-            values, stamp = _status(client, "/executor/status")
-            return values if stamp > called and values.get("state") in TERMINAL else None
 
-        status = client.wait(ended, "the end of the stream", timeout=120.0)
-        run["commands_sent"] = int(status.get("seq", 0))
-        run["execution"] = status["state"] + (
-            f" ({status['reason']})" if status.get("reason") else ""
+def _place(client, place_pub, start) -> float:
+    """Put the object at `start` in the twin and wait until the twin reports it there;
+    the time it was seen there (s), so later messages can be told from earlier ones."""
+    from certgrasp_ros.nodes.mock_hardware_twin import planar_pose_msg
+
+    requested = client.now_s()
+    place_pub.publish(planar_pose_msg(start, client.node.get_clock().now().to_msg()))
+
+    def placed():
+        pose = _object_pose(client)
+        return (
+            pose is not None
+            and pose[1] > requested
+            and max(abs(a - b) for a, b in zip(pose[0], start, strict=True)) < 1e-6
         )
-        time.sleep(0.3)  # the held reference settles the object; a fresh pose arrives
+
+    client.wait(placed, "the twin to place the object", timeout=30.0)
+    return client.now_s()
+
+
+def _camera_verdict(client, placed_at: float) -> dict:
+    """apriltag_pose's status on a frame of the new placement (not of the previous one),
+    once /object_in_q0, which the executor checks, has arrived too."""
+
+    def verdict():
+        values, stamp = _status(client, "/object_placement")
+        return values if stamp > placed_at and "in_q0" in values else None
+
+    seen = client.wait(verdict, "apriltag_pose's verdict on the new placement", timeout=60.0)
+    client.wait(
+        lambda: client.latest.get("/object_in_q0", (None, 0))[1] > 0, "/object_in_q0", timeout=10.0
+    )
+    return seen
+
+
+def _stream_end(client, called: float) -> dict:
+    """Wait for the executor's terminal state after the call at `called`; the commands
+    it sent and how the stream ended."""
+
+    def ended():
+        values, stamp = _status(client, "/executor/status")
+        return values if stamp > called and values.get("state") in TERMINAL else None
+
+    status = client.wait(ended, "the end of the stream", timeout=120.0)
+    done = {
+        "commands_sent": int(status.get("seq", 0)),
+        "execution": status["state"] + (f" ({status['reason']})" if status.get("reason") else ""),
+    }
+    time.sleep(0.3)  # the held reference settles the object; a fresh pose arrives
+    return done
+
+
+def _after_run(client) -> tuple[list[float], dict]:
+    """The object's pose and the twin's status, both published after the run ended."""
     ended_at = client.now_s()
     final = client.wait(
         lambda: (p := _object_pose(client)) and p[1] > ended_at and p,
@@ -360,13 +420,7 @@ def _one_run(client, place_pub, placement, kind: str, q) -> dict:
         "the twin's status after the run",
         timeout=10.0,
     )
-    run["final"] = [float(v) for v in final]
-    run["max_penetration_mm"] = float(twin.get("max_penetration_mm", "nan"))
-    if executed.success:
-        run.update(score(final, placement.goal))
-    else:
-        run.update({"error_l1": None, "success": kind == "outside"})
-    return run
+    return final, twin
 
 
 def _reset(client, timeout: float = 30.0) -> None:
