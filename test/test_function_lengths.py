@@ -24,7 +24,6 @@ ELSEWHERE: set[str] = {
     "certgrasp_ros/planner/program.py:solve",
     "certgrasp_ros/robot/joint_trajectory.py:_check",
     "certgrasp_ros/robot/ik.py:solve_arm_ik",
-    "certgrasp_ros/cli/compare.py:main",
     "certgrasp_ros/simulation/figure.py:write_comparison_figure",
     "certgrasp_ros/plotting/plan_figure.py:_workspace_panel",
     "certgrasp_ros/planner/attempt.py:try_candidate",

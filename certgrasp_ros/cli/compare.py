@@ -80,17 +80,10 @@ def plan_object(name: str, theta_deg: float, time_limit: float):
 
 
 def main(args: argparse.Namespace) -> int:
-    from certgrasp_ros.simulation import compare_strategies, load_plan
+    from certgrasp_ros.simulation import compare_strategies
 
     check_simulation_arguments(args)
-    if args.plan is None and args.object is None:
-        raise InputError("give OBJECT to plan, or --plan PLAN.json")
-    if args.plan is not None:
-        plan = load_plan(args.plan)
-        if args.object is not None and args.object != plan.name:
-            raise InputError(f"--plan is for object {plan.name!r}, not {args.object!r}")
-    else:
-        plan = plan_object(args.object, args.theta, args.time_limit)
+    plan = _plan_to_compare(args)
     poses, outcomes = compare_strategies(
         plan,
         args.trials,
@@ -133,17 +126,40 @@ def main(args: argparse.Namespace) -> int:
         )
         print()
     else:
-        where = "the verifier's Q0" if args.q0 == "verifier" else "the certificate's Q0 box"
-        print(
-            f"{plan.name}: {args.trials} initial poses from {where} "
-            f"(seed {args.seed}), fingers at {args.speed:g} mm/s"
-        )
-        print(format_summary(certified))
-        print(format_summary(baseline))
-        print(
-            "baseline final fingers (mm): "
-            + ", ".join(f"({x * 1e3:.1f}, {y * 1e3:.1f})" for x, y in contacts)
-        )
-        if args.output:
-            print(f"figure: {args.output}")
+        _print_text(args, plan.name, certified, baseline, contacts)
     return 0
+
+
+def _plan_to_compare(args: argparse.Namespace):
+    """The --plan file (which must be for OBJECT if both are given) or a fresh plan of
+    OBJECT; InputError when neither is given."""
+    from certgrasp_ros.simulation import load_plan
+
+    if args.plan is None and args.object is None:
+        raise InputError("give OBJECT to plan, or --plan PLAN.json")
+    if args.plan is None:
+        return plan_object(args.object, args.theta, args.time_limit)
+    plan = load_plan(args.plan)
+    if args.object is not None and args.object != plan.name:
+        raise InputError(f"--plan is for object {plan.name!r}, not {args.object!r}")
+    return plan
+
+
+def _print_text(
+    args: argparse.Namespace, name: str, certified: dict, baseline: dict, contacts: list
+) -> None:
+    """The comparison for a reader: where the poses came from, one line per strategy,
+    and the naive grasp the baseline reached."""
+    where = "the verifier's Q0" if args.q0 == "verifier" else "the certificate's Q0 box"
+    print(
+        f"{name}: {args.trials} initial poses from {where} "
+        f"(seed {args.seed}), fingers at {args.speed:g} mm/s"
+    )
+    print(format_summary(certified))
+    print(format_summary(baseline))
+    print(
+        "baseline final fingers (mm): "
+        + ", ".join(f"({x * 1e3:.1f}, {y * 1e3:.1f})" for x, y in contacts)
+    )
+    if args.output:
+        print(f"figure: {args.output}")
