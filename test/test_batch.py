@@ -103,8 +103,26 @@ def test_malformed_objects_get_a_row_each_and_exit_1(local_batch):
     assert verify_plan_file(out / good[0]["plan_file"]).certified
 
 
-def test_existing_results_need_resume(local_batch, capsys):
-    catalogue, out, *_ = local_batch
+@pytest.fixture(scope="module")
+def unplannable_batch(tmp_path_factory):
+    """A finished batch of malformed objects only: rows and settings on disk as any
+    batch leaves them, written without planning (no object needs a worker)."""
+    tmp = tmp_path_factory.mktemp("unplannable")
+    catalogue = write_catalogue(tmp / "catalogue.yaml", sizes=[])
+    out = tmp / "out"
+    import io
+    from contextlib import redirect_stderr, redirect_stdout
+
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+        code = main(["batch", str(catalogue), "-o", str(out), *ARGS])
+    assert code == 1 and len(read_rows(out)) == len(MALFORMED)
+    return catalogue, out
+
+
+def test_existing_results_need_resume(unplannable_batch, capsys):
+    """The settings are checked before anything is planned: a batch whose rows needed no
+    planning tests them as well as a planned one."""
+    catalogue, out = unplannable_batch
     assert main(["batch", str(catalogue), "-o", str(out), *ARGS]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--resume" in err[0]

@@ -260,6 +260,7 @@ def test_issue19_item5_non_utf8_files_are_one_line_exit_2(capsys, tmp_path):
         assert "UTF-8" in err or "cannot be opened" in err, err
 
 
+@pytest.mark.ros  # starts a node process
 def test_issue19_item5_planner_node_rejects_an_undecodable_file_and_lives(
     probe, node_procs, tmp_path
 ):
@@ -279,6 +280,7 @@ def test_issue19_item5_planner_node_rejects_an_undecodable_file_and_lives(
     assert ok.successful and planner.alive()
 
 
+@pytest.mark.ros  # starts a node process
 def test_issue19_item5_apriltag_node_stops_with_one_line_on_an_undecodable_plan(
     node_procs, tmp_path
 ):

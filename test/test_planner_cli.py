@@ -5,11 +5,13 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
 
 from certgrasp_ros.api import WIDEST_FIRST
+from certgrasp_ros.cli.main import main
 from certgrasp_ros.plan_file import load_plan
 from certgrasp_ros.planner import trajectory_cost
 from certgrasp_ros.verifier import verify_plan
@@ -22,6 +24,22 @@ def run(*args: str) -> subprocess.CompletedProcess:
         text=True,
         timeout=300,
     )
+
+
+def run_in_process(capsys, *args: str) -> tuple[int, str, str]:
+    """`certgrasp ARGS` through the CLI's `main`, without a process per case: (exit code,
+    stdout, stderr). argparse's exit is the code a shell would see; a warning, which
+    `certgrasp` would print as a line of its own, is added to stderr."""
+    capsys.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            code = main(list(args))
+        except SystemExit as exc:
+            code = exc.code
+    out, err = capsys.readouterr()
+    err += "".join(f"warning: {w.category.__name__}: {w.message}\n" for w in caught)
+    return code, out, err
 
 
 @pytest.fixture(scope="module")
@@ -104,11 +122,11 @@ def test_the_thin_bar_is_certified_with_six_fingers(tmp_path):
     assert lo <= -7.5 + 1e-6 and hi >= 7.5 - 1e-6
 
 
-def test_two_fingers_cannot_give_form_closure():
-    proc = run("plan", "square", "--fingers", "2")
-    assert proc.returncode == 2  # bad input, as --fingers 9
-    assert "at least 4 fingers" in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1  # no narrower range tried: no MIP was
+def test_two_fingers_cannot_give_form_closure(capsys):
+    code, _, err = run_in_process(capsys, "plan", "square", "--fingers", "2")
+    assert code == 2  # bad input, as --fingers 9
+    assert "at least 4 fingers" in err
+    assert len(err.strip().splitlines()) == 1  # no narrower range tried: no MIP was
 
 
 @pytest.mark.slow
@@ -139,12 +157,12 @@ def test_an_explicit_theta_is_the_only_range_planned():
     assert not report["certified"] and report["reason"]
 
 
-def test_fingers_too_fat_to_fit_fail_with_a_reason():
+def test_fingers_too_fat_to_fit_fail_with_a_reason(capsys):
     # 4.5 cm fingers: two of them never fit on one 10 cm side of the triangle, and a
     # triangle needs two fingers on one side for form closure
-    proc = run("plan", "triangle", "--finger-radius", "0.045")
-    assert proc.returncode == 1
-    assert "contacts do not fit" in proc.stderr
+    code, _, err = run_in_process(capsys, "plan", "triangle", "--finger-radius", "0.045")
+    assert code == 1
+    assert "contacts do not fit" in err
 
 
 BOX = (-0.005, 0.005, -0.005, 0.005, -15.0, 15.0)  # m, m, m, m, deg, deg
@@ -188,7 +206,15 @@ def test_a_requested_q0_box_is_planned_for_and_verified(square_plan, tmp_path):
         ("plan", "square", "--fingers", "40"),  # (N-1)! loop orders: would run for hours
     ],
 )
-def test_bad_input_exits_2_with_one_line(args):
-    proc = run(*args)
+def test_bad_input_exits_2_with_one_line(args, capsys):
+    code, _, err = run_in_process(capsys, *args)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_bad_input_through_the_real_entry_point_exits_2_with_one_line():
+    """The in-process cases above in `certgrasp`'s own process once: its imports, its
+    exit code and everything it prints on stderr."""
+    proc = run("plan", "square", "--theta", "-5")
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
