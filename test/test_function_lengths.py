@@ -6,6 +6,7 @@ from the source by tools/long_functions.py (end_lineno - lineno + 1 of each `def
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 from pathlib import Path
 
@@ -57,20 +58,23 @@ def test_lengths_are_counted_from_def_to_last_line_for_nested_functions_and_meth
     ]
 
 
+@functools.cache
+def package_functions() -> list[tuple[int, str, bool]]:
+    """Every function of the package (lines, name, gives a reason), parsed once for the
+    tests below: each of them reads the same tree."""
+    return long_functions.long_functions([ROOT / "certgrasp_ros"], 0)
+
+
 def test_no_function_is_over_80_lines():
-    over = [
-        (n, name)
-        for n, name, _ in long_functions.long_functions([ROOT / "certgrasp_ros"], 80)
-        if name not in ELSEWHERE
-    ]
+    over = [(n, name) for n, name, _ in package_functions() if n > 80 and name not in ELSEWHERE]
     assert not over, f"functions over 80 lines (lines, name): {over}"
 
 
 def test_a_function_over_60_lines_says_why():
     silent = [
         (n, name)
-        for n, name, why in long_functions.long_functions([ROOT / "certgrasp_ros"], 60)
-        if not why and name not in ELSEWHERE
+        for n, name, why in package_functions()
+        if n > 60 and not why and name not in ELSEWHERE
     ]
     assert not silent, (
         f"functions over 60 lines without a '{long_functions.REASON}' "
@@ -80,5 +84,5 @@ def test_a_function_over_60_lines_says_why():
 
 def test_the_exceptions_still_exist():
     """A name left here after its function was renamed would excuse nothing, silently."""
-    names = {name for _, name, _ in long_functions.long_functions([ROOT / "certgrasp_ros"], 0)}
+    names = {name for _, name, _ in package_functions()}
     assert ELSEWHERE <= names, ELSEWHERE - names

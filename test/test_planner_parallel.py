@@ -38,6 +38,7 @@ def test_parallel_attempts_cover_the_same_search_as_sequential():
     assert "all infeasible: a smaller rotation range than ±10° may be feasible" in par.reason
 
 
+@pytest.mark.slow  # plans with two spawned workers; the quick plan is test_planner_cli's
 def test_parallel_plan_is_verified():
     res = plan_grasp(
         load_object("square"),
