@@ -169,14 +169,14 @@ def test_sector_support_bounds_the_footprint_at_every_yaw(half_width):
     rng = np.random.default_rng(4)
     poly = tuple(map(tuple, rng.uniform(-0.05, 0.05, (7, 2))))
     g = Gripper((0, 1), CENTRES, (0.01, 0.06), np.zeros((0, 2)), np.zeros(0), "g", poly, half_width)
+    x, y = np.array(poly).T  # the polygon's vertices, against a column of yaws below
     for k in range(8):
         for direction in rng.uniform(-math.pi, math.pi, 20):
             yaws = np.linspace(CENTRES[k] - half_width, CENTRES[k] + half_width, 721)
-            dense = max(
-                (x * math.cos(psi) - y * math.sin(psi)) * math.cos(direction)
-                + (x * math.sin(psi) + y * math.cos(psi)) * math.sin(direction)
-                for x, y in poly
-                for psi in yaws
+            cos, sin = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
+            dense = np.max(
+                (x * cos - y * sin) * math.cos(direction)
+                + (x * sin + y * cos) * math.sin(direction)
             )
             assert g.support(direction, k) >= dense - 1e-12
             assert g.support(direction, k) <= dense + 1e-4
