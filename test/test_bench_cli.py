@@ -1,6 +1,6 @@
 """`certgrasp bench --robot`: a robot row counts as certified only with an executable
 trajectory, and a bad robot name fails before any planning; `--q0` plans every object for
-a box; `--fingers` reaches the planner."""
+a box; `--fingers` and `--workers` reach the planner."""
 
 from __future__ import annotations
 
@@ -80,3 +80,25 @@ def test_bench_plans_with_the_fingers_asked_for(capsys):
         assert main(["bench", "--objects", "square", "--fingers", fingers, "--plot", "none"]) == 2
         err = capsys.readouterr().err
         assert words in err and len(err.strip().splitlines()) == 1
+
+
+def test_workers_reach_the_planner_from_bench_and_plan(capsys, monkeypatch):
+    from certgrasp_ros import api
+
+    seen = []
+    real = api.plan
+
+    def spy(obj, options=None, **kwargs):
+        seen.append(options.workers)
+        return real(obj, options, **kwargs)
+
+    monkeypatch.setattr(api, "plan", spy)
+    out = _bench_json(capsys, "--workers", "1", theta="10")
+    assert out["workers"] == 1 and out["results"][0]["certified"]
+    assert main(["plan", "square", "--theta", "10", "--workers", "1"]) == 0
+    assert seen == [1, 1]
+    for verb in (["bench", "--objects", "square", "--plot", "none"], ["plan", "square"]):
+        capsys.readouterr()
+        assert main([*verb, "--workers", "0"]) == 2
+        err = capsys.readouterr().err
+        assert "--workers must be in [1, " in err and len(err.strip().splitlines()) == 1

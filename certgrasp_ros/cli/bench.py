@@ -16,6 +16,7 @@ import statistics
 import sys
 import time
 
+from certgrasp_ros.cli.plan import add_workers_argument
 from certgrasp_ros.errors import InputError
 
 SIM_TRIALS = 100  # initial poses per certified plan with --simulate
@@ -72,6 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "`certgrasp plan --q0`: certified only if the verifier's Q0 "
         "holds it",
     )
+    add_workers_argument(parser)
     parser.add_argument(
         "--simulate",
         action="store_true",
@@ -120,6 +122,7 @@ def run_object(
     robot: str | None = None,
     q0_box: tuple[float, ...] | None = None,
     fingers: int = 4,
+    workers: int | None = None,
 ) -> dict:
     """One benchmark row. With a robot the trajectory's IK and checks count in the times:
     a certified plan the arms cannot execute is no use on that robot."""
@@ -132,7 +135,13 @@ def run_object(
     t0 = time.perf_counter()  # the object and the robot's constraints are not the planner's
     outcome = api.plan(
         obj,
-        PlanOptions(fingers=fingers, time_limit=time_limit, q0_box=q0_box, gripper_constraints=gc),
+        PlanOptions(
+            fingers=fingers,
+            time_limit=time_limit,
+            q0_box=q0_box,
+            gripper_constraints=gc,
+            **({} if workers is None else {"workers": workers}),
+        ),
         theta_deg=theta_deg,
         robot=robot,
     )
@@ -168,7 +177,14 @@ def main(args: argparse.Namespace) -> int:
     results = []
     for name in names:
         row = run_object(
-            name, args.theta, args.time_limit, args.simulate, args.robot, q0_box, args.fingers
+            name,
+            args.theta,
+            args.time_limit,
+            args.simulate,
+            args.robot,
+            q0_box,
+            args.fingers,
+            args.workers,
         )
         results.append(row)
         if not args.json:
@@ -216,11 +232,14 @@ def _checked_inputs(args: argparse.Namespace) -> tuple[str | None, tuple | None,
 def _report(args: argparse.Namespace, results: list[dict]) -> dict:
     """The benchmark's one JSON object: settings, machine, rows, and the median and worst
     time to a certified plan (an uncertified object counts as its total time)."""
+    from certgrasp_ros.planner.options import available_cores
+
     times = _times(results)
     return {
         "machine": machine(),
         "theta_deg": args.theta,
         "fingers": args.fingers,
+        "workers": args.workers if args.workers is not None else available_cores(),
         "robot": args.robot,
         "q0": args.q0,
         "results": results,

@@ -78,8 +78,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="add the robot's gripper constraints (config/NAME.yaml) and "
         "compute its joint trajectory",
     )
+    add_workers_argument(parser)
     parser.add_argument("--out", default=None, metavar="PLAN.json", help="plan file to write")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def add_workers_argument(parser: argparse.ArgumentParser) -> None:
+    """--workers, shared with `bench`: how many MIP attempts run at once."""
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="MIP attempts at once, each in its own process (default: one per core "
+        "this process may use)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -122,6 +135,7 @@ def _options(args: argparse.Namespace) -> PlanOptions:
         solver=args.solver,
         time_limit=args.time_limit,
         q0_box=q0,
+        **({} if args.workers is None else {"workers": args.workers}),
     )
 
 

@@ -35,6 +35,9 @@ MAX_FINGERS = 8
 # MILP is limited to their share; the polish and the verifier take seconds), then they
 # are stopped.
 OVERRUN_GRACE = 5.0
+# Each worker is a process with its own solver and verifier (about 200 MB): far more than
+# the attempts a plan has in flight is memory spent for nothing.
+MAX_WORKERS = 64
 
 __all__ = [
     "DEFAULT_FINGER_RADIUS",
@@ -93,6 +96,8 @@ def check_request(obj, options: PlanOptions) -> float:
             f"--fingers must be at most {MAX_FINGERS} (got {options.fingers}): "
             "the caging-loop orders are enumerated outside the MIP"
         )
+    if not 1 <= options.workers <= MAX_WORKERS:
+        raise InputError(f"--workers must be in [1, {MAX_WORKERS}] (got {options.workers})")
     if options.steps < 3:
         raise InputError(f"--steps must be >= 3 (got {options.steps})")
     if not (0.0 < options.theta < math.radians(60.0)):
