@@ -52,6 +52,16 @@ def workers_of(pid: int) -> list[int]:
     return found
 
 
+def wait_respawned(pid: int, killed: int, timeout: float = 60.0) -> None:
+    """Until the killed worker's replacement runs: the driver ignores SIGINT for the moment
+    it starts a worker (the worker inherits the ignoring), so a Ctrl-C then is lost."""
+    end = time.monotonic() + timeout
+    while not (len(live := workers_of(pid)) == 2 and killed not in live):
+        assert time.monotonic() < end, "the killed worker was not replaced"
+        time.sleep(0.05)
+    time.sleep(0.5)  # the start ends once the new worker has its preparation data
+
+
 @pytest.mark.slow
 def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsys):
     catalogue = write_catalogue(tmp_path / "catalogue.yaml", sizes=OBJECTS, malformed={})
@@ -79,6 +89,7 @@ def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsy
         assert len(workers) == 2
         os.kill(workers[0], signal.SIGKILL)  # its object is planned again by a new worker
         wait_rows(out, 2, proc)
+        wait_respawned(proc.pid, workers[0])
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=60) == 130
     finally:
