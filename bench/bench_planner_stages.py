@@ -25,8 +25,16 @@ from pathlib import Path
 STAGES = ("final_grasps", "lanes", "build", "milp", "polish", "verify")
 
 
-def measure(name: str, theta: float, workers: int, time_limit: float, robot: str | None) -> dict:
-    """One planning call of `name`, timed by stage (seconds)."""
+def measure(
+    name: str,
+    theta: float,
+    workers: int,
+    time_limit: float,
+    robot: str | None,
+    plans: Path | None = None,
+) -> dict:
+    """One planning call of `name`, timed by stage (seconds); its plan file goes to
+    `plans`/NAME.json when a directory is given and a plan came out."""
     from certgrasp_ros import api
     from certgrasp_ros.planner import PlanOptions
 
@@ -36,6 +44,8 @@ def measure(name: str, theta: float, workers: int, time_limit: float, robot: str
     )
     wall = time.perf_counter() - t0
     res = outcome.result
+    if plans is not None and res.waypoints is not None:
+        (plans / f"{name}.json").write_text(json.dumps(outcome.plan, indent=1) + "\n")
     row = {"object": name, "certified": outcome.certified, "wall_s": wall}
     row.update({stage: res.prep.get(stage, 0.0) for stage in STAGES[:2]})
     for stage in STAGES[2:]:
@@ -73,6 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-limit", type=float, default=60.0, help="s per object")
     parser.add_argument("--robot", default=None, help="plan with this robot's grippers")
     parser.add_argument("--json", type=Path, default=None, help="also write the rows here")
+    parser.add_argument("--plans", type=Path, default=None, help="write each plan file here")
     args = parser.parse_args(argv)
     if args.workers < 1 or not (0 < args.theta < 60) or not args.time_limit > 0:
         print(
@@ -81,9 +92,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     names = args.objects.split(",") if args.objects else benchmark_names()
+    if args.plans is not None:
+        args.plans.mkdir(parents=True, exist_ok=True)
     rows = []
     for name in names:
-        rows.append(measure(name, args.theta, args.workers, args.time_limit, args.robot))
+        rows.append(
+            measure(name, args.theta, args.workers, args.time_limit, args.robot, args.plans)
+        )
         r = rows[-1]
         print(
             f"{name}: {'certified' if r['certified'] else 'not certified'} in {r['wall_s']:.2f} s",
