@@ -145,6 +145,8 @@ def _plan_jobs(jobs, settings, options, job_fn, rows, writer, bar) -> tuple[int,
             bar.update(1)
     except KeyboardInterrupt:
         interrupted = True
+        # at once: stopping a worker inside a solve can take STOP_GRACE_S
+        bar.write("certgrasp batch: interrupted, stopping the workers", file=sys.stderr)
     finally:
         if results is not None:
             results.close()  # stops the workers / cancels the tasks in flight
