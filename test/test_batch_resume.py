@@ -12,13 +12,11 @@ import time
 from pathlib import Path
 
 import pytest
-from test_batch import write_catalogue
+from test_batch import SIZES, write_catalogue
 
 from certgrasp_ros.cli.main import main
 
-# Rectangles (cm) that certify at ±10° in about a second each: the batch must outlast the
-# interruption by seconds.
-OBJECTS = [(w, h) for w in (10, 11, 12) for h in (8, 9, 10, 11, 12) if (w, h) != (10, 11)]
+OBJECTS = SIZES  # each plans in about a second: the batch must outlast the interruption
 
 
 def data_rows(out: Path) -> list[dict]:
@@ -55,25 +53,12 @@ def workers_of(pid: int) -> list[int]:
 
 
 def wait_respawned(pid: int, killed: int, timeout: float = 60.0) -> None:
-    """Until the killed worker's replacement runs."""
+    """Until the killed worker's replacement runs: the driver ignores SIGINT for the moment
+    it starts a worker (the worker inherits the ignoring)."""
     end = time.monotonic() + timeout
     while not (len(live := workers_of(pid)) == 2 and killed not in live):
         assert time.monotonic() < end, "the killed worker was not replaced"
         time.sleep(0.05)
-
-
-def interrupt(proc: subprocess.Popen, stderr, timeout: float = 3.0) -> None:
-    """Ctrl-C, and once more if the driver did not say it is stopping: it ignores SIGINT
-    for the moment it starts a worker (the worker inherits the ignoring), as a user at the
-    keyboard would press it again."""
-    for _ in range(2):
-        proc.send_signal(signal.SIGINT)
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            stderr.seek(0)
-            if "interrupted, stopping the workers" in stderr.read() or proc.poll() is not None:
-                return
-            time.sleep(0.05)
 
 
 @pytest.mark.slow
@@ -96,14 +81,22 @@ def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsy
         "2",
     ]
     stderr = open(tmp_path / "stderr.txt", "w+")  # noqa: SIM115 - read after the run
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=stderr)
+    # SIGINT as at a terminal: a test run in the background (`make test &`, nohup) inherits
+    # it ignored, and so would the batch
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.DEVNULL,
+        stderr=stderr,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         wait_rows(out, 1, proc)
         workers = workers_of(proc.pid)
         assert len(workers) == 2
         os.kill(workers[0], signal.SIGKILL)  # its object is planned again by a new worker
         wait_respawned(proc.pid, workers[0])
-        interrupt(proc, stderr)
+        time.sleep(0.2)  # the start ends once the new worker has its preparation data
+        proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=60) == 130
     finally:
         if proc.poll() is None:
@@ -112,6 +105,7 @@ def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsy
     stderr.seek(0)
     err = stderr.read()
     assert "Traceback" not in err and "run again with --resume" in err
+    assert "interrupted, stopping the workers" in err
     assert not workers_of(proc.pid) and all(not Path(f"/proc/{w}").exists() for w in workers)
     before = data_rows(out)
     names = [r["object"] for r in before]
