@@ -204,6 +204,7 @@ def _verify(obj, radius, waypoints, options) -> dict:
         radius,
         waypoints.tolist(),
         q0_box=options.q0_box,
+        first_failure=True,  # only a certified answer's certificate is kept
         **options.verify_options,
     )
     return cert.to_dict()

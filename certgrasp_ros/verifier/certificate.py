@@ -211,11 +211,15 @@ def verify_plan(
     penetration_tol: float | None = None,
     disc_step_deg: float | None = None,
     q0_box: tuple[float, ...] | None = None,
+    first_failure: bool = False,
 ) -> Certificate:
     """Certify (or refuse) a plan. pieces: convex CCW (k,2) arrays in metres (object frame =
     goal frame); waypoints: (N_T, N, 2) finger centres. Options default to DEFAULTS.
     q0_box (x1, x2, y1, y2 in m, θ1, θ2 in degrees): a box of initial poses the plan is asked
-    to certify; then Q0 must contain it (check `q0_holds_box`)."""
+    to certify; then Q0 must contain it (check `q0_holds_box`). first_failure: the planner
+    needs only the verdict for an answer it may reject, so the reachability stops where the
+    caging component first splits (the certificate then gives that reason alone); a plan
+    that certifies gets the same certificate either way."""
     t_start = time.perf_counter()
     opt = VerifierOptions.given(
         dtheta_deg=dtheta_deg,
@@ -229,17 +233,22 @@ def verify_plan(
         q0_box=q0_box,
     )
     pieces, radius, wp = _checked_input(pieces, finger_radius, waypoints)
-    return _certificate(pieces, radius, wp, opt, t_start)
+    return _certificate(pieces, radius, wp, opt, t_start, first_failure)
 
 
 def _certificate(
-    pieces: list[np.ndarray], radius: float, wp: np.ndarray, opt: VerifierOptions, t_start: float
+    pieces: list[np.ndarray],
+    radius: float,
+    wp: np.ndarray,
+    opt: VerifierOptions,
+    t_start: float,
+    first_failure: bool = False,
 ) -> Certificate:
     """verify_plan on checked input: the reachability, then each check on its results."""
     n_t = len(wp)
     goal_free = _check_goal_free(pieces, radius, wp, opt)
     ps = prepare_pieces(pieces, radius, opt.dtheta, math.radians(opt.disc_step_deg))
-    reach = Reach(ps, wp, opt.dtheta, math.radians(opt.theta_max_deg), opt.max_finger_step)
+    reach = Reach(*_reach_grid(ps, wp, opt), stop_at_split=first_failure)
     res = reach.run()
     limits = _limit_orientations(reach, res, n_t)
     final = _final_extent(reach, res, n_t)  # (mm, deg), None when the end is not reached
@@ -341,6 +350,11 @@ def _check_unique(res: ReachResult) -> Verdict:
     split = [lr for lr in res.layers if lr.groups > 1]
     reasons = [f"the caging component splits at t = {split[0].layer.ta + 1:.2f}"] if split else []
     return res.failure is None and not split, reasons
+
+
+def _reach_grid(ps, wp: np.ndarray, opt: VerifierOptions) -> tuple:
+    """The reachability search's pieces, waypoints and resolution."""
+    return ps, wp, opt.dtheta, math.radians(opt.theta_max_deg), opt.max_finger_step
 
 
 def _snapshots(res: ReachResult) -> list:

@@ -82,7 +82,12 @@ class Reach:
         dtheta: float,
         theta_max: float,
         max_finger_step: float,
+        stop_at_split: bool = False,
     ):
+        # stop_at_split: end the search at the first layer whose reachable poses form two
+        # groups; such a plan is not certified whatever follows, so a caller that needs only
+        # the verdict is spared the later layers
+        self.stop_at_split = stop_at_split
         self.ps = ps
         self.wp = waypoints
         self.dtheta = dtheta
@@ -142,6 +147,8 @@ class Reach:
             if nxt.groups > 1:
                 self._prune(nxt)
             result.layers.append(nxt)
+            if self.stop_at_split and nxt.groups > 1:
+                return self._done(result)
             if abs(layer.tb - round(layer.tb)) < 1e-12:
                 inst = Layer(layer.tb, layer.tb, layer.pb, layer.pb)
                 snap, fail = self._advance(nxt, inst, close=False)
