@@ -4,7 +4,6 @@ Ray, write each result as it arrives, show progress, and sum up."""
 from __future__ import annotations
 
 import math
-import os
 import signal
 import statistics
 import sys
@@ -55,13 +54,6 @@ class BatchSummary:
 
     def to_dict(self) -> dict:
         return {k: v for k, v in self.__dict__.items() if k != "extra"} | self.extra
-
-
-def cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 def run_batch(
@@ -176,7 +168,9 @@ def _settings(options: BatchOptions) -> tuple[JobSettings, str]:
             JobSettings(options.theta_deg, options.robot, options.time_limit, 1),
             f"Ray tasks ({options.ray})",
         )
-    n = cores()
+    from certgrasp_ros.planner.options import available_cores
+
+    n = available_cores()
     if options.workers is None:
         options.workers = n
     if options.workers < 1:
