@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from certgrasp_ros import api
+from certgrasp_ros.batch.results import plan_content
 from certgrasp_ros.planner import PlanOptions
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,12 +69,5 @@ def test_the_same_request_gives_the_same_plan_in_fresh_processes(tmp_path):
         assert done.returncode == 0, done.stderr
         plans.append(json.loads(out.read_text()))
 
-    def timeless(value):
-        if isinstance(value, dict):
-            return {k: timeless(v) for k, v in value.items() if not k.endswith("time_s")}
-        if isinstance(value, list):
-            return [timeless(v) for v in value]
-        return value
-
-    assert timeless(plans[0]) == timeless(plans[1])
+    assert plan_content(plans[0]) == plan_content(plans[1])
     assert plans[0]["certificate"]["certified"] is True
