@@ -242,14 +242,13 @@ def _certificate(
     wp: np.ndarray,
     opt: VerifierOptions,
     t_start: float,
-    first_failure: bool = False,
+    first_failure: bool,
 ) -> Certificate:
     """verify_plan on checked input: the reachability, then each check on its results."""
     n_t = len(wp)
     goal_free = _check_goal_free(pieces, radius, wp, opt)
     ps = prepare_pieces(pieces, radius, opt.dtheta, math.radians(opt.disc_step_deg))
-    reach = Reach(*_reach_grid(ps, wp, opt), stop_at_split=first_failure)
-    res = reach.run()
+    reach, res = _reachability(ps, wp, opt, first_failure)
     limits = _limit_orientations(reach, res, n_t)
     final = _final_extent(reach, res, n_t)  # (mm, deg), None when the end is not reached
     closure = form_closure(pieces, radius, wp[-1], opt.contact_tol)
@@ -352,9 +351,20 @@ def _check_unique(res: ReachResult) -> Verdict:
     return res.failure is None and not split, reasons
 
 
-def _reach_grid(ps, wp: np.ndarray, opt: VerifierOptions) -> tuple:
-    """The reachability search's pieces, waypoints and resolution."""
-    return ps, wp, opt.dtheta, math.radians(opt.theta_max_deg), opt.max_finger_step
+def _reachability(
+    ps, wp: np.ndarray, opt: VerifierOptions, first_failure: bool
+) -> tuple[Reach, ReachResult]:
+    """The search over the free configuration space at the options' resolution, and its
+    result; the search is kept for the checks that read its cells."""
+    reach = Reach(
+        ps,
+        wp,
+        opt.dtheta,
+        math.radians(opt.theta_max_deg),
+        opt.max_finger_step,
+        stop_at_split=first_failure,
+    )
+    return reach, reach.run()
 
 
 def _snapshots(res: ReachResult) -> list:
