@@ -65,21 +65,8 @@ def wait_respawned(pid: int, killed: int, timeout: float = 60.0) -> None:
 def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsys):
     catalogue = write_catalogue(tmp_path / "catalogue.yaml", sizes=OBJECTS, malformed={})
     out = tmp_path / "out"
-    cmd = [
-        sys.executable,
-        "-m",
-        "certgrasp_ros.cli.main",
-        "batch",
-        str(catalogue),
-        "-o",
-        str(out),
-        "--theta",
-        "10",
-        "--time-limit",
-        "10",
-        "--workers",
-        "2",
-    ]
+    batch = ["batch", str(catalogue), "-o", str(out), "--theta", "10", "--time-limit", "10"]
+    cmd = [sys.executable, "-m", "certgrasp_ros.cli.main", *batch, "--workers", "2"]
     stderr = open(tmp_path / "stderr.txt", "w+")  # noqa: SIM115 - read after the run
     # SIGINT as at a terminal: a test run in the background (`make test &`, nohup) inherits
     # it ignored, and so would the batch
@@ -111,22 +98,7 @@ def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsy
     names = [r["object"] for r in before]
     assert 1 <= len(names) < len(OBJECTS) and len(set(names)) == len(names)
 
-    assert (
-        main(
-            [
-                "batch",
-                str(catalogue),
-                "-o",
-                str(out),
-                "--theta",
-                "10",
-                "--time-limit",
-                "10",
-                "--resume",
-            ]
-        )
-        == 0
-    )
+    assert main([*batch, "--resume"]) == 0
     assert f"({len(before)} from the earlier run)" in capsys.readouterr().out
     after = data_rows(out)
     assert after[: len(before)] == before  # written rows are kept as they were
@@ -135,20 +107,5 @@ def test_killed_batch_resumes_without_losing_or_duplicating_rows(tmp_path, capsy
         assert row["certified"] == "true", row["reason"]
         assert (out / row["plan_file"]).is_file()
     # resumed once more: nothing left to plan, nothing appended
-    assert (
-        main(
-            [
-                "batch",
-                str(catalogue),
-                "-o",
-                str(out),
-                "--theta",
-                "10",
-                "--time-limit",
-                "10",
-                "--resume",
-            ]
-        )
-        == 0
-    )
+    assert main([*batch, "--resume"]) == 0
     assert data_rows(out) == after
