@@ -36,10 +36,15 @@ from shapely.geometry import MultiPolygon, Point, Polygon
 from certgrasp_ros.verifier.polygons import (
     chord_sagitta,
     disc_sum_inner,
+    halfplanes,
+    intersect_sorted_halfplanes,
     offset_polygon,
 )
 
 SURE_MARGIN = 1e-9  # m: keeps sure obstacles strictly inside the open C-obstacles
+# rad: the half-plane path needs every interval this much wider than nothing and narrower
+# than the piece's smallest turn between edges (its corners then are well conditioned)
+TURN_GUARD = 1e-5
 ORIGIN = Point(0.0, 0.0)
 
 
@@ -73,6 +78,8 @@ class PieceSet:
     outer: list[np.ndarray]  # outer polygons of P_a ⊕ disc(r) (no rotation sweep)
     rho: float  # max distance of a piece vertex (of O_r outer) from the object origin
     sweep: list[float] = field(default_factory=list)  # s_a used per piece
+    # per sure piece: outward normals, offsets, smallest turn (rad) between consecutive edges
+    sure_halfplanes: list[tuple[np.ndarray, np.ndarray, float]] = field(default_factory=list)
 
 
 def prepare_pieces(
@@ -94,7 +101,23 @@ def prepare_pieces(
         outer.append(out)
         sweeps.append(s_in)
         rho = max(rho, rho_out)
-    return PieceSet(sure=sure, dilated=dilated, outer=outer, rho=rho, sweep=sweeps)
+    return PieceSet(
+        sure=sure,
+        dilated=dilated,
+        outer=outer,
+        rho=rho,
+        sweep=sweeps,
+        sure_halfplanes=[_halfplanes_with_gap(v) for v in sure],
+    )
+
+
+def _halfplanes_with_gap(verts: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    if len(verts) < 3:
+        return np.zeros((0, 2)), np.zeros(0), 0.0
+    normals, offsets = halfplanes(verts)
+    angles = np.arctan2(normals[:, 1], normals[:, 0])
+    turns = np.mod(np.roll(angles, -1) - angles, 2.0 * math.pi)
+    return normals, offsets, float(turns.min())
 
 
 def _rotated(vertices: np.ndarray, thetas: np.ndarray) -> np.ndarray:
@@ -128,23 +151,75 @@ def sure_obstacles_between(
     """Sure obstacles for orientation intervals [th0[i], th1[i]], each no wider than the Δθ
     the pieces were prepared for (a narrower interval only makes the erosion generous)."""
     moving = pb is not None and not np.array_equal(pa, pb)
+    ends = pb if moving else None
+    width = np.asarray(th1, float) - np.asarray(th0, float)
     parts = []
-    for verts in ps.sure:
+    for verts, (normals, offsets, gap) in zip(ps.sure, ps.sure_halfplanes, strict=True):
         if len(verts) < 3:
             continue
-        per_angle = []
-        for th in (th0, th1):
-            rv = _rotated(verts, th)
-            g = _copies(pa, rv)
-            if moving:
-                g = shapely.intersection(g, _copies(pb, rv))
-            per_angle.append(g)
-        parts.append(shapely.intersection(per_angle[0], per_angle[1]))
+        if np.all((width > TURN_GUARD) & (width < gap - TURN_GUARD)):
+            parts.append(_corner_copies(normals, offsets, pa, ends, th0, th1))
+        else:
+            parts.append(_corner_copies_by_overlay(verts, pa, ends, th0, th1))
     if not parts:
         return [Polygon() for _ in th0]
     stacked = np.concatenate(parts, axis=1)
     unions = shapely.union_all(stacked, axis=1)
     return [polygonal(u) for u in np.atleast_1d(unions)]
+
+
+def _corner_copies(
+    normals: np.ndarray,
+    offsets: np.ndarray,
+    pa: np.ndarray,
+    pb: np.ndarray | None,
+    th0: np.ndarray,
+    th1: np.ndarray,
+) -> np.ndarray:
+    """(len(th0), fingers) shapely array: the intersection of the corner copies
+    p(τ) − R(θ)P, τ ∈ {a, b}, θ ∈ {th0, th1}, of the piece P = {y : normals y <= offsets}.
+
+    x ∈ p − R(θ)P iff (−R(θ)n)·x <= c + (−R(θ)n)·p for every edge (n, c): the two finger
+    positions keep the normals and take the smaller offset, and the two angles interleave
+    their normals (each interval is narrower than the piece's smallest turn between
+    edges), so the 2m half-planes come in the same angular order for every copy.
+    """
+    th = np.stack([np.asarray(th0, float), np.asarray(th1, float)], axis=1)  # (T, 2)
+    c, s = np.cos(th)[..., None], np.sin(th)[..., None]
+    nx, ny = normals[:, 0], normals[:, 1]
+    rot = -np.stack([c * nx - s * ny, s * nx + c * ny], axis=-1)  # (T, 2, m, 2)
+    rot = rot.transpose(0, 2, 1, 3).reshape(th.shape[0], -1, 2)  # (T, 2m, 2)
+    reach = np.einsum("tkj,fj->tfk", rot, pa)
+    if pb is not None:
+        reach = np.minimum(reach, np.einsum("tkj,fj->tfk", rot, pb))
+    bounds = np.repeat(offsets, 2)[None, None, :] + reach  # (T, fingers, 2m)
+    t_count, fingers, k = bounds.shape
+    normals_b = np.broadcast_to(rot[:, None], (t_count, fingers, k, 2)).reshape(-1, k, 2)
+    corners, kept = intersect_sorted_halfplanes(normals_b, bounds.reshape(-1, k))
+    counts = kept.sum(axis=1)
+    out = np.array([Polygon()] * len(counts), dtype=object)
+    full = counts > 0
+    if full.any():
+        rings = shapely.linearrings(
+            corners[kept], indices=np.repeat(np.arange(full.sum()), counts[full])
+        )
+        out[full] = shapely.polygons(rings)
+    return out.reshape(t_count, fingers)
+
+
+def _corner_copies_by_overlay(
+    verts: np.ndarray, pa: np.ndarray, pb: np.ndarray | None, th0: np.ndarray, th1: np.ndarray
+) -> np.ndarray:
+    """The same intersection by polygon overlay, for intervals too wide (or empty) for the
+    half-plane order of `_corner_copies`."""
+    per_angle = []
+    for th in (th0, th1):
+        rv = _rotated(verts, th)
+        g = _copies(pa, rv)
+        if pb is not None:
+            g = shapely.intersection(g, _copies(pb, rv))
+        per_angle.append(g)
+    return shapely.intersection(per_angle[0], per_angle[1])
 
 
 def dilated_obstacles(ps: PieceSet, p: np.ndarray, dtheta: float, ks: list[int]) -> list:
