@@ -22,6 +22,10 @@ import scipy.sparse as sp
 from certgrasp_ros.errors import InputError
 
 SOLVERS = ("highs", "gurobi", "bonmin")
+# The MILPs have a zero objective, so HiGHS stops at its first incumbent. Its root
+# feasibility-jump heuristic rarely supplies one here and costs more than it saves: without
+# it the benchmark objects' MILPs take 20-45 % less time (docs/planner.md, HiGHS options).
+MILP_HIGHS_OPTIONS = {"mip_heuristic_run_feasibility_jump": False}
 QP_REGULARISATION = 1e-6
 # cm: largest row/bound violation accepted from the first-order polish (ProxQP); 1e-9 m
 POLISH_FEASIBILITY_TOL = 1e-7
@@ -416,6 +420,8 @@ def _solve_conic(
             "output_flag": bool(verbose),
             "threads": 1,
         }
+        if discrete.any():
+            opts["highs"].update(MILP_HIGHS_OPTIONS)
     elif solver == "proxqp":
         opts["proxqp"] = {"eps_abs": 1e-9, "max_iter": 20000}
     elif solver == "gurobi":
