@@ -23,8 +23,8 @@ from certgrasp_ros.errors import InputError
 
 SOLVERS = ("highs", "gurobi", "bonmin")
 # The MILPs have a zero objective, so HiGHS stops at its first incumbent. Its root
-# feasibility-jump heuristic rarely supplies one here and costs more than it saves: without
-# it the benchmark objects' MILPs take 20-45 % less time (docs/planner.md, HiGHS options).
+# feasibility-jump heuristic rarely supplies one here and costs more than it saves, on every
+# benchmark object that certifies (docs/benchmarks.md, HiGHS options).
 MILP_HIGHS_OPTIONS = {"mip_heuristic_run_feasibility_jump": False}
 QP_REGULARISATION = 1e-6
 # cm: largest row/bound violation accepted from the first-order polish (ProxQP); 1e-9 m
