@@ -139,9 +139,8 @@ def intersect_sorted_halfplanes(
         # that justify it
         drop = redundant & ~np.take(redundant.ravel(), base + prev)
         if not drop.any():
-            break
+            break  # prev and nxt are those of the final active set
         active &= ~drop
-    prev, nxt = _neighbours(active)
     x, y, ok = _corners(nx, ny, off, base + ar, base + nxt)
     # edge k runs from corner prev(k) to corner k along t_k = (-n_y, n_x)
     px, py = np.take(x.ravel(), base + prev), np.take(y.ravel(), base + prev)
