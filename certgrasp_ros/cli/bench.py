@@ -174,6 +174,10 @@ def run_object(
 
 def main(args: argparse.Namespace) -> int:
     plot, q0_box, names = _checked_inputs(args)
+    from certgrasp_ros.planner.options import available_cores
+
+    # resolved once: the runs and the report's "workers" are then the same number
+    workers = args.workers if args.workers is not None else available_cores()
     results = []
     for name in names:
         row = run_object(
@@ -184,12 +188,12 @@ def main(args: argparse.Namespace) -> int:
             args.robot,
             q0_box,
             args.fingers,
-            args.workers,
+            workers,
         )
         results.append(row)
         if not args.json:
             print(_row_text(row), flush=True)
-    out = _report(args, results)
+    out = _report(args, results, workers)
     if plot:
         from certgrasp_ros.file_io import write_with
 
@@ -229,17 +233,15 @@ def _checked_inputs(args: argparse.Namespace) -> tuple[str | None, tuple | None,
     return plot, q0_box, names
 
 
-def _report(args: argparse.Namespace, results: list[dict]) -> dict:
+def _report(args: argparse.Namespace, results: list[dict], workers: int) -> dict:
     """The benchmark's one JSON object: settings, machine, rows, and the median and worst
     time to a certified plan (an uncertified object counts as its total time)."""
-    from certgrasp_ros.planner.options import available_cores
-
     times = _times(results)
     return {
         "machine": machine(),
         "theta_deg": args.theta,
         "fingers": args.fingers,
-        "workers": args.workers if args.workers is not None else available_cores(),
+        "workers": workers,
         "robot": args.robot,
         "q0": args.q0,
         "results": results,
